@@ -1,0 +1,334 @@
+"""Read and validate a kneed-biped description: URDF (yourdfpy) plus SRDF.
+
+The URDF carries the bodies, joints, transmissions (gear ratio) and, as an extension that
+other URDF parsers ignore, the ``<spring>`` elements. The SRDF carries the rotor parameters
+(``rotor_params``, read by Pinocchio) and the named postures (``group_state``).
+
+Everything is validated here, so that Pinocchio only ever sees files known to be good and
+no raw parser traceback reaches the user.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from lxml import etree
+
+from .errors import DescriptionError
+
+#: Joints every kneed-biped description must have (URDF names).
+REQUIRED_JOINTS = ("stance_ankle", "stance_knee", "hip", "swing_knee")
+#: Motor output joints a series-elastic description must have as well.
+SERIES_MOTOR_JOINTS = ("hip_motor", "stance_knee_motor", "swing_knee_motor")
+#: Frames (links) that mark the point feet.
+REQUIRED_FRAMES = ("stance_foot", "swing_foot")
+
+
+@dataclass(frozen=True)
+class Spring:
+    """A torsion spring from the URDF ``<spring>`` extension.
+
+    Attributes
+    ----------
+    name : str
+    joint : str
+        The link joint the spring acts on (URDF name).
+    motor_joint : str | None
+        For a series spring, the motor output joint at its other end; None for a parallel spring.
+    stiffness_stance, stiffness_swing : float
+        Stiffness in [N m / rad] when the spring's leg is the stance leg / the swing leg.
+        A hip spring has one value (both fields equal).
+    role : str
+        "stance", "swing" or "both": which value applies in the description's stance phase.
+    free_angle : float
+        Free angle in [rad], in the URDF coordinate of ``joint`` (for a series spring, an
+        offset of the deflection motor angle - link angle).
+    """
+
+    name: str
+    joint: str
+    motor_joint: str | None
+    stiffness_stance: float
+    stiffness_swing: float
+    role: str
+    free_angle: float
+
+    @property
+    def stiffness(self) -> float:
+        """Stiffness in [N m / rad] in the description's stance phase."""
+        return self.stiffness_swing if self.role == "swing" else self.stiffness_stance
+
+
+@dataclass(frozen=True)
+class Transmission:
+    """A URDF simple transmission: motor ``actuator`` drives ``joint`` through ``reduction``."""
+
+    name: str
+    joint: str
+    actuator: str
+    reduction: float
+
+
+@dataclass(frozen=True)
+class Rotor:
+    """SRDF rotor parameters of one joint: inertia in [kg m^2] and gear ratio."""
+
+    joint: str
+    inertia: float
+    gear_ratio: float
+
+
+@dataclass(frozen=True)
+class Description:
+    """A validated kneed-biped description (URDF + SRDF)."""
+
+    name: str
+    urdf_path: Path
+    srdf_path: Path
+    joints: tuple[str, ...]
+    links: tuple[str, ...]
+    link_masses: dict = field(hash=False)
+    segment_lengths: dict = field(hash=False)
+    springs: tuple[Spring, ...]
+    transmissions: tuple[Transmission, ...]
+    rotors: tuple[Rotor, ...]
+    postures: dict = field(hash=False)
+
+    @property
+    def is_series(self) -> bool:
+        return any(s.motor_joint for s in self.springs)
+
+    @property
+    def gear_ratio(self) -> float:
+        """The common gear ratio of all transmissions."""
+        return self.transmissions[0].reduction
+
+    def spring(self, name: str) -> Spring:
+        for s in self.springs:
+            if s.name == name:
+                return s
+        raise DescriptionError(
+            f"{self.urdf_path}: no spring named {name!r}; springs are "
+            f"{', '.join(s.name for s in self.springs)}"
+        )
+
+
+def _parse_xml(path: Path, kind: str) -> etree._Element:
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"{kind} file not found: {path}")
+    try:
+        return etree.parse(str(path)).getroot()
+    except etree.XMLSyntaxError as exc:
+        raise DescriptionError(f"{path}: malformed XML ({exc})") from None
+
+
+def _float(el: etree._Element, attr: str, path: Path, default: float | None = None) -> float:
+    raw = el.get(attr)
+    if raw is None:
+        if default is not None:
+            return default
+        raise DescriptionError(f"{path}: <{el.tag} name={el.get('name')!r}> misses attribute {attr!r}")
+    try:
+        value = float(raw)
+    except ValueError:
+        raise DescriptionError(
+            f"{path}: <{el.tag} name={el.get('name')!r}> {attr}={raw!r} is not a number"
+        ) from None
+    if not math.isfinite(value):
+        raise DescriptionError(f"{path}: <{el.tag} name={el.get('name')!r}> {attr}={raw!r} is not finite")
+    return value
+
+
+def _parse_urdf(path: Path):
+    import yourdfpy
+
+    root = _parse_xml(path, "URDF")
+    if root.tag != "robot":
+        raise DescriptionError(f"{path}: root element is <{root.tag}>, expected <robot>")
+    try:
+        urdf = yourdfpy.URDF(robot=yourdfpy.URDF._parse_robot(root), build_scene_graph=False,
+                             load_meshes=False, filename_handler=lambda fname: fname)
+        valid = urdf.validate()
+    except Exception as exc:  # yourdfpy raises bare exceptions on structural problems
+        raise DescriptionError(f"{path}: invalid URDF ({type(exc).__name__}: {exc})") from None
+    if not valid:
+        raise DescriptionError(f"{path}: yourdfpy rejects the URDF (missing required attributes)")
+    return root, urdf
+
+
+def _masses_and_lengths(root, urdf, path: Path):
+    masses = {}
+    for link in urdf.robot.links:
+        if link.inertial is not None:
+            mass = link.inertial.mass
+            if mass is None or not mass > 0:
+                raise DescriptionError(
+                    f"{path}: link {link.name!r} has mass {mass!r}; masses must be > 0 kg"
+                )
+            masses[link.name] = float(mass)
+            izz = float(link.inertial.inertia[2, 2]) if link.inertial.inertia is not None else 0.0
+            if izz < 0:
+                raise DescriptionError(f"{path}: link {link.name!r} has izz = {izz} < 0")
+    lengths = {}
+    for joint in urdf.robot.joints:
+        if joint.origin is None:
+            continue
+        offset = float(abs(joint.origin[1, 3]))
+        lengths[joint.name] = offset
+    # the segments: shank = knee offset, thigh = hip offset, swing thigh = swing knee offset, ...
+    for name in ("stance_knee", "hip", "hip_mass_joint", "swing_knee", "swing_ankle"):
+        if name in lengths and not lengths[name] > 0:
+            raise DescriptionError(
+                f"{path}: joint {name!r} sits at a segment length of {lengths[name]} m; "
+                "segment lengths must be > 0 m"
+            )
+    return masses, lengths
+
+
+def _parse_springs(root, joints: set, path: Path) -> tuple[Spring, ...]:
+    springs = []
+    for el in root.findall("spring"):
+        name = el.get("name") or "?"
+        joint = el.get("joint")
+        if joint not in joints:
+            raise DescriptionError(
+                f"{path}: spring {name!r} names joint {joint!r}, which is not a movable joint "
+                f"(joints: {', '.join(sorted(joints))})"
+            )
+        motor = el.get("motor_joint")
+        if motor is not None and motor not in joints:
+            raise DescriptionError(f"{path}: spring {name!r} names motor_joint {motor!r}, not a joint")
+        if el.get("stiffness") is not None:
+            k_st = k_sw = _float(el, "stiffness", path)
+        else:
+            k_st = _float(el, "stiffness_stance", path)
+            k_sw = _float(el, "stiffness_swing", path)
+        for value, what in ((k_st, "stiffness_stance"), (k_sw, "stiffness_swing")):
+            if value < 0:
+                raise DescriptionError(
+                    f"{path}: spring {name!r} has {what} = {value} N m/rad; stiffness must be >= 0"
+                )
+        role = el.get("role", "both")
+        if role not in ("stance", "swing", "both"):
+            raise DescriptionError(f"{path}: spring {name!r} role={role!r}; valid roles: stance, swing, both")
+        springs.append(Spring(name, joint, motor, k_st, k_sw, role, _float(el, "free_angle", path, 0.0)))
+    return tuple(springs)
+
+
+def _parse_transmissions(root, joints: set, path: Path) -> tuple[Transmission, ...]:
+    import yourdfpy
+
+    out = []
+    for el in root.findall("transmission"):
+        # yourdfpy 0.0.60 parses transmissions only through this helper (its robot parser skips
+        # them) and drops mechanicalReduction (it tests an lxml element's truth value, which is
+        # False for an element without children): read the reduction ourselves.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            tr = yourdfpy.URDF._parse_transmission(el)
+        if len(tr.joints) != 1 or len(tr.actuators) != 1:
+            raise DescriptionError(f"{path}: transmission {tr.name!r} must have one joint and one actuator")
+        joint = tr.joints[0].name
+        if joint not in joints:
+            raise DescriptionError(f"{path}: transmission {tr.name!r} drives unknown joint {joint!r}")
+        red_el = el.find("actuator/mechanicalReduction")
+        if red_el is None:
+            raise DescriptionError(f"{path}: transmission {tr.name!r} has no mechanicalReduction")
+        try:
+            reduction = float(red_el.text)
+        except (TypeError, ValueError):
+            raise DescriptionError(
+                f"{path}: transmission {tr.name!r} mechanicalReduction {red_el.text!r} is not a number"
+            ) from None
+        if not reduction > 0:
+            raise DescriptionError(f"{path}: transmission {tr.name!r} reduction {reduction}; must be > 0")
+        out.append(Transmission(tr.name, joint, tr.actuators[0].name, reduction))
+    return tuple(out)
+
+
+def _parse_srdf(path: Path, joints: set):
+    root = _parse_xml(path, "SRDF")
+    rotors = []
+    for el in root.findall("rotor_params/joint"):
+        joint = el.get("name")
+        if joint not in joints:
+            raise DescriptionError(f"{path}: rotor_params names unknown joint {joint!r}")
+        inertia = _float(el, "mass", path)
+        ratio = _float(el, "gear_ratio", path)
+        if inertia < 0:
+            raise DescriptionError(
+                f"{path}: rotor inertia of {joint!r} is {inertia} kg m^2; it must be >= 0"
+            )
+        if not ratio > 0:
+            raise DescriptionError(f"{path}: gear_ratio of {joint!r} is {ratio}; it must be > 0")
+        rotors.append(Rotor(joint, inertia, ratio))
+    postures = {}
+    for gs in root.findall("group_state"):
+        values = {}
+        for el in gs.findall("joint"):
+            if el.get("name") not in joints:
+                raise DescriptionError(
+                    f"{path}: posture {gs.get('name')!r} names unknown joint {el.get('name')!r}"
+                )
+            values[el.get("name")] = _float(el, "value", path)
+        postures[gs.get("name")] = values
+    return tuple(rotors), postures
+
+
+@lru_cache(maxsize=32)
+def load_description(urdf_path: Path, srdf_path: Path) -> Description:
+    """Parse and validate a URDF/SRDF pair; cached per pair of paths.
+
+    Raises
+    ------
+    DescriptionError
+        Missing file, malformed XML, missing joint or foot frame, non-positive mass or
+        length, negative stiffness or rotor inertia, or transmissions and SRDF that disagree
+        on the gear ratio. The message names the file and the problem.
+    """
+    urdf_path, srdf_path = Path(urdf_path), Path(srdf_path)
+    root, urdf = _parse_urdf(urdf_path)
+    movable = {j.name for j in urdf.robot.joints if j.type in ("revolute", "continuous", "prismatic")}
+    links = tuple(link.name for link in urdf.robot.links)
+    series = any(el.get("motor_joint") for el in root.findall("spring"))
+    required = REQUIRED_JOINTS + (SERIES_MOTOR_JOINTS if series else ())
+    missing = [j for j in required if j not in movable]
+    if missing:
+        raise DescriptionError(
+            f"{urdf_path}: missing joint(s) {', '.join(missing)}; the description has "
+            f"{', '.join(sorted(movable)) or 'no movable joints'}"
+        )
+    missing = [f for f in REQUIRED_FRAMES if f not in links]
+    if missing:
+        raise DescriptionError(f"{urdf_path}: missing foot frame(s) {', '.join(missing)} (links: {', '.join(links)})")
+    masses, lengths = _masses_and_lengths(root, urdf, urdf_path)
+    springs = _parse_springs(root, movable, urdf_path)
+    transmissions = _parse_transmissions(root, movable, urdf_path)
+    if len(transmissions) != 3:
+        raise DescriptionError(f"{urdf_path}: expected 3 transmissions (hip, two knees), found {len(transmissions)}")
+    rotors, postures = _parse_srdf(srdf_path, movable)
+    by_joint = {t.joint: t for t in transmissions}
+    for rotor in rotors:
+        tr = by_joint.get(rotor.joint)
+        if tr is None:
+            raise DescriptionError(
+                f"{srdf_path}: rotor on {rotor.joint!r}, but {urdf_path.name} has no transmission on it"
+            )
+        if not math.isclose(tr.reduction, rotor.gear_ratio, rel_tol=1e-12):
+            raise DescriptionError(
+                f"gear ratio mismatch on joint {rotor.joint!r}: {urdf_path.name} transmission says "
+                f"{tr.reduction:g}, {srdf_path.name} rotor_params says {rotor.gear_ratio:g}"
+            )
+    ratios = {t.reduction for t in transmissions}
+    if len(ratios) != 1:
+        raise DescriptionError(f"{urdf_path}: transmissions use different gear ratios {sorted(ratios)}")
+    return Description(
+        name=root.get("name"), urdf_path=urdf_path, srdf_path=srdf_path,
+        joints=tuple(j.name for j in urdf.robot.joints if j.name in movable), links=links,
+        link_masses=masses, segment_lengths=lengths, springs=springs,
+        transmissions=transmissions, rotors=rotors, postures=postures,
+    )

@@ -1,0 +1,179 @@
+"""Independent symbolic model of the kneed biped (sympy), derived as the paper does (eq. 1-7, 11-14).
+
+Nothing here reads the URDF or calls Pinocchio: the joint positions are written as functions of
+the paper coordinates (``CONVENTIONS.md``), the Lagrangian is formed from the rods, the hip mass,
+the rotors and the springs, and Lagrange's equation gives
+
+    D_s(q) qdd + C_s(q, qd) = B_s u.
+
+The CoM polar coordinates rho, gamma (gamma from the vertical, ``atan2(-x_c, y_c)``), their
+gradients, Hessians and drift terms qd^T (d^2/dq^2) qd are derived too. The expressions are
+derived once per kinematic structure (parallel/no-spring share one, series has 7 coordinates)
+with every physical parameter left symbolic, lambdified with common-subexpression elimination,
+and cached.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+
+from .errors import ParameterError, UnknownVariantError
+
+
+@dataclass(frozen=True)
+class SymbolicParams:
+    """Numeric parameters of the symbolic model (SI units; defaults: paper Table I, ATRIAS rotor).
+
+    Stiffness in [N m/rad]: k_hip on q3 - q1, k_stance_knee on q2, k_swing_knee on q4 (parallel),
+    or on the deflections q5 - (q3 - q1), q6 - q2, q7 - q4 (series).
+    Free angles in [rad] (parallel only): hip_free on q3 - q1, knee_free on q2 and q4.
+    """
+
+    m1: float = 8.0
+    l1: float = 0.45
+    I1: float = 0.135
+    m2: float = 7.0
+    l2: float = 0.5
+    I2: float = 0.146
+    mh: float = 50.0
+    g: float = 9.81
+    rotor_inertia: float = 1.5e-3
+    gear_ratio: float = 50.0
+    k_hip: float = 200.0
+    k_stance_knee: float = 1000.0
+    k_swing_knee: float = 500.0
+    hip_free: float = 0.0
+    knee_free: float = -np.pi / 4
+
+    def __post_init__(self):
+        for name in ("m1", "l1", "m2", "l2", "mh", "gear_ratio"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"{name} = {getattr(self, name)}: it must be > 0")
+        for name in ("I1", "I2", "rotor_inertia", "k_hip", "k_stance_knee", "k_swing_knee"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"{name} = {getattr(self, name)}: it must be >= 0")
+
+    def without_springs(self) -> "SymbolicParams":
+        return SymbolicParams(**{**asdict(self), "k_hip": 0.0, "k_stance_knee": 0.0, "k_swing_knee": 0.0})
+
+
+_PARAM_NAMES = tuple(SymbolicParams.__dataclass_fields__)
+_OUTPUTS = ("D", "C", "B", "com", "rho", "gamma", "grad_rho", "grad_gamma",
+            "hess_rho", "hess_gamma", "drift_rho", "drift_gamma", "energy")
+
+
+def _d(theta):
+    """The unit vector 'down, rotated by theta': (sin theta, -cos theta)."""
+    return sp.Matrix([sp.sin(theta), -sp.cos(theta)])
+
+
+@lru_cache(maxsize=2)
+def _derive(series: bool):
+    n = 7 if series else 4
+    q = sp.Matrix(sp.symbols(f"q1:{n + 1}"))
+    qd = sp.Matrix(sp.symbols(f"qd1:{n + 1}"))
+    u = sp.Matrix(sp.symbols("u1:4"))
+    P = sp.symbols(" ".join(_PARAM_NAMES))
+    p = dict(zip(_PARAM_NAMES, P))
+    m1, l1, I1, m2, l2, I2, mh, g = (p[k] for k in ("m1", "l1", "I1", "m2", "l2", "I2", "mh", "g"))
+    Ir, Kg = p["rotor_inertia"], p["gear_ratio"]
+    q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
+
+    # joint positions (CONVENTIONS.md): A at the origin
+    A = sp.Matrix([0, 0])
+    B = A - l2 * _d(q1 + q2)
+    H = B - l1 * _d(q1)
+    C = H + l1 * _d(q3)
+    D = C + l2 * _d(q3 + q4)
+    # uniform rods: centre of mass at mid-length
+    bodies = [  # (mass, inertia about own CoM, CoM position, absolute angle)
+        (m2, I2, (A + B) / 2, q1 + q2),
+        (m1, I1, (B + H) / 2, q1),
+        (m1, I1, (H + C) / 2, q3),
+        (m2, I2, (C + D) / 2, q3 + q4),
+    ]
+
+    def rate(expr):
+        return (sp.Matrix([expr]).jacobian(q) * qd)[0]
+
+    def vel(point):
+        return point.jacobian(q) * qd
+
+    T = sp.Rational(1, 2) * mh * (vel(H).T * vel(H))[0]
+    V = mh * g * H[1]
+    for mass, inertia, pos, angle in bodies:
+        v = vel(pos)
+        T += sp.Rational(1, 2) * mass * (v.T * v)[0] + sp.Rational(1, 2) * inertia * rate(angle) ** 2
+        V += mass * g * pos[1]
+    if series:
+        q5, q6, q7 = q[4], q[5], q[6]
+        T += sp.Rational(1, 2) * Ir * Kg**2 * (qd[4] ** 2 + qd[5] ** 2 + qd[6] ** 2)
+        V += sp.Rational(1, 2) * (p["k_hip"] * (q5 - (q3 - q1)) ** 2
+                                  + p["k_stance_knee"] * (q6 - q2) ** 2
+                                  + p["k_swing_knee"] * (q7 - q4) ** 2)
+        work = Kg * (u[0] * q5 + u[1] * q6 + u[2] * q7)  # virtual work of the motors
+    else:
+        T += sp.Rational(1, 2) * Ir * Kg**2 * ((qd[2] - qd[0]) ** 2 + qd[1] ** 2 + qd[3] ** 2)
+        V += sp.Rational(1, 2) * (p["k_hip"] * (q3 - q1 - p["hip_free"]) ** 2
+                                  + p["k_stance_knee"] * (q2 - p["knee_free"]) ** 2
+                                  + p["k_swing_knee"] * (q4 - p["knee_free"]) ** 2)
+        work = Kg * (u[0] * (q3 - q1) + u[1] * q2 + u[2] * q4)
+
+    # Lagrange (eq. 1): d/dt dL/dqd - dL/dq = Q  ->  D qdd + C = B u
+    Dm = sp.hessian(T, qd)
+    momentum = Dm * qd
+    Cv = momentum.jacobian(q) * qd - sp.Matrix([T]).jacobian(q).T + sp.Matrix([V]).jacobian(q).T
+    Bm = sp.Matrix([work]).jacobian(q).T.jacobian(u)
+
+    mass = mh + 2 * m1 + 2 * m2
+    com = (mh * H + sum((b[0] * b[2] for b in bodies), sp.zeros(2, 1))) / mass
+    rho = sp.sqrt(com[0] ** 2 + com[1] ** 2)
+    gamma = sp.atan2(-com[0], com[1])  # from the vertical, counter-clockwise positive
+    grad_rho = sp.Matrix([rho]).jacobian(q)
+    grad_gamma = sp.Matrix([gamma]).jacobian(q)
+    hess_rho = sp.hessian(rho, q)
+    hess_gamma = sp.hessian(gamma, q)
+    drift_rho = (qd.T * hess_rho * qd)[0]
+    drift_gamma = (qd.T * hess_gamma * qd)[0]
+    exprs = [Dm, Cv, Bm, com, rho, gamma, grad_rho, grad_gamma, hess_rho, hess_gamma,
+             drift_rho, drift_gamma, T + V]
+    fn = sp.lambdify((list(q), list(qd), list(P)), exprs, modules="numpy", cse=True)
+    return n, fn
+
+
+class SymbolicBiped:
+    """Numeric evaluation of the symbolic model of one variant.
+
+    >>> sym = SymbolicBiped("parallel")
+    >>> out = sym.evaluate(q, qd)          # dict: D, C, B, com, rho, gamma, ...
+    """
+
+    def __init__(self, variant: str = "parallel", params: SymbolicParams | None = None):
+        if variant not in ("parallel", "nospring", "series"):
+            raise UnknownVariantError(f"unknown variant {variant!r}: valid variants are parallel, nospring, series")
+        params = params or SymbolicParams()
+        if variant == "nospring":
+            params = params.without_springs()
+        self.variant = variant
+        self.params = params
+        self.n, self._fn = _derive(variant == "series")
+        self._p = [float(getattr(params, k)) for k in _PARAM_NAMES]
+
+    def evaluate(self, q, qd) -> dict:
+        """All symbolic quantities at (q, qd), paper coordinates; arrays of floats."""
+        q = np.asarray(q, float)
+        qd = np.asarray(qd, float)
+        if q.shape != (self.n,) or qd.shape != (self.n,):
+            raise ParameterError(f"q and qd need {self.n} entries for the {self.variant} variant")
+        values = self._fn(q, qd, self._p)
+        out = {}
+        for name, val in zip(_OUTPUTS, values):
+            arr = np.array(val, dtype=float)
+            if name in ("grad_rho", "grad_gamma", "com"):
+                arr = arr.reshape(-1)
+            out[name] = arr if arr.ndim else float(arr)
+        out["C"] = out["C"].reshape(-1)
+        return out
