@@ -1,0 +1,339 @@
+"""Periodic SLIP running gaits: fixed points of the step-to-step map and their stability.
+
+The Poincare section is the touchdown state [alpha, l_dot, alpha_dot] (l = l0), the paper's
+choice. A periodic gait at forward speed ``vx`` (the horizontal CoM speed, constant in flight)
+is found from the stance's time symmetry: a stance that starts at alpha_td and ends at
+-alpha_td returns vy -> -vy, so the flight brings the CoM back to the same touchdown state.
+That makes the search one-dimensional (touchdown vertical speed, or touchdown angle for a
+given apex height); the full 3-D map is then checked at the fixed point (residual) and
+linearized by central finite differences for the eigenvalues.
+
+Energy is conserved, so one eigenvalue of the 3-D map is always 1 (the neighbouring gait at
+another energy); the verdict stable / unstable / neutral is taken on the other eigenvalues,
+which equal the return map restricted to the energy level (the apex-height map).
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import NoPeriodicGaitError, ParameterError, SlipFallError
+from .slip import (POLICIES, IntegrationOptions, SlipParams, polar_to_cartesian, poincare_map,
+                   simulate_stance, simulate_step, touchdown_state)
+
+#: Tolerances used for fixed points (tight, so the residual is <= 1e-9).
+GAIT_OPTIONS = IntegrationOptions(rtol=1e-12, atol=1e-12)
+#: Default forward speed [m/s] and touchdown angle [rad] (CONVENTIONS.md).
+DEFAULT_SPEED = 10.0
+DEFAULT_TOUCHDOWN_ANGLE = 0.33
+
+
+@dataclass
+class PeriodicGait:
+    """A SLIP fixed point and its linear stability. Units: SI, angles in rad."""
+
+    params: SlipParams
+    policy: str
+    speed: float
+    touchdown_angle: float
+    section_state: np.ndarray  # [alpha, l_dot, alpha_dot]
+    vx: float
+    vy: float
+    stance_time: float
+    flight_time: float
+    apex_height: float
+    peak_force: float
+    residual: float
+    jacobian: np.ndarray = field(repr=False)
+    eigenvalues: np.ndarray = field(repr=False)
+    energy_eigenvalue: complex = 1.0
+    max_abs_eigenvalue: float = 0.0  # largest |lambda| apart from the energy eigenvalue
+    verdict: str = "neutral"
+
+    @property
+    def stable(self) -> bool:
+        return self.verdict == "stable"
+
+    @property
+    def touchdown(self) -> dict:
+        a, ld, ad = (float(v) for v in self.section_state)
+        return {"alpha": a, "l_dot": ld, "alpha_dot": ad, "vx": float(self.vx), "vy": float(self.vy)}
+
+    def to_dict(self) -> dict:
+        eig = sorted(self.eigenvalues, key=lambda z: -abs(z))
+        return {
+            "speed": self.speed, "touchdown_angle": self.touchdown_angle, "policy": self.policy,
+            "slip": {"mass": self.params.mass, "leg_length": self.params.leg_length,
+                     "stiffness": self.params.stiffness, "gravity": self.params.gravity},
+            "touchdown": self.touchdown,
+            "stance_time": self.stance_time, "flight_time": self.flight_time,
+            "apex_height": self.apex_height, "peak_force": self.peak_force,
+            "residual": self.residual,
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+            "eigenvalue_magnitudes": [float(abs(z)) for z in eig],
+            "energy_eigenvalue": float(abs(self.energy_eigenvalue)),
+            "max_abs_eigenvalue": self.max_abs_eigenvalue,
+            "stable": self.stable, "verdict": self.verdict,
+        }
+
+
+def _check_inputs(speed, touchdown_angle, params, policy):
+    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+        raise ParameterError(f"speed = {speed!r} m/s: it must be a finite number > 0")
+    if touchdown_angle is not None and not 0 < touchdown_angle < math.pi / 2:
+        raise ParameterError(f"touchdown_angle = {touchdown_angle!r} rad: it must be in (0, pi/2)")
+    if policy not in POLICIES:
+        raise ParameterError(f"unknown policy {policy!r}: valid policies are {', '.join(POLICIES)}")
+    if not isinstance(params, SlipParams):
+        raise ParameterError("params must be a SlipParams")
+
+
+def _symmetry_residual(params, alpha, vx, vy, options):
+    """alpha_takeoff + alpha_touchdown (zero for the time-symmetric, periodic stance)."""
+    st = simulate_stance(params, touchdown_state(params, alpha, vx, vy), options)
+    if polar_to_cartesian(*st.takeoff)[3] <= 0:
+        raise SlipFallError("takes off moving down")
+    return st.takeoff[1] + alpha
+
+
+def _bracket_roots(fun, grid):
+    values = []
+    for x in grid:
+        try:
+            values.append(fun(x))
+        except SlipFallError:
+            values.append(np.nan)
+    values = np.array(values)
+    out = []
+    for i in range(len(grid) - 1):
+        a, b = values[i], values[i + 1]
+        if np.isfinite(a) and np.isfinite(b) and a * b <= 0:
+            out.append((grid[i], grid[i + 1]))
+    return out
+
+
+def _classify(J, neutral_tol):
+    eig = np.linalg.eigvals(J)
+    i_energy = int(np.argmin(np.abs(eig - 1.0)))
+    rest = np.delete(eig, i_energy)
+    rho = float(np.max(np.abs(rest))) if rest.size else 0.0
+    if rho < 1.0 - neutral_tol:
+        verdict = "stable"
+    elif rho > 1.0 + neutral_tol:
+        verdict = "unstable"
+    else:
+        verdict = "neutral"
+    return eig, eig[i_energy], rho, verdict
+
+
+def map_jacobian(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS, step=1e-5):
+    """Central finite-difference Jacobian of the touchdown-section map at ``section_state``."""
+    x = np.asarray(section_state, float)
+    J = np.empty((3, 3))
+    for j in range(3):
+        h = step * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (poincare_map(params, xp, touchdown_angle, policy, options)
+                   - poincare_map(params, xm, touchdown_angle, policy, options)) / (2 * h)
+    return J
+
+
+def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | None = None,
+                       apex_height: float | None = None, params: SlipParams | None = None,
+                       policy: str = "fixed", options: IntegrationOptions = GAIT_OPTIONS,
+                       scan_points: int = 24, neutral_tol: float = 1e-3,
+                       with_stability: bool = True) -> PeriodicGait:
+    """The periodic SLIP gait at forward speed ``speed`` [m/s].
+
+    Give either ``touchdown_angle`` [rad] (default 0.33) or ``apex_height`` [m]. Where several
+    fixed points exist, the one with the lowest apex is returned.
+
+    Raises
+    ------
+    ParameterError : non-positive speed, angle outside (0, pi/2), unknown policy.
+    NoPeriodicGaitError : no fixed point in the searched range (named in the message).
+    """
+    params = params or SlipParams()
+    if touchdown_angle is not None and apex_height is not None:
+        raise ParameterError("give touchdown_angle or apex_height, not both")
+    if touchdown_angle is None and apex_height is None:
+        touchdown_angle = DEFAULT_TOUCHDOWN_ANGLE
+    _check_inputs(speed, touchdown_angle, params, policy)
+    g, l0 = params.gravity, params.leg_length
+
+    if touchdown_angle is not None:
+        vy_max = math.sqrt(2 * g * 3 * l0) + speed  # searched |vy| range
+        grid = -np.geomspace(1e-4, vy_max, scan_points)[::-1]
+        brackets = _bracket_roots(lambda vy: _symmetry_residual(params, touchdown_angle, speed, vy, options), grid)
+        if not brackets:
+            raise NoPeriodicGaitError(
+                f"no periodic SLIP gait at speed {speed} m/s, touchdown angle {touchdown_angle} rad "
+                f"(k = {params.stiffness:g} N/m, l0 = {l0} m, m = {params.mass} kg): searched touchdown "
+                f"vertical speeds from {-vy_max:.3g} to -1e-4 m/s"
+            )
+        a, b = brackets[-1]  # smallest |vy|: lowest apex
+        vy = brentq(lambda v: _symmetry_residual(params, touchdown_angle, speed, v, options), a, b,
+                    xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        alpha = touchdown_angle
+    else:
+        if not (math.isfinite(apex_height) and apex_height > 0):
+            raise ParameterError(f"apex_height = {apex_height!r} m: it must be > 0")
+        a_min = math.acos(min(1.0, apex_height / l0)) + 1e-9
+        grid = np.linspace(a_min, math.pi / 2 - 1e-3, scan_points)
+
+        def res(alpha):
+            vy = -math.sqrt(max(0.0, 2 * g * (apex_height - l0 * math.cos(alpha))))
+            return _symmetry_residual(params, alpha, speed, vy, options)
+
+        brackets = _bracket_roots(res, grid)
+        if not brackets:
+            raise NoPeriodicGaitError(
+                f"no periodic SLIP gait at speed {speed} m/s with apex height {apex_height} m "
+                f"(k = {params.stiffness:g} N/m, l0 = {l0} m): searched touchdown angles "
+                f"{a_min:.4f} to {math.pi / 2 - 1e-3:.4f} rad"
+            )
+        alpha = brentq(res, *brackets[0], xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        vy = -math.sqrt(2 * g * (apex_height - l0 * math.cos(alpha)))
+        touchdown_angle = alpha
+
+    x_td = touchdown_state(params, alpha, speed, vy)
+    section = x_td[1:]
+    step = simulate_step(params, section, touchdown_angle, policy, options)
+    residual = float(np.max(np.abs(step.next_touchdown[1:] - section)))
+    if with_stability:
+        J = map_jacobian(params, section, touchdown_angle, policy, options)
+        eig, e_energy, rho, verdict = _classify(J, neutral_tol)
+    else:
+        J, eig, e_energy, rho, verdict = np.full((3, 3), np.nan), np.zeros(3, complex), 1.0, float("nan"), "neutral"
+    return PeriodicGait(
+        params=params, policy=policy, speed=float(speed), touchdown_angle=float(touchdown_angle),
+        section_state=section, vx=float(speed), vy=float(vy), stance_time=step.stance.duration,
+        flight_time=float(step.flight_time), apex_height=float(step.apex_height), peak_force=step.stance.peak_force,
+        residual=residual, jacobian=J, eigenvalues=eig, energy_eigenvalue=e_energy,
+        max_abs_eigenvalue=rho, verdict=verdict,
+    )
+
+
+# ---------------------------------------------------------------------------- stability map
+@dataclass
+class StabilityMap:
+    """Existence and stability of periodic gaits over a grid.
+
+    ``max_abs_eigenvalue[i, j]`` is for ``touchdown_angles[j]`` and ``values[i]`` (speeds [m/s]
+    or stiffnesses [N/m], named by ``axis``); NaN where no fixed point exists.
+    """
+
+    axis: str
+    values: np.ndarray
+    touchdown_angles: np.ndarray
+    max_abs_eigenvalue: np.ndarray
+    policy: str
+    params: SlipParams
+    speed: float | None = None
+
+    @property
+    def exists(self) -> np.ndarray:
+        return np.isfinite(self.max_abs_eigenvalue)
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.where(self.exists, self.max_abs_eigenvalue < 1.0, False)
+
+
+def _map_cell(args):
+    axis, value, angle, params, policy, speed = args
+    if axis == "stiffness":
+        params = SlipParams(params.mass, params.leg_length, float(value), params.gravity)
+    else:
+        speed = float(value)
+    try:
+        gait = find_periodic_gait(speed, touchdown_angle=float(angle), params=params, policy=policy,
+                                  options=IntegrationOptions(rtol=1e-9, atol=1e-9), scan_points=12)
+        return gait.max_abs_eigenvalue
+    except (NoPeriodicGaitError, SlipFallError):
+        return float("nan")
+
+
+def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float = DEFAULT_SPEED,
+                  params: SlipParams | None = None, policy: str = "fixed", processes: int | None = None,
+                  progress: bool = True) -> StabilityMap:
+    """Self-stability map over touchdown angle x speed (or x stiffness, at ``speed``).
+
+    ``processes`` worker processes (default: all cores); ``progress`` shows a progress bar.
+    """
+    params = params or SlipParams()
+    if (speeds is None) == (stiffnesses is None):
+        raise ParameterError("give speeds or stiffnesses (one of them)")
+    axis = "speed" if speeds is not None else "stiffness"
+    values = np.asarray(speeds if speeds is not None else stiffnesses, float)
+    angles = np.asarray(touchdown_angles, float)
+    if values.size == 0 or angles.size == 0:
+        raise ParameterError("the map needs at least one value on each axis")
+    if np.any(values <= 0):
+        raise ParameterError(f"{axis} values must be > 0")
+    if np.any((angles <= 0) | (angles >= math.pi / 2)):
+        raise ParameterError("touchdown angles must be in (0, pi/2)")
+    cells = [(axis, v, a, params, policy, speed) for v in values for a in angles]
+    processes = processes or os.cpu_count() or 1
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(cells), desc=f"stability map ({axis})", disable=not progress, leave=False)
+    if processes > 1:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
+        out = []
+        with ctx.Pool(processes) as pool:
+            for r in pool.imap(_map_cell, cells, chunksize=max(1, len(cells) // (processes * 16))):
+                out.append(r)
+                bar.update()
+    else:
+        out = []
+        for c in cells:
+            out.append(_map_cell(c))
+            bar.update()
+    bar.close()
+    grid = np.array(out, float).reshape(values.size, angles.size)
+    return StabilityMap(axis, values, angles, grid, policy, params, speed if axis == "stiffness" else None)
+
+
+def plot_stability_map(smap: StabilityMap, path=None, ax=None):
+    """Draw the map: colour = largest |eigenvalue| (stable < 1), grey = no fixed point."""
+    import matplotlib
+
+    if path is not None and ax is None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import TwoSlopeNorm
+
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
+    data = np.ma.masked_invalid(smap.max_abs_eigenvalue)
+    cmap = plt.get_cmap("RdYlGn_r").copy()
+    cmap.set_bad("0.85")
+    vmax = max(2.0, float(np.nanmax(smap.max_abs_eigenvalue)) if np.any(smap.exists) else 2.0)
+    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=vmax)
+    scale = 1e-3 if smap.axis == "stiffness" else 1.0
+    im = ax.pcolormesh(smap.touchdown_angles, smap.values * scale, data, cmap=cmap, norm=norm, shading="nearest")
+    if np.any(smap.exists) and smap.values.size > 1 and smap.touchdown_angles.size > 1:
+        ax.contour(smap.touchdown_angles, smap.values * scale, np.nan_to_num(smap.max_abs_eigenvalue, nan=10.0),
+                   levels=[1.0], colors="k", linewidths=1.2)
+    cb = plt.colorbar(im, ax=ax)
+    cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
+    ax.set_xlabel("touchdown angle alpha_td [rad]")
+    ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")
+    title = f"SLIP self-stability ({smap.policy} touchdown angle); grey: no periodic gait; black: |lambda| = 1"
+    ax.set_title(title, fontsize=9)
+    if fig is not None:
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path)
+            plt.close(fig)
+    return ax
