@@ -1,0 +1,285 @@
+"""The ``biped-slip`` command line.
+
+Every error the library raises on purpose (``biped_slip.errors``) becomes one line on stderr and
+exit code 2; bad arguments also exit 2. ``simulate --variant series`` prints its JSON verdict and
+exits with :data:`EXIT_NOT_SYNCHRONIZABLE` (3). Heavy modules are imported only by the
+subcommand that needs them.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+EXIT_ERROR = 2
+#: Exit code of ``simulate`` when the variant cannot be synchronized (series springs).
+EXIT_NOT_SYNCHRONIZABLE = 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, not argparse's usage block
+        sys.stderr.write(f"biped-slip: error: {message}\n")
+        raise SystemExit(EXIT_ERROR)
+
+
+def _float_list(text: str, n: int, what: str):
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{what} must be {n} finite comma-separated numbers, got {text!r}")
+    return values
+
+
+def _range(text: str):
+    return _float_list(text, 2, "a range")
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, complex):
+        return [o.real, o.imag]
+    raise TypeError(type(o).__name__)
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, default=_json_default))
+
+
+def _add_model_args(p, rotor_default_help="the SRDF's 1.5e-3"):
+    p.add_argument("--variant", default="parallel", help="parallel, nospring or series (default parallel)")
+    p.add_argument("--rotor-inertia", type=float, default=None, metavar="KGM2",
+                   help=f"rotor inertia Ir [kg m^2] (default {rotor_default_help}; 0 = no rotors)")
+    p.add_argument("--gear-ratio", type=float, default=None, help="gear ratio Kg (default 50)")
+
+
+def _add_gait_args(p):
+    p.add_argument("--speed", type=float, default=10.0, help="forward speed [m/s] (default 10)")
+    p.add_argument("--touchdown-angle", type=float, default=0.33, help="touchdown angle [rad] (default 0.33)")
+    p.add_argument("--stiffness", type=float, default=100e3, help="SLIP leg stiffness [N/m] (default 1e5)")
+
+
+# ---------------------------------------------------------------------------- commands
+def cmd_model(args) -> int:
+    from .model import build_biped
+
+    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio)
+    s = biped.summary()
+    if args.json:
+        _print_json(s)
+    else:
+        print(f"variant {s['variant']}: {s['n_stance_coordinates']} stance coordinates, mass {s['total_mass']} kg, "
+              f"gear ratio {s['gear_ratio']:g}, rotor inertia {s['rotor_inertia']:g} kg m^2")
+        for j, a in s["armature"].items():
+            print(f"  armature {j:20s} {a:8.4f} kg m^2")
+        for sp in s["springs"]:
+            print(f"  spring {sp['name']:20s} on {sp['coordinate']:10s} k = {sp['stiffness']:7.1f} N m/rad, "
+                  f"free angle {sp['free_angle']:+.4f} rad")
+        print(f"  URDF {s['urdf']}\n  SRDF {s['srdf']}")
+    return 0
+
+
+def cmd_gait(args) -> int:
+    from .gait import find_periodic_gait
+    from .slip import SlipParams
+
+    params = SlipParams(stiffness=args.stiffness)
+    if args.apex_height is not None:
+        gait = find_periodic_gait(args.speed, apex_height=args.apex_height, params=params, policy=args.policy)
+    else:
+        gait = find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle, params=params, policy=args.policy)
+    d = gait.to_dict()
+    if args.json:
+        _print_json(d)
+    else:
+        td = d["touchdown"]
+        print(f"periodic SLIP gait at {d['speed']} m/s, touchdown angle {d['touchdown_angle']:.4f} rad ({d['policy']} policy)")
+        print(f"  touchdown: l_dot {td['l_dot']:.4f} m/s, alpha_dot {td['alpha_dot']:.4f} rad/s, vy {td['vy']:.4f} m/s")
+        print(f"  stance {d['stance_time'] * 1e3:.2f} ms, flight {d['flight_time'] * 1e3:.2f} ms, "
+              f"apex {d['apex_height']:.4f} m, peak force {d['peak_force']:.0f} N, residual {d['residual']:.1e}")
+        print(f"  |eigenvalues| {', '.join(f'{m:.4f}' for m in d['eigenvalue_magnitudes'])}: {d['verdict']}")
+    return 0
+
+
+def cmd_gait_map(args) -> int:
+    import numpy as np
+
+    from .errors import OutputError, ParameterError
+    from .gait import plot_stability_map, stability_map
+    from .slip import SlipParams
+
+    if args.resolution < 2:
+        raise ParameterError(f"--resolution {args.resolution}: it must be >= 2")
+    angles = np.linspace(*args.angle_range, args.resolution)
+    if args.axis == "speed":
+        smap = stability_map(angles, speeds=np.linspace(*args.speed_range, args.resolution),
+                             policy=args.policy, processes=args.processes, progress=not args.quiet)
+    else:
+        smap = stability_map(angles, stiffnesses=np.linspace(*args.stiffness_range, args.resolution),
+                             speed=args.speed, policy=args.policy, processes=args.processes, progress=not args.quiet,
+                             params=SlipParams())
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        plot_stability_map(smap, out)
+    except OSError as exc:
+        raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
+    if not args.quiet:
+        print(f"wrote {out}: {int(smap.exists.sum())} of {smap.exists.size} cells have a periodic gait, "
+              f"{int(smap.stable.sum())} stable")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from .errors import SynchronizationImpossible
+    from .gait import find_periodic_gait
+    from .model import build_biped
+    from .simulation import SimulationOptions, simulate_step
+    from .initial_state import InitialStateOptions
+    from .slip import SlipParams
+
+    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio)
+    gait = find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle, params=SlipParams(stiffness=args.stiffness))
+    options = SimulationOptions(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
+    initial = InitialStateOptions(zero_angular_momentum=args.zero_angular_momentum)
+    try:
+        result = simulate_step(biped, gait, q0=args.q0, options=options, initial=initial)
+    except SynchronizationImpossible as exc:
+        verdict = {"variant": args.variant, "synchronizable": False, "reason": str(exc),
+                   "b_prime_norm": exc.b_prime_norm, "rotor_inertia": biped.rotor_inertia}
+        if args.json:
+            _print_json(verdict)
+        sys.stderr.write(f"biped-slip: the {args.variant} variant cannot be synchronized: ||B'|| = {exc.b_prime_norm:.3g}\n")
+        return EXIT_NOT_SYNCHRONIZABLE
+    out = Path(args.out)
+    stem = f"step_{args.variant}"
+    path = result.save_npz(out / f"{stem}.npz")
+    result.save_csv(out, stem)
+    summary = result.summary()
+    summary["trajectory"] = str(path)
+    from .errors import OutputError
+
+    try:
+        (out / f"{stem}.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    except OSError as exc:
+        raise OutputError(f"cannot write {out / (stem + '.json')}: {exc.strerror or exc}") from None
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"{args.variant}, rotor inertia {biped.rotor_inertia:g} kg m^2: stance {summary['stance_time'] * 1e3:.2f} ms "
+              f"({summary['stance_end']}), sync error rho {summary['sync_error']['rho']:.1e} m, "
+              f"gamma {summary['sync_error']['gamma']:.1e} rad")
+        print("  peak motor torque [N m]: " + ", ".join(f"{n} {v:.1f}" for n, v in zip(summary["motors"], summary["peak_torque"])))
+        print("  peak motor power [W]:    " + ", ".join(f"{n} {v:.0f}" for n, v in zip(summary["motors"], summary["peak_power"])))
+        print("  events: " + ", ".join(f"{e['name']} at {e['time'] * 1e3:.2f} ms" for e in summary["events"]))
+        print(f"  wrote {path}")
+    return 0 if summary["stance_end"] == "takeoff" else 1
+
+
+def cmd_reproduce(args) -> int:
+    from .study import reproduce
+
+    reproduce(out=args.out, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio, speed=args.speed,
+              touchdown_angle=args.touchdown_angle, quiet=args.quiet, html=not args.no_html)
+    return 0
+
+
+def cmd_show(args) -> int:
+    from .viz import show_cli
+
+    return show_cli(args)
+
+
+# ---------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="biped-slip", description="Synchronize kneed biped robots with the SLIP template.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    p = sub.add_parser("model", help="describe a robot variant")
+    _add_model_args(p)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_model)
+
+    p = sub.add_parser("gait", help="find a periodic SLIP gait and its stability")
+    _add_gait_args(p)
+    p.add_argument("--apex-height", type=float, default=None, help="apex height [m] instead of the touchdown angle")
+    p.add_argument("--policy", default="fixed", help="touchdown-angle policy: fixed or mirror")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_gait)
+
+    p = sub.add_parser("gait-map", help="SLIP self-stability map (PNG)")
+    p.add_argument("--out", default="map.png")
+    p.add_argument("--resolution", type=int, default=30, help="cells per axis (default 30)")
+    p.add_argument("--axis", default="speed", choices=("speed", "stiffness"))
+    p.add_argument("--angle-range", type=_range, default=(0.15, 0.45), help="touchdown angles [rad], min,max")
+    p.add_argument("--speed-range", type=_range, default=(3.0, 12.0), help="speeds [m/s], min,max")
+    p.add_argument("--stiffness-range", type=_range, default=(20e3, 150e3), help="stiffness [N/m], min,max")
+    p.add_argument("--speed", type=float, default=10.0, help="speed [m/s] of the stiffness map")
+    p.add_argument("--policy", default="fixed")
+    p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_gait_map)
+
+    p = sub.add_parser("simulate", help="simulate one synchronized running step")
+    _add_model_args(p)
+    _add_gait_args(p)
+    p.add_argument("--q0", type=lambda s: _float_list(s, 4, "--q0"), default=None, metavar="Q1,Q2,Q3,Q4",
+                   help="touchdown posture [rad] instead of the IK")
+    p.add_argument("--zero-angular-momentum", action="store_true", help="also zero angular momentum about the CoM")
+    p.add_argument("--rtol", type=float, default=1e-9)
+    p.add_argument("--atol", type=float, default=1e-9)
+    p.add_argument("--max-step", type=float, default=0.002, help="[s]")
+    p.add_argument("--out", default="results", help="folder for the .npz, CSV and JSON (default results/)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("reproduce", help="the paper's study: figures, table, trajectories")
+    p.add_argument("--out", default="results")
+    p.add_argument("--rotor-inertia", type=float, default=1.5e-3, help="rotor inertia of the 'with' cases [kg m^2]")
+    p.add_argument("--gear-ratio", type=float, default=50.0)
+    p.add_argument("--speed", type=float, default=10.0)
+    p.add_argument("--touchdown-angle", type=float, default=0.33)
+    p.add_argument("--no-html", action="store_true", help="skip the meshcat step.html")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("show", help="play a step in meshcat (live viewer or offline HTML)")
+    _add_model_args(p)
+    _add_gait_args(p)
+    p.add_argument("--html", default=None, help="write a self-contained HTML animation here instead of serving")
+    p.add_argument("--speed-factor", type=float, default=1.0, help="playback speed (0.1 = ten times slower)")
+    p.add_argument("--fps", type=float, default=60.0, help="animation frames per second of simulated time")
+    p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")
+    p.add_argument("--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)")
+    p.set_defaults(func=cmd_show)
+    return parser
+
+
+def main(argv=None) -> int:
+    from .errors import BipedSlipError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return EXIT_ERROR
+    try:
+        return args.func(args)
+    except BipedSlipError as exc:
+        sys.stderr.write(f"biped-slip: error: {exc}\n")
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        sys.stderr.write("biped-slip: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
