@@ -218,7 +218,14 @@ def simulate_flight(params: SlipParams, state0, touchdown_angle: float,
         return x[1] - h
 
     ev.terminal, ev.direction = True, -1.0
-    sol = solve_ivp(rhs, (0.0, t_max), np.asarray(state0, float), events=[ev], **options.kwargs())
+    state0 = np.asarray(state0, float)
+    apex = state0[1] + max(state0[3], 0.0) ** 2 / (2 * g)
+    if apex < h:
+        raise SlipFallError(
+            f"the flight apex {apex:.4f} m is below the touchdown height {h:.4f} m (touchdown angle "
+            f"{touchdown_angle:.4g} rad): the leg cannot reach the ground from above"
+        )
+    sol = solve_ivp(rhs, (0.0, t_max), state0, events=[ev], **options.kwargs())
     if not len(sol.t_events[0]):
         raise SlipFallError(f"the SLIP did not touch down within {t_max} s of flight")
     return sol.t, sol.y, sol.y_events[0][0]
@@ -295,14 +302,18 @@ def simulate_steps(params: SlipParams, section_state, n_steps: int, touchdown_an
     return steps
 
 
-def apex_return_map(params: SlipParams, apex_height: float, speed: float, touchdown_angle: float,
+def apex_return_map(params: SlipParams, apex_height: float, energy: float, touchdown_angle: float,
                     options: IntegrationOptions | None = None) -> float:
-    """Apex height [m] after one step from an apex at ``apex_height`` [m] with horizontal
-    speed fixed by energy: E = m g y_apex + m speed^2 / 2 (fixed touchdown angle)."""
-    l0, g = params.leg_length, params.gravity
+    """Apex height [m] after one step from an apex at ``apex_height`` [m], at fixed total energy
+    ``energy`` [J] (so the apex speed is sqrt(2 (E/m - g y_apex))), fixed touchdown angle."""
+    l0, g, m = params.leg_length, params.gravity, params.mass
     h_td = l0 * math.cos(touchdown_angle)
     if apex_height <= h_td:
         raise SlipFallError(f"apex height {apex_height:.4g} m is below the touchdown height {h_td:.4g} m")
+    kinetic = energy / m - g * apex_height
+    if kinetic <= 0:
+        raise SlipFallError(f"energy {energy:.6g} J is too low for an apex at {apex_height:.4g} m")
+    speed = math.sqrt(2 * kinetic)
     vy = -math.sqrt(2 * g * (apex_height - h_td))
     x0 = touchdown_state(params, touchdown_angle, speed, vy)
     step = simulate_step(params, x0[1:], touchdown_angle, "fixed", options)

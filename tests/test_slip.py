@@ -1,0 +1,133 @@
+"""The SLIP template: energy, symmetry, fixed points, stability and bad input."""
+import math
+
+import numpy as np
+import pytest
+
+from biped_slip.errors import NoPeriodicGaitError, ParameterError
+from biped_slip.gait import find_periodic_gait, map_jacobian, stability_map
+from biped_slip.slip import (IntegrationOptions, SlipParams, apex_return_map, energy_flight, energy_stance,
+                             polar_to_cartesian, simulate_flight, simulate_stance, simulate_steps,
+                             slip_matrices, stance_accelerations, touchdown_state)
+
+P = SlipParams()
+
+
+def test_energy_is_conserved_in_stance_and_flight():
+    x0 = touchdown_state(P, 0.3, 8.0, -1.0)
+    st = simulate_stance(P, x0, IntegrationOptions(1e-12, 1e-12))
+    e = np.array([energy_stance(P, x) for x in st.x.T])
+    assert np.max(np.abs(e - e[0])) / e[0] <= 1e-8
+    c = polar_to_cartesian(*st.takeoff)
+    alpha_next = -st.takeoff[1]  # the mirror policy: always reachable from above
+    t, X, td = simulate_flight(P, c, alpha_next, IntegrationOptions(1e-12, 1e-12))
+    ef = np.array([energy_flight(P, x) for x in X.T])
+    assert np.max(np.abs(ef - e[0])) / e[0] <= 1e-8
+    assert td[1] == pytest.approx(P.leg_length * math.cos(alpha_next), abs=1e-10)
+    from biped_slip.errors import SlipFallError
+
+    with pytest.raises(SlipFallError, match="apex .* below the touchdown height"):
+        simulate_flight(P, [0.0, 0.5, 1.0, 0.1], 0.3)
+
+
+def test_matrices_match_accelerations():
+    D, C = slip_matrices(P, 0.6, 0.2, -1.0, -5.0)
+    np.testing.assert_allclose(-np.linalg.solve(D, C), stance_accelerations(P, 0.6, 0.2, -1.0, -5.0), rtol=1e-14)
+
+
+def test_periodic_stance_is_time_symmetric(default_gait):
+    g = default_gait
+    st = simulate_stance(P, [P.leg_length, *g.section_state], IntegrationOptions(1e-12, 1e-12))
+    assert st.takeoff[1] == pytest.approx(-g.touchdown_angle, abs=1e-9)
+    assert st.takeoff[2] == pytest.approx(-g.section_state[1], abs=1e-8)
+    assert st.takeoff[3] == pytest.approx(g.section_state[2], abs=1e-8)
+
+
+def test_fixed_point_residual_and_default_gait(default_gait):
+    g = default_gait
+    assert g.residual <= 1e-9
+    assert g.vx == 10.0 and g.vy < 0
+    assert g.touchdown["alpha"] == pytest.approx(0.33)
+    assert g.stance_time > 0 and g.flight_time > 0 and g.peak_force > P.mass * P.gravity
+    # apex height from the flight's ballistics
+    assert g.apex_height == pytest.approx(P.leg_length * math.cos(0.33) + g.vy**2 / (2 * P.gravity), rel=1e-12)
+
+
+def test_eigenvalues_energy_mode_and_apex_map(default_gait):
+    g = default_gait
+    # one eigenvalue is 1: energy is conserved
+    assert abs(g.energy_eigenvalue - 1.0) < 1e-5
+    # the Jacobian does not depend on the finite-difference step (two steps agree)
+    J2 = map_jacobian(P, g.section_state, g.touchdown_angle, "fixed", step=1e-4)
+    np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(J2))), np.sort(np.abs(g.eigenvalues)), atol=1e-5)
+    # independent check: the apex-height return map at fixed energy has the same multiplier
+    h, h_ = g.apex_height, 1e-5
+    energy = P.mass * (P.gravity * h + 0.5 * g.speed**2)
+    assert apex_return_map(P, h, energy, 0.33, IntegrationOptions(1e-12, 1e-12)) == pytest.approx(h, abs=1e-9)
+    lam = (apex_return_map(P, h + h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))
+           - apex_return_map(P, h - h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))) / (2 * h_)
+    rest = sorted(g.eigenvalues, key=lambda z: abs(z - 1))[1:]
+    nontrivial = max(rest, key=abs)
+    assert nontrivial.real == pytest.approx(lam, abs=1e-4)
+
+
+def test_stable_gait_converges_and_unstable_diverges():
+    stable = find_periodic_gait(10.0, 0.33)
+    assert stable.verdict == "stable" and stable.stable
+    x = stable.section_state + np.array([0.0, 0.02, 0.0])  # same alpha: perturb the touchdown velocity
+    steps = simulate_steps(P, x, 6, 0.33, "fixed", IntegrationOptions(1e-12, 1e-12))
+    apex = [s.apex_height for s in steps]
+    # the apex height converges to the fixed point of the perturbed energy level
+    d = np.abs(np.diff(apex))
+    assert d[-1] < 0.1 * d[0]
+    unstable = find_periodic_gait(10.0, 0.25)
+    assert unstable.verdict == "unstable" and unstable.max_abs_eigenvalue > 1.0
+    x = unstable.section_state + np.array([0.0, 1e-4, 0.0])
+    steps = simulate_steps(P, x, 3, 0.25, "fixed", IntegrationOptions(1e-12, 1e-12))
+    dev = [np.max(np.abs(s.next_touchdown[1:] - unstable.section_state)) for s in steps]
+    assert dev[-1] > 3 * dev[0]
+
+
+def test_mirror_policy_and_apex_height_mode(default_gait):
+    m = find_periodic_gait(10.0, 0.33, policy="mirror")
+    np.testing.assert_allclose(m.section_state, default_gait.section_state, atol=1e-10)
+    assert m.verdict in ("stable", "unstable", "neutral")
+    g = find_periodic_gait(10.0, apex_height=default_gait.apex_height)
+    assert g.residual <= 1e-9
+    assert g.apex_height == pytest.approx(default_gait.apex_height, abs=1e-9)
+
+
+@pytest.mark.parametrize("kwargs,pattern", [
+    (dict(speed=-1.0), r"speed = -1.0 m/s: it must be a finite number > 0"),
+    (dict(speed=0.0), r"speed = 0.0"),
+    (dict(speed=10.0, touchdown_angle=0.0), r"touchdown_angle = 0.0 rad: it must be in \(0, pi/2\)"),
+    (dict(speed=10.0, touchdown_angle=1.7), r"touchdown_angle = 1.7"),
+    (dict(speed=10.0, policy="random"), r"unknown policy 'random'"),
+])
+def test_bad_gait_input(kwargs, pattern):
+    with pytest.raises(ParameterError, match=pattern):
+        find_periodic_gait(**kwargs)
+
+
+def test_bad_slip_parameters():
+    for name in ("stiffness", "mass", "leg_length"):
+        with pytest.raises(ParameterError, match=name):
+            SlipParams(**{name: -1.0})
+        with pytest.raises(ParameterError, match=name):
+            SlipParams(**{name: 0.0})
+
+
+def test_no_fixed_point_is_a_clear_error():
+    with pytest.raises(NoPeriodicGaitError, match=r"no periodic SLIP gait at speed 5.0 m/s, touchdown angle 0.45 rad.*searched"):
+        find_periodic_gait(5.0, 0.45)
+    with pytest.raises(NoPeriodicGaitError):
+        find_periodic_gait(10.0, 0.33, params=SlipParams(stiffness=500.0))
+
+
+def test_small_stability_map_agrees_with_single_gaits():
+    angles = np.array([0.25, 0.33, 0.45])
+    smap = stability_map(angles, speeds=[5.0, 10.0], processes=1, progress=False)
+    assert smap.max_abs_eigenvalue.shape == (2, 3)
+    assert not smap.exists[0, 2]  # 5 m/s, 0.45 rad: no fixed point
+    assert smap.max_abs_eigenvalue[1, 1] == pytest.approx(find_periodic_gait(10.0, 0.33).max_abs_eigenvalue, abs=1e-4)
+    assert smap.stable[1, 1] and not smap.stable[1, 0]
