@@ -316,8 +316,7 @@ def plot_stability_map(smap: StabilityMap, path=None, ax=None):
     if ax is None:
         fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
     data = np.ma.masked_invalid(smap.max_abs_eigenvalue)
-    cmap = plt.get_cmap("RdYlGn_r").copy()
-    cmap.set_bad("0.85")
+    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="0.85")
     vmax = max(2.0, float(np.nanmax(smap.max_abs_eigenvalue)) if np.any(smap.exists) else 2.0)
     norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=vmax)
     scale = 1e-3 if smap.axis == "stiffness" else 1.0

@@ -295,7 +295,9 @@ class Biped:
             arm[j] = float(self.model.armature[self.model.joints[jid].idx_v])
         springs = []
         for s, k in zip(self.description.springs, self.springs.k):
-            coord = _paper_name(s.motor_joint) + " - " + _paper_name(s.joint) if s.motor_joint else _paper_name(s.joint)
+            link = _paper_name(s.joint)
+            coord = f"{_paper_name(s.motor_joint)} - ({link})" if s.motor_joint and " " in link else (
+                f"{_paper_name(s.motor_joint)} - {link}" if s.motor_joint else link)
             sign = next(iter(PAPER_COORDINATES[s.joint].values())) if len(PAPER_COORDINATES[s.joint]) == 1 else 1
             springs.append({
                 "name": s.name, "joint": s.joint, "motor_joint": s.motor_joint, "coordinate": coord,
@@ -320,7 +322,10 @@ class Biped:
 
 
 def _paper_name(joint: str) -> str:
+    """The paper coordinate a joint measures, sense-free for a single coordinate ('q2', 'q3 - q1')."""
     terms = PAPER_COORDINATES[joint]
+    if len(terms) == 1:
+        return PAPER_COORDINATE_NAMES[next(iter(terms))]
     out = ""
     for i, c in sorted(terms.items(), key=lambda kv: -kv[1]):
         name = PAPER_COORDINATE_NAMES[i]

@@ -179,6 +179,13 @@ def simulate_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
     q, v = biped.to_pinocchio(q0, qd0)
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
     system.terms(y0)  # raises SynchronizationImpossible before integrating
+    # a terminal condition already violated at touchdown is an event at t = 0
+    checks = system.events()
+    for i, (name, ev) in enumerate(zip(_STANCE_EVENT_NAMES, checks)):
+        if ev.terminal and i != 0 and ev(0.0, y0) < 0:
+            ode = type("Ode", (), {"t": np.array([0.0]), "y": y0[:, None], "status": 1, "message": name})()
+            return StanceSolution(np.array([0.0]), y0[:, None], [Event(name, 0.0, "stance")], name, ode,
+                                  None, None, system.nfev)
     sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=system.events(), **options.ivp())
     events = []
     for name, times in zip(_STANCE_EVENT_NAMES, sol.t_events):
@@ -510,7 +517,8 @@ def simulate_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
     Parameters
     ----------
     gait : the periodic SLIP gait (default: :func:`find_periodic_gait` at 10 m/s, 0.33 rad).
-    q0 : explicit touchdown posture (paper coordinates) instead of the IK.
+    q0 : explicit touchdown posture (paper coordinates) instead of the IK; the SLIP then starts
+        from the robot's own CoM position, with the gait's CoM velocity.
     control : ``control(biped, q, v, slip) -> SyncTerms``; default the paper's law.
     with_flight : also simulate the flight phase.
 
@@ -522,7 +530,15 @@ def simulate_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
     gait = gait or find_periodic_gait()
     slip = gait.params
     slip_td = np.array([slip.leg_length, *gait.section_state])
+    explicit_q0 = q0 is not None
     q0, qd0 = initial_state(biped, slip_td, slip, q0, initial)
+    if explicit_q0:
+        # the SLIP starts from the robot's own CoM state, so both start together
+        from .com_polar import com_polar
+
+        qp, vp = biped.to_pinocchio(q0, qd0)
+        p = com_polar(biped.model, biped.data, qp, vp)
+        slip_td = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
     stance = simulate_stance(biped, q0, qd0, slip_td, slip, options, control)
     out = _stance_outputs(biped, slip, stance, options, control)
     n = biped.n

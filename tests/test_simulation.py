@@ -1,0 +1,156 @@
+"""One synchronized running step: exact synchronization, simultaneous take-off, events, results."""
+import dataclasses
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from biped_slip.errors import SynchronizationImpossible
+from biped_slip.initial_state import InitialStateOptions, initial_state, swing_foot_height
+from biped_slip.model import build_biped
+from biped_slip.simulation import EVENTS, SimulationOptions, load_result, simulate_step
+from biped_slip.synchronization import biped_control
+
+
+@pytest.fixture(scope="module")
+def gait():
+    from biped_slip.gait import find_periodic_gait
+
+    return find_periodic_gait(10.0, 0.33)
+
+
+@pytest.fixture(scope="module")
+def parallel_step(gait):
+    return simulate_step(build_biped("parallel"), gait)
+
+
+@pytest.mark.parametrize("variant,ir", [("parallel", None), ("parallel", 0.0), ("nospring", None), ("nospring", 0.0)])
+def test_robot_and_slip_are_synchronized(variant, ir, gait):
+    r = simulate_step(build_biped(variant, rotor_inertia=ir), gait)
+    s = r.summary()
+    assert r.stance_end == "takeoff"
+    assert s["sync_error"]["rho"] <= 1e-6 and s["sync_error"]["gamma"] <= 1e-6
+    assert s["takeoff_time_difference"] <= 1e-6
+    assert s["stance_time"] == pytest.approx(gait.stance_time, abs=1e-6)
+    assert np.all(r.grf[1:-1, 1] > 0)  # the normal force stays positive in stance
+    # the ground force is the SLIP's leg force k (l0 - l) along the leg
+    l, a = r.slip_state[:, 0], r.slip_state[:, 1]
+    f = gait.params.stiffness * (gait.params.leg_length - l)
+    np.testing.assert_allclose(r.grf, np.column_stack([-f * np.sin(a), f * np.cos(a)]), atol=1e-4 * f.max())
+    # in flight both CoMs follow the same parabola (until the first touchdown)
+    assert r.flight_end == "robot_touchdown"
+    t_end = min(r.event_time("robot_touchdown"), r.event_time("slip_touchdown"))
+    tf = r.t_flight[r.t_flight <= t_end]
+    slip_x = np.interp(tf, r.slip_t, r.slip[:, 0])
+    slip_y = np.interp(tf, r.slip_t, r.slip[:, 1])
+    com = r.com_flight[: tf.size]
+    assert np.max(np.abs(com[:, 0] - slip_x)) < 1e-5 and np.max(np.abs(com[:, 1] - slip_y)) < 1e-5
+    # robot CoM ballistic in flight: vertical acceleration -g
+    if tf.size > 5:
+        c = np.polyfit(tf, com[:, 1], 2)
+        assert c[0] == pytest.approx(-9.81 / 2, rel=1e-6)
+
+
+def test_initial_state_matches_slip_touchdown(gait):
+    b = build_biped("parallel")
+    x = [gait.params.leg_length, *gait.section_state]
+    for zero_l in (False, True):
+        q0, qd0 = initial_state(b, x, gait.params, options=InitialStateOptions(zero_angular_momentum=zero_l))
+        q, v = b.to_pinocchio(q0, qd0)
+        from biped_slip.com_polar import com_polar
+
+        p = com_polar(b.model, b.data, q, v)
+        np.testing.assert_allclose([p.rho, p.gamma, p.rho_dot, p.gamma_dot], x, atol=1e-10)
+        assert swing_foot_height(b, q)[0] >= 0.02 - 1e-9
+        assert q0[1] <= 0 and q0[3] <= 0
+        if zero_l:
+            assert abs(pin.computeCentroidalMomentum(b.model, b.data, q, v).angular[2]) < 1e-9
+    # minimum kinetic energy: any other velocity with the same CoM velocity has more energy
+    q0, qd0 = initial_state(b, x, gait.params)
+    q, v = b.to_pinocchio(q0, qd0)
+    M = pin.crba(b.model, b.data, q)
+    J = pin.jacobianCenterOfMass(b.model, b.data, q)[:2]
+    null = np.linalg.svd(J)[2][2:]
+    for w in null:
+        assert 0.5 * (v + 0.1 * w) @ M @ (v + 0.1 * w) > 0.5 * v @ M @ v
+
+
+def test_unreachable_target_names_the_range(gait):
+    from biped_slip.errors import UnreachableError
+
+    with pytest.raises(UnreachableError, match=r"reachable CoM distance is .* to .* m"):
+        initial_state(build_biped("parallel"), [1.3, 0.33, 0.0, 0.0], gait.params)
+
+
+def test_series_cannot_be_synchronized(gait):
+    with pytest.raises(SynchronizationImpossible) as info:
+        simulate_step(build_biped("series"), gait)
+    assert info.value.b_prime_norm <= 1e-12
+
+
+def _scaled_law(k):
+    def control(b, q, v, s):
+        t = biped_control(b, q, v, s)
+        u = k * t.u
+        return dataclasses.replace(t, u=u, qdd=pin.aba(b.model, b.data, q, v, b.generalized_forces(q, u)))
+    return control
+
+
+def _nan_after(n_calls):
+    calls = {"n": 0}
+
+    def control(b, q, v, s):
+        calls["n"] += 1
+        t = biped_control(b, q, v, s)
+        if calls["n"] > n_calls:
+            return dataclasses.replace(t, qdd=np.full_like(t.qdd, np.nan))
+        return t
+    return control
+
+
+@pytest.mark.parametrize("name,kwargs", [
+    ("swing_foot_scuff", dict(q0=[0.87, -1.09, -0.5, -0.2])),
+    ("stance_knee_hyperextension", dict(q0=[0.3, -0.02, -0.5, -1.3])),
+    ("swing_knee_hyperextension", dict(q0=[0.5, -0.05, -0.17, -1.3])),
+    ("b_prime_ill_conditioned", dict(options=SimulationOptions(max_condition=3.0))),
+    ("normal_force_negative", dict(control=_scaled_law(0.5))),
+    ("non_finite_state", dict(control=_nan_after(40))),
+    ("stance_time_limit", dict(options=SimulationOptions(stance_time_limit=0.01))),
+])
+def test_each_terminal_event_is_reported_by_name(name, kwargs, gait):
+    r = simulate_step(build_biped("parallel"), gait, **kwargs)
+    assert r.stance_end == name
+    assert name in [e.name for e in r.events] and name in EVENTS
+    assert r.flight_end == "not_simulated"
+    assert np.all(np.isfinite(r.u)) or name == "non_finite_state"
+
+
+def test_results_save_reload_and_csv(parallel_step, tmp_path):
+    r = parallel_step
+    path = r.save_npz(tmp_path / "a" / "step.npz")
+    z = np.load(path)
+    for k in ("t", "q", "qd", "u", "com", "slip", "grf"):
+        assert k in z.files
+    r2 = load_result(path)
+    np.testing.assert_array_equal(r2.u, r.u)
+    assert r2.summary() == json.loads(json.dumps(r.summary()))
+    stance_csv, flight_csv = r.save_csv(tmp_path, "s")
+    rows = stance_csv.read_text().splitlines()
+    assert rows[0].startswith("t_s,q1_rad") and len(rows) == r.t.size + 1
+    assert flight_csv.is_file()
+
+
+def test_summary_motor_quantities(parallel_step):
+    r = parallel_step
+    s = r.summary()
+    np.testing.assert_allclose(r.joint_torque, 50 * r.u)
+    # power = motor torque x rotor speed = joint torque x joint rate (hip: q3 - q1, knees: q2, q4)
+    rates = np.column_stack([r.qd[:, 2] - r.qd[:, 0], r.qd[:, 1], r.qd[:, 3]])
+    np.testing.assert_allclose(r.motor_power, r.joint_torque * rates, rtol=1e-12, atol=1e-9)
+    work = np.array(s["positive_work"]) + np.array(s["negative_work"])
+    np.testing.assert_allclose(work, np.trapezoid(r.motor_power, r.t, axis=0), rtol=1e-12)
+    assert all(p >= 0 for p in s["positive_work"]) and all(n <= 0 for n in s["negative_work"])
+    assert max(s["positive_work"]) > 1.0  # the motors do real work (J) in a 10 m/s stance
+    assert 0 < s["friction_coefficient_needed"] < 1
+    assert s["peak_torque"] == pytest.approx(np.max(np.abs(r.u), axis=0).tolist())
