@@ -48,6 +48,8 @@ MOTOR_NAMES = ("hip", "stance knee", "swing knee")
 #: Which relative paper coordinate each motor acts on (the sense of u_i).
 MOTOR_COORDINATES = ("q3 - q1", "q2", "q4")
 _ROOT = "stance_ankle"
+#: The paper's points (Table I) and the frames that mark them.
+POINT_FRAMES = {"A": "stance_foot", "B": "stance_knee", "H": "hip", "C": "swing_knee", "D": "swing_foot"}
 
 
 @dataclass(frozen=True)
@@ -286,6 +288,16 @@ class Biped:
         D = self.T.T @ M @ self.T
         C = self.T.T @ (nle - self.springs.torque(q))
         return D, C, self.B_paper
+
+    def joint_positions(self, q_paper, foot_xy=(0.0, 0.0)) -> dict:
+        """Positions [m] of the points A (stance foot), B, H, C, D (swing foot) at ``q_paper``,
+        with the stance foot at ``foot_xy``, from the URDF's kinematics."""
+        q = self.to_pinocchio(q_paper)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        out = {}
+        for point, frame in POINT_FRAMES.items():
+            out[point] = self.data.oMf[self.model.getFrameId(frame)].translation[:2] + np.asarray(foot_xy, float)
+        return out
 
     def summary(self) -> dict:
         """A JSON-ready description of the variant (paper coordinates)."""

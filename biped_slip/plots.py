@@ -1,0 +1,143 @@
+"""Figures of the study (the paper's Fig. 3-5, and the synchronization error).
+
+Every function takes results (:class:`~biped_slip.simulation.StepResult`) and returns a
+matplotlib Figure; :func:`save` writes it. The same colour is used for the same motor in every
+figure (:data:`MOTOR_COLORS`).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .model import MOTOR_NAMES
+
+#: One colour per motor (hip, stance knee, swing knee), the same in every figure.
+MOTOR_COLORS = ("#1f77b4", "#d62728", "#2ca02c")
+ROBOT_COLOR = "#222222"
+SLIP_COLOR = "#ff7f0e"
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            import IPython  # noqa: F401
+
+            if IPython.get_ipython() is None:
+                matplotlib.use("Agg")
+        except ImportError:
+            matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
+    return plt
+
+
+def save(fig, path) -> Path:
+    path = Path(path)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    _plt().close(fig)
+    return path
+
+
+def com_trajectories(result, title=None):
+    """Fig. 3a: CoM of the robot (thick) and the SLIP (thin) over one step; leg angles dashed.
+
+    Top: to scale, with the legs at touchdown and take-off; bottom: the CoM height magnified.
+    """
+    plt = _plt()
+    fig, (ax, zoom) = plt.subplots(2, 1, figsize=(8, 6.2), gridspec_kw={"height_ratios": [1.25, 1]})
+    com = np.vstack([result.com, result.com_flight])
+    n_st = result.t.size
+    l0 = result.gait["slip"]["leg_length"]
+    for a in (ax, zoom):
+        a.plot(com[:, 0], com[:, 1], color=ROBOT_COLOR, lw=3.2, label="kneed robot CoM (thick)")
+        a.plot(result.slip[:, 0], result.slip[:, 1], color=SLIP_COLOR, lw=1.1, label="SLIP CoM (thin)")
+        a.plot(*result.com[0], "o", color=ROBOT_COLOR, ms=5, label="touchdown")
+        a.plot(*result.com[n_st - 1], "s", color=ROBOT_COLOR, ms=5, label="take-off")
+        if result.t_flight.size:
+            a.plot(*result.com_flight[-1], "v", color=ROBOT_COLOR, ms=7, label="robot touchdown (swing foot)")
+        a.plot(result.slip[-1, 0], result.slip[-1, 1], "v", color=SLIP_COLOR, ms=7, label="SLIP touchdown")
+    for alpha, name in ((result.slip_state[0, 1], "touchdown"), (result.slip_state[-1, 1], "take-off")):
+        x, y = -l0 * math.sin(alpha), l0 * math.cos(alpha)
+        ax.plot([0, x], [0, y], "--", color="0.4", lw=1)
+        ax.annotate(f"{name} angle\n{alpha:+.3f} rad", (0.5 * x, 0.5 * y), xytext=(-78 if x < 0 else 8, 0),
+                    textcoords="offset points", fontsize=8, color="0.3")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_ylim(-0.05, max(0.9, float(np.max(com[:, 1])) + 0.1))
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_ylabel("CoM height y [m]")
+    ax.set_title(title or "Fig. 3a: CoM over one step, parallel springs (stance foot at x = 0)", fontsize=10)
+    lo, hi = float(np.min(com[:, 1])), float(np.max(np.r_[com[:, 1], result.slip[:, 1]]))
+    pad = 0.1 * (hi - lo) + 1e-3
+    zoom.set_ylim(lo - pad, hi + pad)
+    zoom.set_xlabel("horizontal CoM position x [m] (stance foot at 0)")
+    zoom.set_ylabel("CoM height y [m] (magnified)")
+    zoom.legend(loc="lower right", fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def stick_diagram(result, biped, n_frames: int = 9, title=None):
+    """Fig. 3b: the robot in stance, touchdown to take-off (stance leg dark, swing leg light)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 5))
+    idx = np.unique(np.linspace(0, result.t.size - 1, n_frames).round().astype(int))
+    cmap = plt.get_cmap("viridis")
+    for k, i in enumerate(idx):
+        p = biped.joint_positions(result.q[i, : biped.n])
+        c = cmap(k / max(1, len(idx) - 1))
+        ax.plot(*np.array([p["A"], p["B"], p["H"]]).T, "-", color=c, lw=2.4)
+        ax.plot(*np.array([p["H"], p["C"], p["D"]]).T, "-", color=c, lw=1.2, alpha=0.7)
+        ax.plot(*p["H"], "o", color=c, ms=6)
+    ax.plot(result.com[:, 0], result.com[:, 1], ":", color="k", lw=1.2, label="CoM path")
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(1e3 * result.t[0], 1e3 * result.t[-1]))
+    fig.colorbar(sm, ax=ax, label="time from touchdown [ms]", shrink=0.75)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title or "Fig. 3b: the robot in stance, touchdown to take-off\n(thick: stance leg, thin: swing leg, dot: hip)", fontsize=10)
+    return fig
+
+
+def motor_series(result, quantity: str = "torque", title=None, ax=None):
+    """Fig. 4/5: motor (rotor-side) torques [N m] or mechanical powers [kW] in stance."""
+    plt = _plt()
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+    data = result.u if quantity == "torque" else result.motor_power / 1e3
+    for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
+        peak = np.max(np.abs(data[:, i]))
+        ax.plot(1e3 * result.t, data[:, i], color=color, lw=1.8, label=f"{name} (u{i + 1}), peak |.| {peak:.1f}")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time from touchdown [ms]")
+    ax.set_ylabel("motor torque u [N m]" if quantity == "torque" else "motor power [kW]")
+    ax.legend(fontsize=8)
+    ax.set_title(title or "", fontsize=10)
+    return fig if fig is not None else ax.figure
+
+
+def sync_error(results: dict, title=None):
+    """|rho - l| [m] and |gamma - alpha| [rad] over the stance, log scale, for each case."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True)
+    floor = 1e-17
+    for k, (label, r) in enumerate(results.items()):
+        style = dict(lw=1.4, color=f"C{k}", label=label)
+        axes[0].semilogy(1e3 * r.t, np.maximum(np.abs(r.rho - r.slip_state[:, 0]), floor), **style)
+        axes[1].semilogy(1e3 * r.t, np.maximum(np.abs(r.gamma - r.slip_state[:, 1]), floor), **style)
+    axes[0].set_ylabel("|rho - l| [m]")
+    axes[1].set_ylabel("|gamma - alpha| [rad]")
+    for ax in axes:
+        ax.set_xlabel("time from touchdown [ms]")
+        ax.set_ylim(floor, 1e-6)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title or "Synchronization error, robot CoM vs SLIP (RK45, rtol = atol = 1e-9)", fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,68 @@
+"""`biped-slip reproduce`: the paper's study end to end (it takes seconds: nothing to shrink)."""
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from biped_slip.cli import main
+from biped_slip.study import OUR_FILES, markdown_table
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep")
+    (out / "my_notes.txt").write_text("keep me")
+    (out / "results.md").write_text("stale")
+    assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_every_file_is_written(reproduced):
+    for name in OUR_FILES + ("step.html", "parallel_rotor.npz", "parallel_norotor.npz",
+                             "nospring_rotor.npz", "nospring_norotor.npz"):
+        assert (reproduced / name).stat().st_size > 0, name
+    assert (reproduced / "my_notes.txt").read_text() == "keep me"  # the user's files survive
+    assert (reproduced / "results.md").read_text() != "stale"  # ours are overwritten
+
+
+def test_results_json_has_every_case_and_the_physics(reproduced):
+    d = json.loads((reproduced / "results.json").read_text())
+    cases = d["cases"]
+    assert set(cases) == {"parallel_rotor", "parallel_norotor", "nospring_rotor", "nospring_norotor", "series_rotor"}
+    for name in ("parallel_rotor", "parallel_norotor", "nospring_rotor", "nospring_norotor"):
+        c = cases[name]
+        assert c["synchronizable"] and c["stance_end"] == "takeoff"
+        assert max(c["sync_error"].values()) < 1e-6
+        assert len(c["peak_torque"]) == len(c["peak_power"]) == len(c["positive_work"]) == 3
+    assert max(cases["parallel_rotor"]["peak_torque"]) < max(cases["nospring_rotor"]["peak_torque"])
+    assert max(cases["parallel_norotor"]["peak_torque"]) < max(cases["parallel_rotor"]["peak_torque"])
+    assert cases["series_rotor"]["synchronizable"] is False and cases["series_rotor"]["b_prime_norm"] <= 1e-12
+    assert cases["series_rotor"]["b_prime_norm_max_random_states"] <= 1e-12
+    assert len(d["comparison"]) >= 5 and d["assumptions"]
+
+
+def test_results_md_lists_table_and_assumptions(reproduced):
+    md = (reproduced / "results.md").read_text()
+    assert "| Quantity | Paper | biped_slip |" in md and "74" in md and "27" in md
+    assert "## Assumptions not in the paper" in md and "0.33 rad" in md
+
+
+def test_readme_table_matches_the_command(reproduced):
+    readme = README.read_text()
+    block = re.search(r"<!-- results-table:start -->\n(.*?)\n<!-- results-table:end -->", readme, re.S)
+    assert block, "README lacks the results table markers"
+    md = (reproduced / "results.md").read_text()
+    table = md.split("## Comparison with the paper\n\n", 1)[1].split("\n\n", 1)[0]
+    assert block.group(1).strip() == table.strip()
+    assert (README.parent / "docs" / "results" / "fig3a.png").is_file()
+
+
+def test_unwritable_folder_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["reproduce", "--out", str(blocker / "sub"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "cannot write into" in err
