@@ -55,3 +55,7 @@ class SimulationError(BipedSlipError):
 
 class OutputError(BipedSlipError):
     """A result could not be written (unwritable folder, bad path)."""
+
+
+class VizError(BipedSlipError):
+    """The viewer could not start (meshcat missing, no free port, server not answering)."""
