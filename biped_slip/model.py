@@ -106,6 +106,18 @@ class _SpringSet:
         self.motor_q, self.motor_v = np.array(self.motor_q, int), np.array(self.motor_v, int)
         self.k, self.free = np.array(self.k, float), np.array(self.free, float)
         self.nv = model.nv
+        # the springs are linear: tau = A q + b (one small matrix product in the hot loop)
+        self._A = np.zeros((model.nv, model.nq))
+        self._b = np.zeros(model.nv)
+        for k, free, lq, lv, mq, mv in zip(self.k, self.free, self.link_q, self.link_v, self.motor_q, self.motor_v):
+            if self.series:  # deflection = q_m - q_l - free; +K d on the link, -K d on the motor
+                for row, sign in ((lv, 1.0), (mv, -1.0)):
+                    self._A[row, mq] += sign * k
+                    self._A[row, lq] -= sign * k
+                    self._b[row] -= sign * k * free
+            else:  # -K (q_l - free) on the link
+                self._A[lv, lq] -= k
+                self._b[lv] += k * free
 
     def deflection(self, q: np.ndarray) -> np.ndarray:
         """Spring deflections [rad]: link angle - free angle (parallel), motor - link - free (series)."""
@@ -115,13 +127,17 @@ class _SpringSet:
 
     def torque(self, q: np.ndarray) -> np.ndarray:
         """Generalized spring forces [N m] on the model's velocity coordinates."""
+        return self._A @ q + self._b
+
+    def torque_from_deflection(self, q: np.ndarray) -> np.ndarray:
+        """The same torques, assembled spring by spring (a check on :meth:`torque`)."""
         tau = np.zeros(self.nv)
         f = self.k * self.deflection(q)
         if self.series:
-            tau[self.link_v] += f
-            tau[self.motor_v] -= f
+            np.add.at(tau, self.link_v, f)
+            np.add.at(tau, self.motor_v, -f)
         else:
-            tau[self.link_v] -= f
+            np.add.at(tau, self.link_v, -f)
         return tau
 
     def energy(self, q: np.ndarray) -> float:

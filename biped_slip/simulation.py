@@ -32,7 +32,7 @@ from .initial_state import InitialStateOptions, initial_state
 from .model import GRAVITY, MOTOR_NAMES, Biped
 from .slip import SlipParams, polar_to_cartesian, stance_accelerations
 from .slip import simulate_flight as slip_flight
-from .synchronization import SyncTerms, biped_control
+from .synchronization import SyncTerms, biped_law
 
 #: Names of the events a step can report.
 EVENTS = {
@@ -98,55 +98,79 @@ def _event(fun, terminal, direction):
 
 # ---------------------------------------------------------------------------- stance
 class StanceSystem:
-    """Robot + SLIP stance right-hand side, with the law's terms cached per state."""
+    """Robot + SLIP stance right-hand side; the law's results are cached per state.
+
+    ``control(biped, q, v, slip) -> SyncTerms`` replaces the paper's law (default: a
+    :class:`~biped_slip.synchronization.SynchronizationLaw` evaluated in place).
+    """
 
     def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions,
                  control: Callable | None = None):
         self.biped, self.slip, self.options = biped, slip, options
         self.n = biped.n
-        self.control = control or (lambda b, q, v, s: biped_control(b, q, v, s))
+        self.control = control
+        self.law = biped_law(biped, slip) if control is None else None
         self._key = None
         self._cache = None
         self._foot = biped.frame_id("swing_foot")
         self._knee = biped.model.joints[biped.model.getJointId("stance_knee")].idx_q
         self._swing_knee = biped.model.joints[biped.model.getJointId("swing_knee")].idx_q
+        self._g = np.array([0.0, GRAVITY])
         self.nfev = 0
 
-    def terms(self, y):
+    def evaluate(self, y):
+        """(qdd, ground force (2,), swing foot height, B' condition number) at state ``y``."""
         key = y.tobytes()
         if key != self._key:
             n = self.n
             q, v = y[:n], y[n:2 * n]
-            terms: SyncTerms = self.control(self.biped, q, v, self.slip)
-            grf = self.biped.total_mass * (terms.com_acceleration + np.array([0.0, GRAVITY]))
-            pin.updateFramePlacement(self.biped.model, self.biped.data, self._foot)
+            if self.law is not None:
+                qdd = self.law(q, v)
+                acc, cond = self.law.com_acceleration, self.law.condition
+            else:
+                t = self.control(self.biped, q, v, self.slip)
+                qdd, acc, cond = t.qdd, t.com_acceleration, t.condition
+            grf = self.biped.total_mass * (acc + self._g)
+            pin.updateFramePlacement(self.biped.model, self.biped.data, self._foot)  # kinematics are at q
             foot = float(self.biped.data.oMf[self._foot].translation[1])
-            self._key, self._cache = key, (terms, grf, foot)
+            self._key, self._cache = key, (qdd, grf, foot, cond)
         return self._cache
+
+    def terms(self, y) -> SyncTerms:
+        """Every intermediate term of the law at ``y`` (for outputs, not the hot path)."""
+        n = self.n
+        if self.law is not None:
+            self._key = None
+            self.law(y[:n], y[n:2 * n])
+            return self.law.terms()
+        return self.control(self.biped, y[:n], y[n:2 * n], self.slip)
 
     def rhs(self, t, y):
         self.nfev += 1
         n = self.n
-        if not np.all(np.isfinite(y)):
+        if not math.isfinite(y.sum()):  # NaN and inf propagate through the sum
             return np.full_like(y, np.nan)
-        terms, _, _ = self.terms(y)
-        s = y[2 * n:]
-        l_ddot, a_ddot = stance_accelerations(self.slip, s[0], s[1], s[2], s[3])
+        qdd = self.evaluate(y)[0]
+        l, a, ld, ad = y[2 * n], y[2 * n + 1], y[2 * n + 2], y[2 * n + 3]
+        sl = self.slip
         out = np.empty_like(y)
         out[:n] = y[n:2 * n]
-        out[n:2 * n] = terms.qdd
-        out[2 * n:] = (s[2], s[3], l_ddot, a_ddot)
+        out[n:2 * n] = qdd
+        out[2 * n] = ld
+        out[2 * n + 1] = ad
+        out[2 * n + 2] = l * ad * ad - sl.gravity * math.cos(a) - sl.stiffness / sl.mass * (l - sl.leg_length)
+        out[2 * n + 3] = (sl.gravity * math.sin(a) - 2.0 * ld * ad) / l
         return out
 
     def events(self):
         n, l0, cmax = self.n, self.slip.leg_length, self.options.max_condition
         return [
-            _event(lambda t, y: self.terms(y)[1][1], True, -1.0),  # normal force
+            _event(lambda t, y: self.evaluate(y)[1][1], True, -1.0),  # normal force
             _event(lambda t, y: y[2 * n] - l0, False, 1.0),  # slip take-off
-            _event(lambda t, y: self.terms(y)[2], True, -1.0),  # swing foot height
+            _event(lambda t, y: self.evaluate(y)[2], True, -1.0),  # swing foot height
             _event(lambda t, y: y[self._knee], True, -1.0),  # stance knee: pin angle = -q2
             _event(lambda t, y: -y[self._swing_knee], True, -1.0),  # swing knee: -q4
-            _event(lambda t, y: math.log(cmax) - math.log(max(self.terms(y)[0].condition, 1e-300)), True, -1.0),
+            _event(lambda t, y: math.log(cmax) - math.log(max(self.evaluate(y)[3], 1e-300)), True, -1.0),
         ]
 
 
@@ -178,7 +202,7 @@ def simulate_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
     system = StanceSystem(biped, slip, options, control)
     q, v = biped.to_pinocchio(q0, qd0)
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
-    system.terms(y0)  # raises SynchronizationImpossible before integrating
+    system.evaluate(y0)  # raises SynchronizationImpossible before integrating
     # a terminal condition already violated at touchdown is an event at t = 0
     checks = system.events()
     for i, (name, ev) in enumerate(zip(_STANCE_EVENT_NAMES, checks)):
@@ -199,7 +223,7 @@ def simulate_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
         last = max(terminal, key=lambda e: e.time)
         end = last.name
         if end == "takeoff":
-            rho = system.terms(sol.y[:, -1])[0].polar.rho
+            rho = system.terms(sol.y[:, -1]).polar.rho
             if abs(rho - slip.leg_length) > options.takeoff_tolerance:
                 end = "normal_force_negative"
                 events = [Event(end, e.time, e.phase) if e is last else e for e in events]
@@ -497,7 +521,8 @@ def _stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, opti
     qd_pap = np.empty((N, n))
     for i in range(N):
         y = stance.y[:, i]
-        terms, f, _ = system.terms(y)
+        terms = system.terms(y)
+        f = biped.total_mass * (terms.com_acceleration + np.array([0.0, GRAVITY]))
         u[i], grf[i] = terms.u, f
         com[i], comv[i] = terms.polar.com, terms.polar.com_velocity
         rho[i], gamma[i] = terms.polar.rho, terms.polar.gamma

@@ -11,18 +11,24 @@ For any Pinocchio model with actuation matrix B and passive generalized forces t
 so the CoM's polar accelerations equal the SLIP's. u is the motor (rotor-side) torque in [N m]
 when B includes the gear ratio. When B' has no rank (the series-elastic robot: the motors act
 on no coordinate the CoM depends on), :class:`SynchronizationImpossible` is raised.
+
+:class:`SynchronizationLaw` evaluates the law for one model with preallocated buffers (the
+integrator calls it thousands of times: one Pinocchio pass for M, h, CoM and its Jacobian, one
+for M^-1, one for the CoM drift, then 2 x nv algebra with a closed-form 2 x 2 pseudo-inverse);
+:func:`synchronizing_control` is the one-shot form that returns every intermediate term.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import cho_factor, cho_solve
 
-from .com_polar import ComPolar, com_polar
-from .errors import SynchronizationImpossible
-from .slip import SlipParams, stance_accelerations
+from .com_polar import ComPolar, polar_from_cartesian
+from .errors import ParameterError, SynchronizationImpossible
+from .slip import SlipParams
 
 #: B' is taken as zero (no rank) when ||B'|| <= RANK_TOLERANCE * ||J|| ||M^-1 B||.
 RANK_TOLERANCE = 1e-10
@@ -54,18 +60,110 @@ class SyncTerms:
         return self.polar.com_drift + self.polar.com_jacobian @ self.qdd
 
 
-def _pinv_2(Bp: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Minimum-norm solution of the 2 x nu system Bp u = rhs (closed-form pseudo-inverse)."""
-    G = Bp @ Bp.T
-    det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    y = np.array([G[1, 1] * rhs[0] - G[0, 1] * rhs[1], -G[1, 0] * rhs[0] + G[0, 0] * rhs[1]]) / det
-    return Bp.T @ y
+class SynchronizationLaw:
+    """The law (eq. 21) for one Pinocchio model, evaluated fast and repeatedly.
+
+    Parameters
+    ----------
+    model, data : Pinocchio model (armature included in its mass matrix) and its data.
+    B : (nv, nu) actuation matrix (u -> generalized forces).
+    passive_torque : q -> (nv,) passive generalized forces [N m] (springs); None for none.
+    slip : the template whose stance dynamics the CoM must follow.
+    origin : (3,) contact point [m] (default the world origin).  plane : (horizontal, vertical)
+        axis indices, as in :func:`biped_slip.com_polar.com_polar`.
+
+    Calling ``law(q, v)`` returns qdd and leaves ``u``, ``com_acceleration``, ``condition``,
+    ``rho``... in attributes; :meth:`terms` packs the last evaluation into a :class:`SyncTerms`.
+    """
+
+    def __init__(self, model: pin.Model, data: pin.Data, B: np.ndarray, passive_torque: Callable | None,
+                 slip: SlipParams, origin=None, plane=(0, 1), rank_tolerance: float = RANK_TOLERANCE):
+        self.model, self.data, self.slip = model, data, slip
+        self.B = np.ascontiguousarray(B, float)
+        if self.B.shape[0] != model.nv:
+            raise ParameterError(f"B has {self.B.shape[0]} rows; the model has nv = {model.nv}")
+        self.passive = passive_torque
+        h, vert = plane
+        if h == vert or not {h, vert} <= {0, 1, 2}:
+            raise ParameterError(f"plane = {plane}: two distinct axis indices among 0, 1, 2")
+        self.axes = [h, vert]
+        # a slice is cheaper than fancy indexing in the hot loop
+        self._rows = slice(h, vert + 1, vert - h) if vert > h else self.axes
+        self.origin = np.zeros(3) if origin is None else np.asarray(origin, float)
+        self.rank_tolerance = rank_tolerance
+        self._zero = np.zeros(model.nv)
+        # Pinocchio >= 3 returns M^-1 full from Python; older bindings filled one triangle only
+        q = pin.neutral(model)
+        Minv = pin.computeMinverse(model, data, q)
+        self._symmetrize = not np.allclose(Minv, Minv.T)
+        self.k_over_m = slip.stiffness / slip.mass
+        self.l0, self.g = slip.leg_length, slip.gravity
+
+    def __call__(self, q, v) -> np.ndarray:
+        m, d = self.model, self.data
+        pin.computeAllTerms(m, d, q, v)  # M, nle, com, vcom, Jcom
+        Jc = d.Jcom[self._rows]
+        h = d.nle if self.passive is None else d.nle - self.passive(q)
+        Minv = pin.computeMinverse(m, d, q)
+        if self._symmetrize:
+            Minv = np.triu(Minv) + np.triu(Minv, 1).T
+        pin.centerOfMass(m, d, q, v, self._zero)  # the CoM drift (acceleration at qdd = 0)
+        i, j = self.axes
+        ax, ay = d.acom[0][self._rows]
+        c, vc = d.com[0], d.vcom[0]
+        x, y = c[i] - self.origin[i], c[j] - self.origin[j]
+        vx, vy = vc[i], vc[j]
+        r2 = x * x + y * y
+        rho = math.sqrt(r2)
+        rho_dot = (x * vx + y * vy) / rho
+        gamma_dot = (-y * vx + x * vy) / r2
+        drift = np.array([(x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho,
+                          (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho])
+        P = np.array([[x / rho, y / rho], [-y / r2, x / r2]])  # d(rho, gamma)/d(x, y)
+        J = P @ Jc
+        MinvB = Minv @ self.B
+        Minvh = Minv @ h
+        Bp = J @ MinvB
+        f = drift - J @ Minvh
+        gamma = math.atan2(-x, y)
+        # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
+        desired = np.array([rho * gamma_dot * gamma_dot - self.g * math.cos(gamma) - self.k_over_m * (rho - self.l0),
+                            (self.g * math.sin(gamma) - 2.0 * rho_dot * gamma_dot) / rho])
+        G = Bp @ Bp.T
+        tr = G[0, 0] + G[1, 1]
+        scale = self.rank_tolerance * math.sqrt(np.vdot(J, J) * np.vdot(MinvB, MinvB))
+        if not tr > scale * scale:
+            norm = math.sqrt(max(tr, 0.0))
+            raise SynchronizationImpossible(f"{SERIES_EXPLANATION} (||B'|| = {norm:.3g})", norm)
+        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+        rhs = desired - f
+        r0, r1 = rhs[0], rhs[1]
+        u = Bp[0] * ((G[1, 1] * r0 - G[0, 1] * r1) / det) + Bp[1] * ((G[0, 0] * r1 - G[1, 0] * r0) / det)
+        qdd = MinvB @ u - Minvh
+        # condition number of diag(1/rho, 1) B' from its 2 x 2 Gram matrix (closed form)
+        a, bb, cc = G[0, 0] / r2, G[0, 1] / rho, G[1, 1]
+        half_tr, dw = 0.5 * (a + cc), a * cc - bb * bb
+        disc = math.sqrt(max(half_tr * half_tr - dw, 0.0))
+        lo = half_tr - disc
+        self.condition = math.sqrt((half_tr + disc) / lo) if lo > 0 else math.inf
+        self.u, self.qdd, self.B_prime, self.f, self.desired = u, qdd, Bp, f, desired
+        self.rho, self.gamma, self.rho_dot, self.gamma_dot = rho, gamma, rho_dot, gamma_dot
+        self._cart = (x, y, vx, vy, ax, ay, Jc)
+        self.com_acceleration = np.array([ax, ay]) + Jc @ qdd
+        return qdd
+
+    def terms(self) -> SyncTerms:
+        """The last evaluation as a :class:`SyncTerms` (with every intermediate quantity)."""
+        x, y, vx, vy, ax, ay, Jc = self._cart
+        polar = polar_from_cartesian((x, y), (vx, vy), (ax, ay), Jc.copy())
+        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), -self.f, self.f.copy(),
+                         self.desired.copy(), polar, self.condition)
 
 
 def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray, tau_passive,
                           slip: SlipParams, origin=None, plane=(0, 1),
                           rank_tolerance: float = RANK_TOLERANCE) -> SyncTerms:
-    """Evaluate the synchronization law (eq. 21) for any Pinocchio model.
+    """Evaluate the synchronization law (eq. 21) once, for any Pinocchio model.
 
     Parameters
     ----------
@@ -78,38 +176,27 @@ def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray,
     ------
     SynchronizationImpossible : B' has no rank (its norm is in the exception).
     """
-    polar = com_polar(model, data, q, v, origin, plane)
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
-    h = pin.nonLinearEffects(model, data, q, v) - tau_passive
-    c = cho_factor(M)
-    MinvB = cho_solve(c, B)
-    Minvh = cho_solve(c, h)
-    J = polar.jacobian
-    Bp = J @ MinvB
-    f = polar.drift - J @ Minvh
-    norm = float(np.linalg.norm(Bp))
-    if norm <= rank_tolerance * np.linalg.norm(J) * np.linalg.norm(MinvB):
-        raise SynchronizationImpossible(f"{SERIES_EXPLANATION} (||B'|| = {norm:.3g})", norm)
-    desired = np.array(stance_accelerations(slip, polar.rho, polar.gamma, polar.rho_dot, polar.gamma_dot))
-    u = _pinv_2(Bp, desired - f)
-    W = Bp.copy()
-    W[0] /= polar.rho
-    s = np.linalg.svd(W, compute_uv=False)
-    cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
-    qdd = MinvB @ u - Minvh
-    return SyncTerms(u, qdd, Bp, -f, f, desired, polar, cond)
+    tau = np.asarray(tau_passive, float)
+    law = SynchronizationLaw(model, data, B, lambda _q: tau, slip, origin, plane, rank_tolerance)
+    law(np.asarray(q, float), np.asarray(v, float))
+    return law.terms()
 
 
 def b_prime(model: pin.Model, data: pin.Data, q, B, origin=None, plane=(0, 1)) -> np.ndarray:
     """B' = J M^-1 B at q (it does not depend on the velocity)."""
+    from .com_polar import com_polar
+
     polar = com_polar(model, data, q, np.zeros(model.nv), origin, plane)
     M = pin.crba(model, data, q)
     M = np.triu(M) + np.triu(M, 1).T
     return polar.jacobian @ np.linalg.solve(M, B)
 
 
+def biped_law(biped, slip: SlipParams) -> SynchronizationLaw:
+    """The law for a :class:`~biped_slip.model.Biped` in stance (stance foot A at the origin)."""
+    return SynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip)
+
+
 def biped_control(biped, q, v, slip: SlipParams, **kwargs) -> SyncTerms:
-    """:func:`synchronizing_control` for a :class:`~biped_slip.model.Biped` in stance
-    (Pinocchio coordinates; the stance foot A is the world origin)."""
+    """:func:`synchronizing_control` for a :class:`~biped_slip.model.Biped` in stance."""
     return synchronizing_control(biped.model, biped.data, q, v, biped.B, biped.springs.torque(q), slip, **kwargs)

@@ -133,6 +133,13 @@ def test_series_spring_torque_and_parallel_springs():
     fk = [200 * (qp[2] - qp[0]), 1000 * (qp[1] + math.pi / 4), 500 * (qp[3] + math.pi / 4)]
     np.testing.assert_allclose(tau, [fk[0], -fk[1], -fk[0], -fk[2]], atol=1e-12)
     assert np.all(build_biped("nospring").springs.k == 0)
+    # the affine form A q + b used in the hot loop equals the spring-by-spring assembly
+    for b in (p, s):
+        for qq in (np.zeros(b.n), np.linspace(-1, 1, b.n)):
+            np.testing.assert_allclose(b.springs.torque(qq), b.springs.torque_from_deflection(qq), atol=1e-12)
+            np.testing.assert_allclose(b.flight_springs.torque(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
+                                       b.flight_springs.torque_from_deflection(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
+                                       atol=1e-12)
 
 
 @pytest.mark.parametrize("variant,ir", [("parallel", None), ("parallel", 0.0), ("nospring", None), ("series", None)])
