@@ -115,26 +115,34 @@ class StanceSystem:
         self._foot = biped.frame_id("swing_foot")
         self._knee = biped.model.joints[biped.model.getJointId("stance_knee")].idx_q
         self._swing_knee = biped.model.joints[biped.model.getJointId("swing_knee")].idx_q
-        self._g = np.array([0.0, GRAVITY])
+        self._foot_height = None
         self.nfev = 0
 
     def evaluate(self, y):
-        """(qdd, ground force (2,), swing foot height, B' condition number) at state ``y``."""
+        """(qdd, source of com_acceleration and condition) at state ``y`` (cached per state)."""
         key = y.tobytes()
         if key != self._key:
             n = self.n
             q, v = y[:n], y[n:2 * n]
             if self.law is not None:
-                qdd = self.law(q, v)
-                acc, cond = self.law.com_acceleration, self.law.condition
+                self._cache = (self.law(q, v), self.law)  # acceleration and condition: on demand
             else:
                 t = self.control(self.biped, q, v, self.slip)
-                qdd, acc, cond = t.qdd, t.com_acceleration, t.condition
-            grf = self.biped.total_mass * (acc + self._g)
-            pin.updateFramePlacement(self.biped.model, self.biped.data, self._foot)  # kinematics are at q
-            foot = float(self.biped.data.oMf[self._foot].translation[1])
-            self._key, self._cache = key, (qdd, grf, foot, cond)
+                self._cache = (t.qdd, t)
+            self._key, self._foot_height = key, None
         return self._cache
+
+    def normal_force(self, y) -> float:
+        """Normal ground force [N] on the robot, m (a_c + g) . y (for the event; not in the hot loop)."""
+        return self.biped.total_mass * (self.evaluate(y)[1].com_acceleration[1] + GRAVITY)
+
+    def swing_foot_height(self, y) -> float:
+        """Height [m] of the swing foot D; the law's last kinematics are at this state."""
+        self.evaluate(y)
+        if self._foot_height is None:
+            pin.updateFramePlacement(self.biped.model, self.biped.data, self._foot)
+            self._foot_height = float(self.biped.data.oMf[self._foot].translation[1])
+        return self._foot_height
 
     def terms(self, y) -> SyncTerms:
         """Every intermediate term of the law at ``y`` (for outputs, not the hot path)."""
@@ -165,12 +173,12 @@ class StanceSystem:
     def events(self):
         n, l0, cmax = self.n, self.slip.leg_length, self.options.max_condition
         return [
-            _event(lambda t, y: self.evaluate(y)[1][1], True, -1.0),  # normal force
+            _event(lambda t, y: self.normal_force(y), True, -1.0),
             _event(lambda t, y: y[2 * n] - l0, False, 1.0),  # slip take-off
-            _event(lambda t, y: self.evaluate(y)[2], True, -1.0),  # swing foot height
+            _event(lambda t, y: self.swing_foot_height(y), True, -1.0),
             _event(lambda t, y: y[self._knee], True, -1.0),  # stance knee: pin angle = -q2
             _event(lambda t, y: -y[self._swing_knee], True, -1.0),  # swing knee: -q4
-            _event(lambda t, y: math.log(cmax) - math.log(max(self.evaluate(y)[3], 1e-300)), True, -1.0),
+            _event(lambda t, y: math.log(cmax) - math.log(max(self.evaluate(y)[1].condition, 1e-300)), True, -1.0),
         ]
 
 

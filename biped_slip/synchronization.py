@@ -13,8 +13,8 @@ when B includes the gear ratio. When B' has no rank (the series-elastic robot: t
 on no coordinate the CoM depends on), :class:`SynchronizationImpossible` is raised.
 
 :class:`SynchronizationLaw` evaluates the law for one model with preallocated buffers (the
-integrator calls it thousands of times: one Pinocchio pass for M, h, CoM and its Jacobian, one
-for M^-1, one for the CoM drift, then 2 x nv algebra with a closed-form 2 x 2 pseudo-inverse);
+integrator calls it thousands of times: Pinocchio passes for M^-1, h, the CoM with its velocity
+and drift, and its Jacobian, then 2 x nv algebra with a closed-form 2 x 2 pseudo-inverse);
 :func:`synchronizing_control` is the one-shot form that returns every intermediate term.
 """
 from __future__ import annotations
@@ -101,13 +101,14 @@ class SynchronizationLaw:
 
     def __call__(self, q, v) -> np.ndarray:
         m, d = self.model, self.data
-        pin.computeAllTerms(m, d, q, v)  # M, nle, com, vcom, Jcom
-        Jc = d.Jcom[self._rows]
-        h = d.nle if self.passive is None else d.nle - self.passive(q)
         Minv = pin.computeMinverse(m, d, q)
         if self._symmetrize:
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
-        pin.centerOfMass(m, d, q, v, self._zero)  # the CoM drift (acceleration at qdd = 0)
+        nle = pin.nonLinearEffects(m, d, q, v)
+        h = nle if self.passive is None else nle - self.passive(q)
+        # CoM, its velocity and drift (acceleration at qdd = 0); then its Jacobian on those kinematics
+        pin.centerOfMass(m, d, q, v, self._zero)
+        Jc = pin.jacobianCenterOfMass(m, d, False)[self._rows]
         i, j = self.axes
         ax, ay = d.acom[0][self._rows]
         c, vc = d.com[0], d.vcom[0]
@@ -140,17 +141,27 @@ class SynchronizationLaw:
         r0, r1 = rhs[0], rhs[1]
         u = Bp[0] * ((G[1, 1] * r0 - G[0, 1] * r1) / det) + Bp[1] * ((G[0, 0] * r1 - G[1, 0] * r0) / det)
         qdd = MinvB @ u - Minvh
-        # condition number of diag(1/rho, 1) B' from its 2 x 2 Gram matrix (closed form)
-        a, bb, cc = G[0, 0] / r2, G[0, 1] / rho, G[1, 1]
+        self.u, self.qdd, self.B_prime, self.f, self.desired, self._G = u, qdd, Bp, f, desired, G
+        self.rho, self.gamma, self.rho_dot, self.gamma_dot = rho, gamma, rho_dot, gamma_dot
+        self._cart = (x, y, vx, vy, ax, ay, Jc)
+        return qdd
+
+    @property
+    def com_acceleration(self) -> np.ndarray:
+        """(2,) CoM acceleration [m/s^2] of the last evaluation."""
+        x, y, vx, vy, ax, ay, Jc = self._cart
+        return np.array([ax, ay]) + Jc @ self.qdd
+
+    @property
+    def condition(self) -> float:
+        """Condition number of diag(1/rho, 1) B' (rows in comparable units) of the last evaluation,
+        from its 2 x 2 Gram matrix in closed form."""
+        G, rho = self._G, self.rho
+        a, bb, cc = G[0, 0] / (rho * rho), G[0, 1] / rho, G[1, 1]
         half_tr, dw = 0.5 * (a + cc), a * cc - bb * bb
         disc = math.sqrt(max(half_tr * half_tr - dw, 0.0))
         lo = half_tr - disc
-        self.condition = math.sqrt((half_tr + disc) / lo) if lo > 0 else math.inf
-        self.u, self.qdd, self.B_prime, self.f, self.desired = u, qdd, Bp, f, desired
-        self.rho, self.gamma, self.rho_dot, self.gamma_dot = rho, gamma, rho_dot, gamma_dot
-        self._cart = (x, y, vx, vy, ax, ay, Jc)
-        self.com_acceleration = np.array([ax, ay]) + Jc @ qdd
-        return qdd
+        return math.sqrt((half_tr + disc) / lo) if lo > 0 else math.inf
 
     def terms(self) -> SyncTerms:
         """The last evaluation as a :class:`SyncTerms` (with every intermediate quantity)."""
