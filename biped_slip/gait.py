@@ -246,18 +246,99 @@ class StabilityMap:
         return np.where(self.exists, self.max_abs_eigenvalue < 1.0, False)
 
 
-def _map_cell(args):
-    axis, value, angle, params, policy, speed = args
+def batch_periodic_gaits(speeds, touchdown_angles, params: SlipParams, policy: str = "fixed", stiffnesses=None,
+                         scan_points: int = 16, iterations: int = 40, fd_step: float = 1e-5):
+    """Fixed points and their largest non-energy |eigenvalue| for many cells at once (arrays of one
+    shape: speed [m/s], touchdown angle [rad], optionally stiffness [N/m]), vectorized.
+
+    The same search as :func:`find_periodic_gait` (time-symmetric stance, lowest apex, Illinois
+    iterations on the touchdown vertical speed, central finite-difference Jacobian of the 3-D
+    map), on :func:`~biped_slip.slip.batch_poincare_map`. Returns (vy (B,), max |eigenvalue|
+    (B,)), NaN where there is no fixed point.
+    """
+    from .slip import batch_poincare_map, batch_stance
+
+    vx = np.asarray(speeds, float).ravel()
+    alpha = np.broadcast_to(np.asarray(touchdown_angles, float), vx.shape).ravel()
+    k = None if stiffnesses is None else np.broadcast_to(np.asarray(stiffnesses, float), vx.shape).ravel()
+    B = vx.size
+    l0, g = params.leg_length, params.gravity
+    sa, ca = np.sin(alpha), np.cos(alpha)
+
+    def residual(vy, cells):
+        ld = -vx[cells] * sa[cells] + vy * ca[cells]
+        ad = (-vx[cells] * ca[cells] - vy * sa[cells]) / l0
+        x_to, _, _ = batch_stance(params, alpha[cells], ld, ad, None if k is None else k[cells])
+        l, a, ldt, adt = x_to
+        vy_to = ldt * np.cos(a) - l * adt * np.sin(a)
+        return np.where(vy_to > 0, a + alpha[cells], np.nan)
+
+    vy_max = math.sqrt(2 * g * 3 * l0) + vx
+    grid = -np.exp(np.linspace(np.log(vy_max), np.log(1e-4), scan_points).T)  # (B, G), increasing
+    all_cells = np.repeat(np.arange(B), scan_points)
+    r = residual(grid.ravel(), all_cells).reshape(B, scan_points)
+    ok = np.isfinite(r[:, :-1]) & np.isfinite(r[:, 1:]) & (r[:, :-1] * r[:, 1:] <= 0)
+    has = ok.any(axis=1)
+    last = scan_points - 2 - np.argmax(ok[:, ::-1], axis=1)  # the bracket with the smallest |vy|
+    cells = np.nonzero(has)[0]
+    a_, b_ = grid[cells, last[cells]], grid[cells, last[cells] + 1]
+    fa, fb = r[cells, last[cells]], r[cells, last[cells] + 1]
+    for _ in range(iterations):  # Illinois (regula falsi with halving), vectorized
+        if cells.size == 0 or np.all(np.abs(b_ - a_) < 1e-12):
+            break
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = np.where(fb != fa, b_ - fb * (b_ - a_) / (fb - fa), 0.5 * (a_ + b_))
+        lo, hi = np.minimum(a_, b_), np.maximum(a_, b_)
+        c = np.where((c > lo) & (c < hi), c, 0.5 * (a_ + b_))
+        fc = residual(c, cells)
+        bad = ~np.isfinite(fc)
+        if np.any(bad):
+            c = np.where(bad, 0.5 * (a_ + b_), c)
+            fc = np.where(bad, residual(c, cells), fc)
+        same = np.sign(fc) == np.sign(fb)
+        a_, fa = np.where(same, a_, b_), np.where(same, fa * 0.5, fb)
+        b_, fb = c, fc
+    vy = np.full(B, np.nan)
+    if cells.size:
+        good = np.isfinite(fb) & (np.abs(fb) < 1e-8)
+        vy[cells[good]] = b_[good]
+    cells = np.nonzero(np.isfinite(vy))[0]
+    rho = np.full(B, np.nan)
+    if cells.size:
+        x0 = np.array([alpha[cells], -vx[cells] * sa[cells] + vy[cells] * ca[cells],
+                       (-vx[cells] * ca[cells] - vy[cells] * sa[cells]) / l0])  # (3, C)
+        C = cells.size
+        X = np.repeat(x0[:, :, None], 6, axis=2)  # (3, C, 6): +h and -h for each coordinate
+        hs = fd_step * np.maximum(1.0, np.abs(x0))
+        for j in range(3):
+            X[j, :, 2 * j] += hs[j]
+            X[j, :, 2 * j + 1] -= hs[j]
+        td = np.repeat(alpha[cells], 6)
+        kk = None if k is None else np.repeat(k[cells], 6)
+        nxt, *_ = batch_poincare_map(params, X[0].ravel(), X[1].ravel(), X[2].ravel(), td, policy, kk)
+        nxt = nxt.reshape(3, C, 6)
+        J = np.empty((C, 3, 3))
+        for j in range(3):
+            J[:, :, j] = ((nxt[:, :, 2 * j] - nxt[:, :, 2 * j + 1]) / (2 * hs[j])).T
+        finite = np.all(np.isfinite(J), axis=(1, 2))
+        mag = np.full((C, 3), np.nan)
+        eig = np.linalg.eigvals(J[finite])
+        i_energy = np.argmin(np.abs(eig - 1.0), axis=1)
+        m_ = np.abs(eig)
+        m_[np.arange(eig.shape[0]), i_energy] = -np.inf
+        mag[finite] = m_
+        rho[cells] = np.where(finite, np.max(np.where(np.isfinite(mag), mag, -np.inf), axis=1), np.nan)
+    return vy, rho
+
+
+def _map_chunk(args):
+    axis, values, angles, params, policy, speed = args
+    V, A = np.meshgrid(values, angles, indexing="ij")
     if axis == "stiffness":
-        params = SlipParams(params.mass, params.leg_length, float(value), params.gravity)
+        _, rho = batch_periodic_gaits(np.full(V.size, speed), A.ravel(), params, policy, stiffnesses=V.ravel())
     else:
-        speed = float(value)
-    try:
-        gait = find_periodic_gait(speed, touchdown_angle=float(angle), params=params, policy=policy,
-                                  options=IntegrationOptions(rtol=1e-9, atol=1e-9), scan_points=12)
-        return gait.max_abs_eigenvalue
-    except (NoPeriodicGaitError, SlipFallError):
-        return float("nan")
+        _, rho = batch_periodic_gaits(V.ravel(), A.ravel(), params, policy)
+    return rho.reshape(V.shape)
 
 
 def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float = DEFAULT_SPEED,
@@ -279,27 +360,29 @@ def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float 
         raise ParameterError(f"{axis} values must be > 0")
     if np.any((angles <= 0) | (angles >= math.pi / 2)):
         raise ParameterError("touchdown angles must be in (0, pi/2)")
-    cells = [(axis, v, a, params, policy, speed) for v in values for a in angles]
     processes = processes or os.cpu_count() or 1
+    # rows of the grid in chunks, each chunk one vectorized batch; chunks spread over the processes
+    n_chunks = min(values.size, max(1, processes) * 4)
+    jobs = [(axis, c, angles, params, policy, speed) for c in np.array_split(values, n_chunks) if c.size]
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=len(cells), desc=f"stability map ({axis})", disable=not progress, leave=False)
-    if processes > 1:
+    bar = tqdm(total=values.size * angles.size, desc=f"stability map ({axis})", unit="cell",
+               disable=not progress, leave=False)
+    out = []
+    if processes > 1 and len(jobs) > 1:
         import multiprocessing as mp
 
         ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
-        out = []
         with ctx.Pool(processes) as pool:
-            for r in pool.imap(_map_cell, cells, chunksize=max(1, len(cells) // (processes * 16))):
+            for r in pool.imap(_map_chunk, jobs):
                 out.append(r)
-                bar.update()
+                bar.update(r.size)
     else:
-        out = []
-        for c in cells:
-            out.append(_map_cell(c))
-            bar.update()
+        for job in jobs:
+            out.append(_map_chunk(job))
+            bar.update(out[-1].size)
     bar.close()
-    grid = np.array(out, float).reshape(values.size, angles.size)
+    grid = np.vstack(out)
     return StabilityMap(axis, values, angles, grid, policy, params, speed if axis == "stiffness" else None)
 
 
@@ -317,14 +400,13 @@ def plot_stability_map(smap: StabilityMap, path=None, ax=None):
         fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
     data = np.ma.masked_invalid(smap.max_abs_eigenvalue)
     cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="0.85")
-    vmax = max(2.0, float(np.nanmax(smap.max_abs_eigenvalue)) if np.any(smap.exists) else 2.0)
-    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=vmax)
+    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=3.0)  # |lambda| > 3 saturates
     scale = 1e-3 if smap.axis == "stiffness" else 1.0
     im = ax.pcolormesh(smap.touchdown_angles, smap.values * scale, data, cmap=cmap, norm=norm, shading="nearest")
     if np.any(smap.exists) and smap.values.size > 1 and smap.touchdown_angles.size > 1:
         ax.contour(smap.touchdown_angles, smap.values * scale, np.nan_to_num(smap.max_abs_eigenvalue, nan=10.0),
                    levels=[1.0], colors="k", linewidths=1.2)
-    cb = plt.colorbar(im, ax=ax)
+    cb = plt.colorbar(im, ax=ax, extend="max")
     cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
     ax.set_xlabel("touchdown angle alpha_td [rad]")
     ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")

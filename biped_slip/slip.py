@@ -318,3 +318,106 @@ def apex_return_map(params: SlipParams, apex_height: float, energy: float, touch
     x0 = touchdown_state(params, touchdown_angle, speed, vy)
     step = simulate_step(params, x0[1:], touchdown_angle, "fixed", options)
     return step.apex_height
+
+
+# ---------------------------------------------------------------------------- batches
+def _batch_f(l, a, ld, ad, k_over_m, l0, g):
+    return ld, ad, l * ad * ad - g * np.cos(a) - k_over_m * (l - l0), (g * np.sin(a) - 2.0 * ld * ad) / l
+
+
+def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, steps_per_period: int = 400,
+                 t_max: float = 2.0):
+    """Many stance phases at once: fixed-step RK4, vectorized over touchdown states.
+
+    Each stance starts at l = l0 with (``alpha``, ``l_dot``, ``alpha_dot``) (arrays of one shape);
+    ``stiffness`` [N/m] may be an array too (default ``params.stiffness``). The step is the
+    spring period 2 pi sqrt(m/k) over ``steps_per_period``; the take-off (l = l0, l_dot > 0) is
+    located inside its step by the cubic Hermite interpolant of the two end states and Newton's
+    method, so its error is that of RK4 itself (O(dt^4)), not of the step.
+
+    Returns (takeoff state (4, B): l, alpha, l_dot, alpha_dot; stance time (B,) [s]; minimum leg
+    length (B,) [m]); NaN where the SLIP fell or did not take off within ``t_max``. This is the
+    fast path of the stability map; :func:`simulate_stance` is the reference.
+    """
+    alpha, l_dot, alpha_dot = (np.asarray(x, float).ravel() for x in np.broadcast_arrays(alpha, l_dot, alpha_dot))
+    B = alpha.size
+    k = np.broadcast_to(np.asarray(params.stiffness if stiffness is None else stiffness, float), (B,)).copy()
+    m, l0, g = params.mass, params.leg_length, params.gravity
+    kom = k / m
+    dt = 2 * math.pi / np.sqrt(kom) / steps_per_period  # per cell
+    out = np.full((4, B), np.nan)
+    t_out = np.full(B, np.nan)
+    lmin = np.full(B, l0)
+    idx = np.arange(B)
+    s = [np.full(B, l0), alpha.copy(), l_dot.copy(), alpha_dot.copy()]
+    t = np.zeros(B)
+    n_max = int(math.ceil(t_max / float(np.min(dt)))) + 1
+    for _ in range(n_max):
+        if idx.size == 0:
+            break
+        h, ko = dt[idx], kom[idx]
+        f0 = _batch_f(*s, ko, l0, g)
+        k1 = f0
+        k2 = _batch_f(*(x + 0.5 * h * d for x, d in zip(s, k1)), ko, l0, g)
+        k3 = _batch_f(*(x + 0.5 * h * d for x, d in zip(s, k2)), ko, l0, g)
+        k4 = _batch_f(*(x + h * d for x, d in zip(s, k3)), ko, l0, g)
+        s1 = [x + h / 6.0 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(s, k1, k2, k3, k4)]
+        lmin[idx] = np.minimum(lmin[idx], s1[0])
+        crossed = (s1[0] >= l0) & (s[0] < l0)
+        fallen = (s1[0] * np.cos(s1[1]) <= 0) | (s1[0] < 0.05 * l0) | ~np.isfinite(s1[0])
+        if np.any(crossed):
+            c = np.nonzero(crossed)[0]
+            hc = h[c]
+            f1 = _batch_f(*(x[c] for x in s1), ko[c], l0, g)
+            y0 = [x[c] for x in s]
+            y1 = [x[c] for x in s1]
+            d0 = [x[c] for x in f0]
+            th = (l0 - y0[0]) / (y1[0] - y0[0])  # linear guess, then Newton on the Hermite cubic
+            for _ in range(6):
+                h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
+                p = h00 * y0[0] + h10 * hc * d0[0] + h01 * y1[0] + h11 * hc * f1[0]
+                dp = ((6 * th**2 - 6 * th) * y0[0] + (3 * th**2 - 4 * th + 1) * hc * d0[0]
+                      + (-6 * th**2 + 6 * th) * y1[0] + (3 * th**2 - 2 * th) * hc * f1[0])
+                th = np.clip(th - (p - l0) / dp, 0.0, 1.0)
+            h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
+            for i in range(4):
+                out[i, idx[c]] = h00 * y0[i] + h10 * hc * d0[i] + h01 * y1[i] + h11 * hc * f1[i]
+            out[0, idx[c]] = l0
+            t_out[idx[c]] = t[c] + th * hc
+        keep = ~(crossed | fallen)
+        idx = idx[keep]
+        s = [x[keep] for x in s1]
+        t = t[keep] + h[keep]
+    return out, t_out, lmin
+
+
+def batch_poincare_map(params: SlipParams, alpha, l_dot, alpha_dot, touchdown_angle=None, policy: str = "fixed",
+                       stiffness=None, steps_per_period: int = 400):
+    """:func:`poincare_map` for many section states at once (see :func:`batch_stance`).
+
+    Returns (next section (3, B), take-off state (4, B), stance time (B,), flight time (B,),
+    minimum leg length (B,)); NaN where there is no next touchdown.
+    """
+    alpha = np.asarray(alpha, float).ravel()
+    td = alpha if touchdown_angle is None else np.broadcast_to(np.asarray(touchdown_angle, float), alpha.shape)
+    x_to, t_st, lmin = batch_stance(params, alpha, l_dot, alpha_dot, stiffness, steps_per_period)
+    l, a, ld, ad = x_to
+    sa, ca = np.sin(a), np.cos(a)
+    vx = -ld * sa - l * ad * ca
+    vy = ld * ca - l * ad * sa
+    y = l * ca
+    if policy == "fixed":
+        a_next = np.array(td, float)
+    elif policy == "mirror":
+        a_next = -a
+    else:
+        raise ParameterError(f"unknown touchdown policy {policy!r}: valid policies are {', '.join(POLICIES)}")
+    g, l0 = params.gravity, params.leg_length
+    with np.errstate(invalid="ignore"):
+        disc = vy * vy + 2 * g * (y - l0 * np.cos(a_next))
+        ok = (vy > 0) & (disc >= 0) & (a_next > 0) & (a_next < math.pi / 2)
+        tf = np.where(ok, (vy + np.sqrt(np.where(ok, disc, 0.0))) / g, np.nan)
+        vy_td = vy - g * tf
+        s, c = np.sin(a_next), np.cos(a_next)
+        nxt = np.array([np.where(ok, a_next, np.nan), -vx * s + vy_td * c, (-vx * c - vy_td * s) / l0])
+    return nxt, x_to, t_st, tf, lmin

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from biped_slip.errors import NoPeriodicGaitError, ParameterError
+from biped_slip.errors import NoPeriodicGaitError, ParameterError, SlipFallError
 from biped_slip.gait import find_periodic_gait, map_jacobian, stability_map
 from biped_slip.slip import (IntegrationOptions, SlipParams, apex_return_map, energy_flight, energy_stance,
                              polar_to_cartesian, simulate_flight, simulate_stance, simulate_steps,
@@ -131,3 +131,47 @@ def test_small_stability_map_agrees_with_single_gaits():
     assert not smap.exists[0, 2]  # 5 m/s, 0.45 rad: no fixed point
     assert smap.max_abs_eigenvalue[1, 1] == pytest.approx(find_periodic_gait(10.0, 0.33).max_abs_eigenvalue, abs=1e-4)
     assert smap.stable[1, 1] and not smap.stable[1, 0]
+
+
+def test_batch_map_agrees_with_solve_ivp_map(default_gait):
+    from biped_slip.slip import batch_poincare_map, poincare_map
+
+    rng = np.random.default_rng(3)
+    X = default_gait.section_state + rng.normal(scale=[0.02, 0.2, 0.3], size=(8, 3))
+    for policy in ("fixed", "mirror"):
+        nxt, _, t_st, t_fl, _ = batch_poincare_map(P, X[:, 0], X[:, 1], X[:, 2], 0.33, policy)
+        checked = 0
+        for i, x in enumerate(X):
+            try:
+                ref = poincare_map(P, x, 0.33, policy, IntegrationOptions(1e-12, 1e-12))
+            except SlipFallError:  # no next touchdown: the batch says so with NaN
+                assert np.all(np.isnan(nxt[:, i]))
+                continue
+            np.testing.assert_allclose(nxt[:, i], ref, atol=1e-7)
+            checked += 1
+            st = simulate_stance(P, [P.leg_length, *x], IntegrationOptions(1e-12, 1e-12))
+            assert t_st[i] == pytest.approx(st.duration, abs=1e-9)
+        assert checked >= 5
+
+
+def test_batch_gaits_agree_with_single_searches():
+    from biped_slip.gait import batch_periodic_gaits
+
+    cells = [(10.0, 0.33, 1e5), (10.0, 0.25, 1e5), (6.0, 0.3, 1e5), (10.0, 0.3, 60e3), (5.0, 0.45, 1e5)]
+    vy, rho = batch_periodic_gaits([c[0] for c in cells], [c[1] for c in cells], P, stiffnesses=[c[2] for c in cells])
+    for (v, a, k), y, r in zip(cells, vy, rho):
+        try:
+            g = find_periodic_gait(v, a, params=SlipParams(stiffness=k))
+        except NoPeriodicGaitError:
+            assert np.isnan(y) and np.isnan(r)
+            continue
+        assert y == pytest.approx(g.vy, abs=1e-7)
+        assert r == pytest.approx(g.max_abs_eigenvalue, abs=1e-5)
+
+
+def test_stability_map_on_two_processes_equals_one():
+    angles = np.linspace(0.2, 0.4, 4)
+    a = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], processes=1, progress=False)
+    b = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], processes=2, progress=False)
+    np.testing.assert_array_equal(a.max_abs_eigenvalue, b.max_abs_eigenvalue)
+    assert a.axis == "stiffness" and a.speed == 10.0
