@@ -177,3 +177,35 @@ class SymbolicBiped:
             out[name] = arr if arr.ndim else float(arr)
         out["C"] = out["C"].reshape(-1)
         return out
+
+    def sync_law(self, q, qd, slip):
+        """The paper's law from the symbolic terms alone (paper coordinates): (u, qdd).
+
+        An independent implementation of eq. 15-21 (``numpy.linalg.pinv`` of B', D_s solved
+        directly), to check :class:`biped_slip.synchronization.SynchronizationLaw` against.
+        """
+        from .slip import stance_accelerations
+
+        o = self.evaluate(q, qd)
+        J = np.vstack([o["grad_rho"], o["grad_gamma"]])
+        DinvB = np.linalg.solve(o["D"], o["B"])
+        DinvC = np.linalg.solve(o["D"], o["C"])
+        Bp = J @ DinvB
+        f = np.array([o["drift_rho"], o["drift_gamma"]]) - J @ DinvC
+        rho_dot, gamma_dot = J @ np.asarray(qd, float)
+        desired = np.array(stance_accelerations(slip, o["rho"], o["gamma"], rho_dot, gamma_dot))
+        u = np.linalg.pinv(Bp) @ (desired - f)
+        return u, DinvB @ u - DinvC
+
+    def synchronized_rhs(self, slip):
+        """f(t, x) of the synchronized stance, x = [q (n), qd (n), l, alpha, l_dot, alpha_dot]."""
+        from .slip import stance_accelerations
+
+        n = self.n
+
+        def rhs(t, x):
+            q, qd, s = x[:n], x[n:2 * n], x[2 * n:]
+            _, qdd = self.sync_law(q, qd, slip)
+            return np.concatenate([qd, qdd, [s[2], s[3]], stance_accelerations(slip, *s)])
+
+        return rhs

@@ -90,3 +90,18 @@ def test_com_polar_and_law_on_a_third_party_model(rng):
     a = pin.aba(model, data, q, v, B @ terms.u)
     p = com_polar(model, data, q, v, plane=(1, 2))
     np.testing.assert_allclose(p.drift + p.jacobian @ a, terms.slip_acceleration, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("variant,ir", [("parallel", 1.5e-3), ("nospring", 0.0)])
+def test_pinocchio_law_matches_symbolic_law(variant, ir, rng):
+    from biped_slip.symbolic import SymbolicBiped, SymbolicParams
+
+    b = build_biped(variant, rotor_inertia=ir)
+    sym = SymbolicBiped(variant, SymbolicParams(rotor_inertia=ir))
+    for _ in range(20):
+        q, v = random_stance_state(b, rng)
+        qp, qdp = b.to_paper(q, v)
+        u_sym, qdd_sym = sym.sync_law(qp, qdp, P)
+        terms = biped_control(b, q, v, P)
+        np.testing.assert_allclose(terms.u, u_sym, rtol=1e-8, atol=1e-8 * np.max(np.abs(u_sym)))
+        np.testing.assert_allclose(b.T_inv @ terms.qdd, qdd_sym, rtol=1e-8, atol=1e-8 * np.max(np.abs(qdd_sym)))

@@ -1,0 +1,233 @@
+#!/usr/bin/env python
+"""Benchmarks of biped_slip: how fast the synchronized simulation runs, measured side by side.
+
+    python benchmarks/run.py            # full run, writes benchmarks/results.json
+    python benchmarks/run.py --quick    # a shrunk run (the test suite uses it)
+
+Every entry holds the median, min and max over repeated runs in this one process, so ratios
+are measured under the same load. Targets are reported, never asserted: this machine is
+shared and noisy.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+TARGETS = {
+    "rhs_pinocchio_us": ("<", 30.0),
+    "rhs_ratio": (">", 30.0),
+    "full_step_ms": ("<", 50.0),
+    "stability_map_50x50_s": ("<", 5.0),
+    "reproduce_s": ("<", 30.0),
+}
+
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import pinocchio
+    import scipy
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "pinocchio": pinocchio.__version__, "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+def stats(samples, scale=1.0) -> dict:
+    s = [x * scale for x in samples]
+    return {"median": statistics.median(s), "min": min(s), "max": max(s), "runs": len(s)}
+
+
+def timed(fn, repeat):
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def bench_rhs(quick: bool) -> dict:
+    from biped_slip.model import build_biped
+    from biped_slip.simulation import SimulationOptions, StanceSystem
+    from biped_slip.slip import SlipParams
+    from biped_slip.symbolic import SymbolicBiped
+
+    biped, slip = build_biped("parallel"), SlipParams()
+    sym = SymbolicBiped("parallel")
+    rng = np.random.default_rng(0)
+    states = []
+    for _ in range(20):
+        q = np.array([rng.uniform(0.5, 1.0), rng.uniform(-1.3, -0.6), rng.uniform(-0.5, 0.2), rng.uniform(-1.5, -0.8)])
+        qd = rng.uniform(-5, 5, 4)
+        states.append((q, qd, np.array([0.68, rng.uniform(-0.3, 0.3), rng.uniform(-3, 3), rng.uniform(-14, -12)])))
+    system = StanceSystem(biped, slip, SimulationOptions())
+    pin_y = [np.concatenate([*biped.to_pinocchio(q, qd), s]) for q, qd, s in states]
+    sym_y = [np.concatenate([q, qd, s]) for q, qd, s in states]
+    f_sym = sym.synchronized_rhs(slip)
+    # the same states through both: the accelerations agree (a check, not a timing)
+    for yp, ys in zip(pin_y, sym_y):
+        system._key = None
+        a_pin = biped.T_inv @ system.rhs(0.0, yp)[4:8]
+        np.testing.assert_allclose(a_pin, f_sym(0.0, ys)[4:8], rtol=1e-7, atol=1e-7)
+    n_calls = 200 if quick else 2000
+    repeat = 3 if quick else 7
+
+    def run_pin():
+        for k in range(n_calls):
+            system._key = None  # no cache hits: every call evaluates the law
+            system.rhs(0.0, pin_y[k % len(pin_y)])
+
+    def run_sym():
+        for k in range(n_calls // 10):
+            f_sym(0.0, sym_y[k % len(sym_y)])
+
+    p = stats(timed(run_pin, repeat), 1e6 / n_calls)
+    s = stats(timed(run_sym, repeat), 1e6 / (n_calls // 10))
+    # the model terms alone: Pinocchio's four calls against the lambdified sympy function
+    import pinocchio as pin
+
+    m, d = biped.model, biped.data
+    qp, vp = biped.to_pinocchio(states[0][0], states[0][1])
+    z = np.zeros(m.nv)
+
+    def pin_terms():
+        for _ in range(n_calls):
+            pin.computeMinverse(m, d, qp)
+            pin.nonLinearEffects(m, d, qp, vp)
+            pin.centerOfMass(m, d, qp, vp, z)
+            pin.jacobianCenterOfMass(m, d, False)
+
+    def sym_terms():
+        for _ in range(n_calls // 10):
+            sym._fn(states[0][0], states[0][1], sym._p)
+
+    pt = stats(timed(pin_terms, repeat), 1e6 / n_calls)
+    stt = stats(timed(sym_terms, repeat), 1e6 / (n_calls // 10))
+    return {"pinocchio_us": p["median"], "symbolic_us": s["median"], "ratio": s["median"] / p["median"],
+            "pinocchio": p, "symbolic": s, "calls_per_run": n_calls,
+            "model_terms": {"pinocchio_us": pt["median"], "symbolic_us": stt["median"],
+                            "ratio": stt["median"] / pt["median"], "pinocchio": pt, "symbolic": stt}}
+
+
+def bench_phases(quick: bool) -> dict:
+    from biped_slip.gait import find_periodic_gait
+    from biped_slip.initial_state import initial_state
+    from biped_slip.model import build_biped
+    from biped_slip.simulation import simulate_stance, simulate_step
+
+    repeat = 3 if quick else 7
+    biped = build_biped("parallel")
+    gait = find_periodic_gait()
+    td = np.array([gait.params.leg_length, *gait.section_state])
+    q0, qd0 = initial_state(biped, td, gait.params)
+    st = simulate_stance(biped, q0, qd0, td, gait.params)
+    stance = stats(timed(lambda: simulate_stance(biped, q0, qd0, td, gait.params), repeat), 1e3)
+    step = simulate_step(biped, gait)
+    full = stats(timed(lambda: simulate_step(biped, gait), repeat), 1e3)
+    gait_t = stats(timed(lambda: find_periodic_gait(), repeat), 1e3)
+    tracemalloc.start()
+    simulate_stance(biped, q0, qd0, td, gait.params)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {"stance_ms": {**stance, "rhs_calls": st.nfev}, "full_step_ms": {**full, "rhs_calls": step.nfev},
+            "find_periodic_gait_ms": gait_t, "stance_peak_python_memory_MB": peak / 1e6}
+
+
+def bench_map(quick: bool) -> dict:
+    from biped_slip.gait import stability_map
+
+    n = 12 if quick else 50
+    repeat = 1 if quick else 3
+    angles, speeds = np.linspace(0.15, 0.45, n), np.linspace(3.0, 12.0, n)
+    t = stats(timed(lambda: stability_map(angles, speeds=speeds, processes=2, progress=False), repeat))
+    tracemalloc.start()
+    stability_map(angles, speeds=speeds, processes=1, progress=False)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {f"stability_map_{n}x{n}_s": t, "stability_map_peak_python_memory_MB (one process)": peak / 1e6}
+
+
+def bench_reproduce(quick: bool) -> dict:
+    exe = Path(sys.executable).with_name("biped-slip")
+    cmd = [str(exe) if exe.exists() else "biped-slip", "reproduce", "--quiet"]
+    samples = []
+    for _ in range(1 if quick else 3):
+        with tempfile.TemporaryDirectory() as d:
+            t = time.perf_counter()
+            subprocess.run(cmd + ["--out", d], check=True, capture_output=True)
+            samples.append(time.perf_counter() - t)
+    return {"reproduce_s": stats(samples)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="shrunk run (fewer repeats, 12 x 12 map)")
+    ap.add_argument("--out", default=str(Path(__file__).with_name("results.json")))
+    args = ap.parse_args(argv)
+    results = {"machine": machine(), "quick": args.quick}
+    results["rhs"] = bench_rhs(args.quick)
+    results.update(bench_phases(args.quick))
+    results.update(bench_map(args.quick))
+    results.update(bench_reproduce(args.quick))
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+    results["process_peak_rss_MB"] = rss
+    Path(args.out).write_text(json.dumps(results, indent=2))
+
+    map_key = next(k for k in results if k.startswith("stability_map_") and k.endswith("_s"))
+    rows = [
+        ("rhs, Pinocchio [us/call]", results["rhs"]["pinocchio"], "rhs_pinocchio_us"),
+        ("rhs, lambdified sympy [us/call]", results["rhs"]["symbolic"], None),
+        ("one stance phase [ms]", results["stance_ms"], None),
+        ("one full step [ms]", results["full_step_ms"], "full_step_ms"),
+        ("find_periodic_gait [ms]", results["find_periodic_gait_ms"], None),
+        (f"{map_key.replace('_s', '').replace('_', ' ')}, 2 processes [s]", results[map_key],
+         "stability_map_50x50_s" if not args.quick else None),
+        ("biped-slip reproduce [s]", results["reproduce_s"], "reproduce_s"),
+    ]
+
+    def verdict(key, value):
+        if key is None:
+            return ""
+        op, limit = TARGETS[key]
+        ok = value < limit if op == "<" else value > limit
+        return f"{op} {limit:g}: {'met' if ok else 'MISSED'}"
+
+    print(f"machine: {results['machine']['cpu']}, {results['machine']['cores']} cores, "
+          f"Python {results['machine']['python']}, pinocchio {results['machine']['pinocchio']}")
+    print(f"| benchmark | median | min | max | target |\n|---|---|---|---|---|")
+    for name, st, key in rows:
+        print(f"| {name} | {st['median']:.4g} | {st['min']:.4g} | {st['max']:.4g} | {verdict(key, st['median'])} |")
+    ratio = results["rhs"]["ratio"]
+    print(f"| rhs ratio sympy / Pinocchio | {ratio:.1f}x | | | {verdict('rhs_ratio', ratio)} |")
+    mt = results["rhs"]["model_terms"]
+    print(f"| model terms only: Pinocchio {mt['pinocchio_us']:.2f} us, sympy {mt['symbolic_us']:.1f} us | "
+          f"{mt['ratio']:.1f}x | | | |")
+    print(f"rhs calls: stance {results['stance_ms']['rhs_calls']}, full step {results['full_step_ms']['rhs_calls']}; "
+          f"peak Python memory: stance {results['stance_peak_python_memory_MB']:.2f} MB, map (one process) "
+          f"{results[[k for k in results if 'map_peak' in k][0]]:.1f} MB; process peak RSS {rss:.0f} MB")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
