@@ -2,7 +2,8 @@
 
 Every error the library raises on purpose (``biped_slip.errors``) becomes one line on stderr and
 exit code 2; bad arguments also exit 2. ``simulate --variant series`` prints its JSON verdict and
-exits with :data:`EXIT_NOT_SYNCHRONIZABLE` (3). Heavy modules are imported only by the
+exits with :data:`EXIT_NOT_SYNCHRONIZABLE` (3); ``simulate`` exits 1 when the stance ended by another
+event than take-off (its JSON names the event). Heavy modules are imported only by the
 subcommand that needs them.
 """
 from __future__ import annotations

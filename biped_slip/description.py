@@ -160,7 +160,7 @@ def _parse_urdf(path: Path):
     return root, urdf
 
 
-def _masses_and_lengths(root, urdf, path: Path):
+def _masses_and_lengths(urdf, path: Path):
     masses = {}
     for link in urdf.robot.links:
         if link.inertial is not None:
@@ -305,7 +305,7 @@ def load_description(urdf_path: Path, srdf_path: Path) -> Description:
     missing = [f for f in REQUIRED_FRAMES if f not in links]
     if missing:
         raise DescriptionError(f"{urdf_path}: missing foot frame(s) {', '.join(missing)} (links: {', '.join(links)})")
-    masses, lengths = _masses_and_lengths(root, urdf, urdf_path)
+    masses, lengths = _masses_and_lengths(urdf, urdf_path)
     springs = _parse_springs(root, movable, urdf_path)
     transmissions = _parse_transmissions(root, movable, urdf_path)
     if len(transmissions) != 3:

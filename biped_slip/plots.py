@@ -112,9 +112,10 @@ def motor_series(result, quantity: str = "torque", title=None, ax=None):
     if ax is None:
         fig, ax = plt.subplots(figsize=(7, 3.8))
     data = result.u if quantity == "torque" else result.motor_power / 1e3
+    what = "|u| {:.1f} N m" if quantity == "torque" else "|P| {:.1f} kW"
     for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
         peak = np.max(np.abs(data[:, i]))
-        ax.plot(1e3 * result.t, data[:, i], color=color, lw=1.8, label=f"{name} (u{i + 1}), peak |.| {peak:.1f}")
+        ax.plot(1e3 * result.t, data[:, i], color=color, lw=1.8, label=f"{name} (u{i + 1}), peak {what.format(peak)}")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("time from touchdown [ms]")
     ax.set_ylabel("motor torque u [N m]" if quantity == "torque" else "motor power [kW]")

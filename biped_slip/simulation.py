@@ -159,15 +159,12 @@ class StanceSystem:
         if not math.isfinite(y.sum()):  # NaN and inf propagate through the sum
             return np.full_like(y, np.nan)
         qdd = self.evaluate(y)[0]
-        l, a, ld, ad = y[2 * n], y[2 * n + 1], y[2 * n + 2], y[2 * n + 3]
-        sl = self.slip
+        l, a, ld, ad = y[2 * n:].tolist()
         out = np.empty_like(y)
         out[:n] = y[n:2 * n]
         out[n:2 * n] = qdd
-        out[2 * n] = ld
-        out[2 * n + 1] = ad
-        out[2 * n + 2] = l * ad * ad - sl.gravity * math.cos(a) - sl.stiffness / sl.mass * (l - sl.leg_length)
-        out[2 * n + 3] = (sl.gravity * math.sin(a) - 2.0 * ld * ad) / l
+        out[2 * n], out[2 * n + 1] = ld, ad
+        out[2 * n + 2], out[2 * n + 3] = stance_accelerations(self.slip, l, a, ld, ad)
         return out
 
     def events(self):

@@ -72,12 +72,20 @@ def slip_matrices(params: SlipParams, l, alpha, l_dot, alpha_dot):
     return D, C
 
 
+def slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, l0, g):
+    """The stance equations (eq. 8-10) solved for (l_ddot, alpha_ddot): the one place they are
+    written. Floats or numpy arrays (``k_over_m`` = k / m may be an array too)."""
+    if isinstance(alpha, float):
+        c, s = math.cos(alpha), math.sin(alpha)
+    else:
+        c, s = np.cos(alpha), np.sin(alpha)
+    return l * alpha_dot * alpha_dot - g * c - k_over_m * (l - l0), (g * s - 2.0 * l_dot * alpha_dot) / l
+
+
 def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot):
     """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2]."""
-    m, g, k, l0 = params.mass, params.gravity, params.stiffness, params.leg_length
-    l_ddot = l * alpha_dot**2 - g * np.cos(alpha) - k / m * (l - l0)
-    alpha_ddot = (g * np.sin(alpha) - 2.0 * l_dot * alpha_dot) / l
-    return l_ddot, alpha_ddot
+    return slip_accelerations(l, alpha, l_dot, alpha_dot, params.stiffness / params.mass,
+                              params.leg_length, params.gravity)
 
 
 def stance_rhs(params: SlipParams):
@@ -322,7 +330,7 @@ def apex_return_map(params: SlipParams, apex_height: float, energy: float, touch
 
 # ---------------------------------------------------------------------------- batches
 def _batch_f(l, a, ld, ad, k_over_m, l0, g):
-    return ld, ad, l * ad * ad - g * np.cos(a) - k_over_m * (l - l0), (g * np.sin(a) - 2.0 * ld * ad) / l
+    return (ld, ad, *slip_accelerations(l, a, ld, ad, k_over_m, l0, g))
 
 
 def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, steps_per_period: int = 400,

@@ -28,7 +28,7 @@ import pinocchio as pin
 
 from .com_polar import ComPolar, polar_from_cartesian
 from .errors import ParameterError, SynchronizationImpossible
-from .slip import SlipParams
+from .slip import SlipParams, slip_accelerations
 
 #: B' is taken as zero (no rank) when ||B'|| <= RANK_TOLERANCE * ||J|| ||M^-1 B||.
 RANK_TOLERANCE = 1e-10
@@ -92,6 +92,9 @@ class SynchronizationLaw:
         self.origin = np.zeros(3) if origin is None else np.asarray(origin, float)
         self.rank_tolerance = rank_tolerance
         self._zero = np.zeros(model.nv)
+        self._Bh = np.zeros((model.nv, self.B.shape[1] + 1))  # [B | h]: one product with M^-1
+        self._Bh[:, :-1] = self.B
+        self._nu = self.B.shape[1]
         # Pinocchio >= 3 returns M^-1 full from Python; older bindings filled one triangle only
         q = pin.neutral(model)
         Minv = pin.computeMinverse(model, data, q)
@@ -105,7 +108,7 @@ class SynchronizationLaw:
         if self._symmetrize:
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
         nle = pin.nonLinearEffects(m, d, q, v)
-        h = nle if self.passive is None else nle - self.passive(q)
+        self._Bh[:, -1] = nle if self.passive is None else nle - self.passive(q)
         # CoM, its velocity and drift (acceleration at qdd = 0); then its Jacobian on those kinematics
         pin.centerOfMass(m, d, q, v, self._zero)
         Jc = pin.jacobianCenterOfMass(m, d, False)[self._rows]
@@ -122,14 +125,14 @@ class SynchronizationLaw:
                           (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho])
         P = np.array([[x / rho, y / rho], [-y / r2, x / r2]])  # d(rho, gamma)/d(x, y)
         J = P @ Jc
-        MinvB = Minv @ self.B
-        Minvh = Minv @ h
-        Bp = J @ MinvB
-        f = drift - J @ Minvh
+        MinvBh = Minv @ self._Bh
+        MinvB, Minvh = MinvBh[:, :self._nu], MinvBh[:, self._nu]
+        JMinvBh = J @ MinvBh
+        Bp = JMinvBh[:, :self._nu]
+        f = drift - JMinvBh[:, self._nu]
         gamma = math.atan2(-x, y)
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
-        desired = np.array([rho * gamma_dot * gamma_dot - self.g * math.cos(gamma) - self.k_over_m * (rho - self.l0),
-                            (self.g * math.sin(gamma) - 2.0 * rho_dot * gamma_dot) / rho])
+        desired = np.array(slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g))
         G = Bp @ Bp.T
         tr = G[0, 0] + G[1, 1]
         scale = self.rank_tolerance * math.sqrt(np.vdot(J, J) * np.vdot(MinvB, MinvB))

@@ -73,7 +73,8 @@ def test_com_polar_on_the_biped_against_finite_differences(rng):
 
 
 def test_com_polar_and_law_on_a_third_party_model(rng):
-    erd = pytest.importorskip("example_robot_data")  # a declared dependency: always present
+    import example_robot_data as erd  # a declared dependency (example-robot-data-loaders)
+
     robot = erd.load("double_pendulum")
     model, data = robot.model, robot.data
     # the double pendulum swings in the y-z plane (RX joints); gravity along -z
