@@ -410,7 +410,8 @@ def plot_stability_map(smap: StabilityMap, path=None, ax=None):
     cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
     ax.set_xlabel("touchdown angle alpha_td [rad]")
     ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")
-    title = f"SLIP self-stability ({smap.policy} touchdown angle); grey: no periodic gait; black: |lambda| = 1"
+    at = f" at {smap.speed:g} m/s" if smap.axis == "stiffness" else ""
+    title = f"SLIP self-stability{at} ({smap.policy} touchdown angle); grey: no periodic gait; black: |lambda| = 1"
     ax.set_title(title, fontsize=9)
     if fig is not None:
         fig.tight_layout()

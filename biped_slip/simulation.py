@@ -579,7 +579,7 @@ def simulate_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
     flight = dict(t_flight=np.zeros(0), q_flight=np.zeros((0, n)), qd_flight=np.zeros((0, n)),
                   foot_flight=empty2, com_flight=empty2)
     slip_t, slip_xy = slip_stance_t, slip_stance_xy
-    flight_end, nfev = "not_simulated", stance.nfev
+    flight_end, nfev, flight_ode = "not_simulated", stance.nfev, None
     if with_flight and stance.end == "takeoff":
         qf, qdf = out["q"][-1], out["qd"][-1]
         slip_to = polar_to_cartesian(*stance.slip_takeoff_state)
@@ -600,11 +600,11 @@ def simulate_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
         slip_t = np.concatenate([slip_stance_t, fl.slip_t[1:]])
         slip_xy = np.vstack([slip_stance_xy, fl.slip_y[:, 1:].T])
         events += fl.events
-        flight_end, nfev = fl.end, nfev + fl.nfev
+        flight_end, nfev, flight_ode = fl.end, nfev + fl.nfev, fl.ode
     events.sort(key=lambda e: e.time)
     return StepResult(
         variant=biped.variant, rotor_inertia=biped.rotor_inertia, gear_ratio=biped.gear_ratio,
         gait=gait.to_dict(), options=asdict(options), events=events, slip_t=slip_t, slip=slip_xy,
         q0=q0, qd0=qd0, stance_end=stance.end, flight_end=flight_end, nfev=nfev,
-        stance_ode=stance.ode, flight_ode=None, **out, **flight,
+        stance_ode=stance.ode, flight_ode=flight_ode, **out, **flight,
     )
