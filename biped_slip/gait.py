@@ -6,7 +6,8 @@ is found from the stance's time symmetry: a stance that starts at alpha_td and e
 -alpha_td returns vy -> -vy, so the flight brings the CoM back to the same touchdown state.
 That makes the search one-dimensional (touchdown vertical speed, or touchdown angle for a
 given apex height); the full 3-D map is then checked at the fixed point (residual) and
-linearized by central finite differences for the eigenvalues.
+linearized through its variational equations (:func:`map_jacobian_variational`), checked
+against central finite differences (:func:`map_jacobian`) in the tests.
 
 Energy is conserved, so one eigenvalue of the 3-D map is always 1 (the neighbouring gait at
 another energy); the verdict stable / unstable / neutral is taken on the other eigenvalues,
@@ -144,6 +145,66 @@ def map_jacobian(params, section_state, touchdown_angle, policy, options=GAIT_OP
     return J
 
 
+def map_jacobian_variational(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS):
+    """Jacobian of the touchdown-section map from the linearized dynamics (no finite differences).
+
+    The stance's variational equations dPhi/dt = A(x) Phi are integrated with the stance; the
+    take-off event l = l0 moves with the initial state, which the saltation term
+    f(x_e) (dt_e/dx0) accounts for; the ballistic flight and the touchdown-angle policy are
+    differentiated in closed form.
+    """
+    from scipy.integrate import solve_ivp
+
+    from .slip import slip_accelerations
+
+    m, g, k, l0 = params.mass, params.gravity, params.stiffness, params.leg_length
+    kom = k / m
+
+    def rhs(t, z):
+        l, a, ld, ad = z[:4]
+        f3, f4 = slip_accelerations(l, a, ld, ad, kom, l0, g)
+        A = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
+                      [ad * ad - kom, g * math.sin(a), 0.0, 2 * l * ad],
+                      [-(g * math.sin(a) - 2 * ld * ad) / l**2, g * math.cos(a) / l, -2 * ad / l, -2 * ld / l]])
+        Phi = z[4:].reshape(4, 4)
+        return np.concatenate([[ld, ad, f3, f4], (A @ Phi).ravel()])
+
+    def takeoff(t, z):
+        return z[0] - l0
+
+    takeoff.terminal, takeoff.direction = True, 1.0
+    x0 = np.array([l0, *np.asarray(section_state, float)])
+    sol = solve_ivp(rhs, (0.0, 5.0), np.concatenate([x0, np.eye(4).ravel()]), events=[takeoff], **options.kwargs())
+    if not len(sol.t_events[0]):
+        raise SlipFallError("the SLIP did not take off: no step map to linearize")
+    ze = sol.y_events[0][0]
+    xe, Phi = ze[:4], ze[4:].reshape(4, 4)
+    fe = np.array([xe[2], xe[3], *slip_accelerations(*xe, kom, l0, g)])
+    dte = -Phi[0] / fe[0]  # grad h = e_l: the event time's sensitivity
+    dxe = Phi + np.outer(fe, dte)  # saltation: the take-off state on the moving event surface
+    l, a, ld, ad = xe
+    sa, ca = math.sin(a), math.cos(a)
+    y, vx, vy = l * ca, -ld * sa - l * ad * ca, ld * ca - l * ad * sa
+    dy = np.array([ca, -l * sa, 0, 0])
+    dvx = np.array([-ad * ca, -ld * ca + l * ad * sa, -sa, -l * ca])
+    dvy = np.array([-ad * sa, -ld * sa - l * ad * ca, ca, -l * sa])
+    if policy == "fixed":
+        an, dan = touchdown_angle, np.zeros(4)
+    else:
+        an, dan = -a, np.array([0.0, -1.0, 0.0, 0.0])
+    sn, cn = math.sin(an), math.cos(an)
+    D = vy * vy + 2 * g * (y - l0 * cn)
+    if D <= 0:
+        raise SlipFallError("the flight apex is below the touchdown height: no step map to linearize")
+    r = math.sqrt(D)
+    w = -r  # vertical speed at the next touchdown
+    dw = -(vy * dvy + g * dy + g * l0 * sn * dan) / r
+    dld = -sn * dvx + cn * dw + (-vx * cn - w * sn) * dan
+    dad = (-cn * dvx - sn * dw + (vx * sn - w * cn) * dan) / l0
+    J_to = np.vstack([dan, dld, dad])  # d(next section) / d(take-off state)
+    return J_to @ dxe[:, 1:]
+
+
 def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | None = None,
                        apex_height: float | None = None, params: SlipParams | None = None,
                        policy: str = "fixed", options: IntegrationOptions = GAIT_OPTIONS,
@@ -207,7 +268,7 @@ def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | No
     step = simulate_step(params, section, touchdown_angle, policy, options)
     residual = float(np.max(np.abs(step.next_touchdown[1:] - section)))
     if with_stability:
-        J = map_jacobian(params, section, touchdown_angle, policy, options)
+        J = map_jacobian_variational(params, section, touchdown_angle, policy, options)
         eig, e_energy, rho, verdict = _classify(J, neutral_tol)
     else:
         J, eig, e_energy, rho, verdict = np.full((3, 3), np.nan), np.zeros(3, complex), 1.0, float("nan"), "neutral"

@@ -56,10 +56,15 @@ def test_fixed_point_residual_and_default_gait(default_gait):
 def test_eigenvalues_energy_mode_and_apex_map(default_gait):
     g = default_gait
     # one eigenvalue is 1: energy is conserved
-    assert abs(g.energy_eigenvalue - 1.0) < 1e-5
-    # the Jacobian does not depend on the finite-difference step (two steps agree)
-    J2 = map_jacobian(P, g.section_state, g.touchdown_angle, "fixed", step=1e-4)
-    np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(J2))), np.sort(np.abs(g.eigenvalues)), atol=1e-5)
+    assert abs(g.energy_eigenvalue - 1.0) < 1e-7
+    # the Jacobian from the variational equations (with saltation at take-off) agrees with
+    # central finite differences of the map, at two step sizes
+    for step in (1e-5, 1e-4):
+        J_fd = map_jacobian(P, g.section_state, g.touchdown_angle, "fixed", step=step)
+        np.testing.assert_allclose(g.jacobian, J_fd, atol=1e-6 * np.max(np.abs(J_fd)) * (step / 1e-5) ** 2 + 1e-6)
+    np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(J_fd))), np.sort(np.abs(g.eigenvalues)), atol=1e-5)
+    m = find_periodic_gait(10.0, 0.33, policy="mirror")
+    np.testing.assert_allclose(m.jacobian, map_jacobian(P, m.section_state, 0.33, "mirror"), atol=1e-6)
     # independent check: the apex-height return map at fixed energy has the same multiplier
     h, h_ = g.apex_height, 1e-5
     energy = P.mass * (P.gravity * h + 0.5 * g.speed**2)
