@@ -214,7 +214,7 @@ def main(argv=None) -> int:
 
     print(f"machine: {results['machine']['cpu']}, {results['machine']['cores']} cores, "
           f"Python {results['machine']['python']}, pinocchio {results['machine']['pinocchio']}")
-    print(f"| benchmark | median | min | max | target |\n|---|---|---|---|---|")
+    print("| benchmark | median | min | max | target |\n|---|---|---|---|---|")
     for name, st, key in rows:
         print(f"| {name} | {st['median']:.4g} | {st['min']:.4g} | {st['max']:.4g} | {verdict(key, st['median'])} |")
     ratio = results["rhs"]["ratio"]

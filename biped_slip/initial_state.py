@@ -139,7 +139,7 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
     for sign in (1.0, -1.0):
         best = None
         for start in (reference_posture(biped, options.posture)[:4], np.array([gamma, -0.05, gamma, -0.5])):
-            def fun(x):
+            def fun(x, sign=sign):
                 q = np.zeros(biped.n)
                 q[:4] = x
                 p = com_polar(biped.model, biped.data, biped.to_pinocchio(_link_part(biped, q)), np.zeros(biped.n))

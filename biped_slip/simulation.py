@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from .errors import OutputError, ParameterError, SimulationError
+from .errors import OutputError, ParameterError
 from .gait import PeriodicGait, find_periodic_gait
 from .initial_state import InitialStateOptions, initial_state
 from .model import GRAVITY, MOTOR_NAMES, Biped
@@ -264,7 +264,7 @@ class FlightSystem:
         self.nfev = 0
 
     def pin_state(self, y):
-        n, m = self.n, self.m
+        m = self.m
         return self.biped.flight_to_pinocchio(y[0:2], y[m:m + 2], y[2:m], y[m + 2:2 * m])
 
     def rhs(self, t, y):

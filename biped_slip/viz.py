@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import base64
 import math
-import os
 import select
 import subprocess
 import sys

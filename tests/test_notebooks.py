@@ -1,5 +1,4 @@
 """Every notebook runs under test (shrunk through BIPED_SLIP_TEST, never skipped)."""
-import os
 from pathlib import Path
 
 import nbformat

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from biped_slip.cli import main
-from biped_slip.study import OUR_FILES, markdown_table
+from biped_slip.study import OUR_FILES
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
