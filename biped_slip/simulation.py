@@ -410,7 +410,14 @@ class StepResult:
         return float(self.t[-1])
 
     def summary(self) -> dict:
-        """Stance time, synchronization error, peak torque/power and work per motor, events."""
+        """Stance time, synchronization error, peak torque/power and work per motor, events.
+
+        JSON-ready: a quantity that does not exist for this step (for example the friction
+        needed when the stance ended at touchdown) is None, never NaN.
+        """
+        return _finite_or_none(self._summary())
+
+    def _summary(self) -> dict:
         sync_rho = float(np.max(np.abs(self.rho - self.slip_state[:, 0])))
         sync_gamma = float(np.max(np.abs(self.gamma - self.slip_state[:, 1])))
         p = self.motor_power
@@ -496,6 +503,16 @@ class StepResult:
         except OSError as exc:
             raise OutputError(f"cannot write CSV into {folder}: {exc.strerror or exc}") from None
         return paths
+
+
+def _finite_or_none(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite_or_none(v) for v in obj]
+    return obj
 
 
 def load_result(path) -> StepResult:

@@ -124,6 +124,8 @@ def test_each_terminal_event_is_reported_by_name(name, kwargs, gait):
     assert name in [e.name for e in r.events] and name in EVENTS
     assert r.flight_end == "not_simulated"
     assert np.all(np.isfinite(r.u)) or name == "non_finite_state"
+    # the summary is valid JSON (no NaN) whatever ended the stance
+    json.loads(json.dumps(r.summary(), allow_nan=False))
 
 
 def test_results_save_reload_and_csv(parallel_step, tmp_path):
