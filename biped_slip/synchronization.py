@@ -95,6 +95,9 @@ class SynchronizationLaw:
         self._Bh = np.zeros((model.nv, self.B.shape[1] + 1))  # [B | h]: one product with M^-1
         self._Bh[:, :-1] = self.B
         self._nu = self.B.shape[1]
+        # trace(B' B'^T) above which the full rank test is skipped: set by the first call (which
+        # always runs it) to 1e-12 of that call's trace
+        self._tr_check = math.inf
         # Pinocchio >= 3 returns M^-1 full from Python; older bindings filled one triangle only
         q = pin.neutral(model)
         Minv = pin.computeMinverse(model, data, q)
@@ -121,30 +124,36 @@ class SynchronizationLaw:
         rho = math.sqrt(r2)
         rho_dot = (x * vx + y * vy) / rho
         gamma_dot = (-y * vx + x * vy) / r2
-        drift = np.array([(x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho,
-                          (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho])
+        drift_rho = (x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho
+        drift_gamma = (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho
         P = np.array([[x / rho, y / rho], [-y / r2, x / r2]])  # d(rho, gamma)/d(x, y)
         J = P @ Jc
         MinvBh = Minv @ self._Bh
-        MinvB, Minvh = MinvBh[:, :self._nu], MinvBh[:, self._nu]
+        nu = self._nu
+        MinvB, Minvh = MinvBh[:, :nu], MinvBh[:, nu]
         JMinvBh = J @ MinvBh
-        Bp = JMinvBh[:, :self._nu]
-        f = drift - JMinvBh[:, self._nu]
+        Bp = JMinvBh[:, :nu]
+        (_, Jh0), (_, Jh1) = JMinvBh[:, nu - 1:].tolist()
+        f_rho, f_gamma = drift_rho - Jh0, drift_gamma - Jh1
         gamma = math.atan2(-x, y)
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
-        desired = np.array(slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g))
+        d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g)
         G = Bp @ Bp.T
-        tr = G[0, 0] + G[1, 1]
-        scale = self.rank_tolerance * math.sqrt(np.vdot(J, J) * np.vdot(MinvB, MinvB))
-        if not tr > scale * scale:
-            norm = math.sqrt(max(tr, 0.0))
-            raise SynchronizationImpossible(f"{SERIES_EXPLANATION} (||B'|| = {norm:.3g})", norm)
-        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-        rhs = desired - f
-        r0, r1 = rhs[0], rhs[1]
-        u = Bp[0] * ((G[1, 1] * r0 - G[0, 1] * r1) / det) + Bp[1] * ((G[0, 0] * r1 - G[1, 0] * r0) / det)
+        (g00, g01), (g10, g11) = G.tolist()
+        tr = g00 + g11
+        if not tr > self._tr_check:  # B' small against its size at the first call: the full test
+            scale = self.rank_tolerance * math.sqrt(np.vdot(J, J) * np.vdot(MinvB, MinvB))
+            if not tr > scale * scale:
+                norm = math.sqrt(max(tr, 0.0))
+                raise SynchronizationImpossible(f"{SERIES_EXPLANATION} (||B'|| = {norm:.3g})", norm)
+            if self._tr_check == math.inf:
+                self._tr_check = 1e-12 * tr
+        det = g00 * g11 - g01 * g10
+        r0, r1 = d_rho - f_rho, d_gamma - f_gamma
+        u = Bp[0] * ((g11 * r0 - g01 * r1) / det) + Bp[1] * ((g00 * r1 - g10 * r0) / det)
         qdd = MinvB @ u - Minvh
-        self.u, self.qdd, self.B_prime, self.f, self.desired, self._G = u, qdd, Bp, f, desired, G
+        self.u, self.qdd, self.B_prime, self._G = u, qdd, Bp, G
+        self._f, self._desired = (f_rho, f_gamma), (d_rho, d_gamma)
         self.rho, self.gamma, self.rho_dot, self.gamma_dot = rho, gamma, rho_dot, gamma_dot
         self._cart = (x, y, vx, vy, ax, ay, Jc)
         return qdd
@@ -170,8 +179,9 @@ class SynchronizationLaw:
         """The last evaluation as a :class:`SyncTerms` (with every intermediate quantity)."""
         x, y, vx, vy, ax, ay, Jc = self._cart
         polar = polar_from_cartesian((x, y), (vx, vy), (ax, ay), Jc.copy())
-        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), -self.f, self.f.copy(),
-                         self.desired.copy(), polar, self.condition)
+        f = np.array(self._f)
+        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), -f, f,
+                         np.array(self._desired), polar, self.condition)
 
 
 def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray, tau_passive,

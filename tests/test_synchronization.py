@@ -106,3 +106,15 @@ def test_pinocchio_law_matches_symbolic_law(variant, ir, rng):
         terms = biped_control(b, q, v, P)
         np.testing.assert_allclose(terms.u, u_sym, rtol=1e-8, atol=1e-8 * np.max(np.abs(u_sym)))
         np.testing.assert_allclose(b.T_inv @ terms.qdd, qdd_sym, rtol=1e-8, atol=1e-8 * np.max(np.abs(qdd_sym)))
+
+
+def test_rank_test_still_fires_after_the_first_call(rng):
+    from biped_slip.synchronization import biped_law
+
+    b = build_biped("parallel")
+    law = biped_law(b, P)
+    q, v = random_stance_state(b, rng)
+    law(q, v)  # full rank: passes, and sets the cheap threshold
+    law._Bh[:, :-1] = 0.0  # the actuation vanishes after the first call
+    with pytest.raises(SynchronizationImpossible):
+        law(q, v)
