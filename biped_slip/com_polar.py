@@ -9,6 +9,7 @@ qd^T (d^2 gamma / dq^2) qd, i.e. rho_ddot = drift_rho + J_rho qdd.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,21 +56,30 @@ class ComPolar:
         return np.array([self.drift_rho, self.drift_gamma])
 
 
+def polar_scalars(x: float, y: float, vx: float, vy: float, ax: float, ay: float):
+    """(rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma) from the CoM's planar position,
+    velocity and drift acceleration relative to the contact point (floats): the one place these
+    formulas are written (:func:`polar_from_cartesian` and the synchronization law use it)."""
+    r2 = x * x + y * y
+    if not r2 > 0:
+        raise ParameterError("the CoM coincides with the contact point: rho = 0, gamma undefined")
+    rho = math.sqrt(r2)
+    rho_dot = (x * vx + y * vy) / rho
+    gamma_dot = (-y * vx + x * vy) / r2
+    drift_rho = (x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho
+    drift_gamma = (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho
+    return rho, math.atan2(-x, y), rho_dot, gamma_dot, drift_rho, drift_gamma
+
+
 def polar_from_cartesian(p, v, a0, J) -> ComPolar:
     """Polar quantities from the planar CoM position, velocity, drift and Jacobian (relative)."""
     x, y = float(p[0]), float(p[1])
     vx, vy = float(v[0]), float(v[1])
     ax, ay = float(a0[0]), float(a0[1])
+    rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma = polar_scalars(x, y, vx, vy, ax, ay)
     r2 = x * x + y * y
-    if not r2 > 0:
-        raise ParameterError("the CoM coincides with the contact point: rho = 0, gamma undefined")
-    rho = np.sqrt(r2)
-    rho_dot = (x * vx + y * vy) / rho
-    gamma_dot = (-y * vx + x * vy) / r2
-    drift_rho = (x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho
-    drift_gamma = (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho
     return ComPolar(
-        rho=float(rho), gamma=float(np.arctan2(-x, y)), rho_dot=float(rho_dot), gamma_dot=float(gamma_dot),
+        rho=rho, gamma=gamma, rho_dot=rho_dot, gamma_dot=gamma_dot,
         jacobian_rho=(x * J[0] + y * J[1]) / rho, jacobian_gamma=(-y * J[0] + x * J[1]) / r2,
         drift_rho=float(drift_rho), drift_gamma=float(drift_gamma),
         com=np.array([x, y]), com_velocity=np.array([vx, vy]), com_drift=np.array([ax, ay]),

@@ -29,6 +29,11 @@ from .errors import ParameterError
 
 GRAVITY = 9.81  # [m/s^2], along -y
 
+
+def ground_force(total_mass: float, com_acceleration) -> np.ndarray:
+    """Ground reaction force [N] on a robot in single support: m (a_c + g), g = (0, 9.81)."""
+    return total_mass * (np.asarray(com_acceleration, float) + np.array([0.0, GRAVITY]))
+
 #: Each URDF joint's angle as a combination of the paper coordinates (0-based indices):
 #: stance_ankle = q1 + q2, stance_knee = -q2, hip = q3 - q1, swing_knee = q4,
 #: hip_motor = q5, stance_knee_motor = -q6, swing_knee_motor = q7.
@@ -326,7 +331,7 @@ class Biped:
             link = _paper_name(s.joint)
             coord = f"{_paper_name(s.motor_joint)} - ({link})" if s.motor_joint and " " in link else (
                 f"{_paper_name(s.motor_joint)} - {link}" if s.motor_joint else link)
-            sign = next(iter(PAPER_COORDINATES[s.joint].values())) if len(PAPER_COORDINATES[s.joint]) == 1 else 1
+            sign = joint_sense(s.joint)
             springs.append({
                 "name": s.name, "joint": s.joint, "motor_joint": s.motor_joint, "coordinate": coord,
                 "stiffness": float(k), "stiffness_stance": s.stiffness_stance, "stiffness_swing": s.stiffness_swing,
@@ -347,6 +352,13 @@ class Biped:
             "urdf": str(self.description.urdf_path),
             "srdf": str(self.description.srdf_path),
         }
+
+
+def joint_sense(joint: str) -> int:
+    """+1 or -1: the sense of a URDF joint's angle against the relative paper coordinate it
+    measures (stance_knee = -q2, stance_knee_motor = -q6; the hip's q3 - q1 is +1)."""
+    terms = PAPER_COORDINATES[joint]
+    return next(iter(terms.values())) if len(terms) == 1 else 1
 
 
 def _paper_name(joint: str) -> str:
@@ -414,8 +426,7 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
     def actuation(m):
         B = np.zeros((m.nv, 3))
         for i, j in enumerate(motor_joints):
-            sign = next(iter(PAPER_COORDINATES[j].values())) if len(PAPER_COORDINATES[j]) == 1 else 1
-            B[m.joints[m.getJointId(j)].idx_v, i] = kg * sign
+            B[m.joints[m.getJointId(j)].idx_v, i] = kg * joint_sense(j)
         return B
 
     B = actuation(model)

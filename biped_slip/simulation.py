@@ -29,7 +29,7 @@ from scipy.integrate import solve_ivp
 from .errors import OutputError, ParameterError
 from .gait import PeriodicGait, find_periodic_gait
 from .initial_state import InitialStateOptions, initial_state
-from .model import GRAVITY, MOTOR_NAMES, Biped
+from .model import MOTOR_NAMES, Biped, ground_force
 from .slip import SlipParams, polar_to_cartesian, stance_accelerations
 from .slip import simulate_flight as slip_flight
 from .synchronization import SyncTerms, biped_law
@@ -134,7 +134,7 @@ class StanceSystem:
 
     def normal_force(self, y) -> float:
         """Normal ground force [N] on the robot, m (a_c + g) . y (for the event; not in the hot loop)."""
-        return self.biped.total_mass * (self.evaluate(y)[1].com_acceleration[1] + GRAVITY)
+        return float(ground_force(self.biped.total_mass, self.evaluate(y)[1].com_acceleration)[1])
 
     def swing_foot_height(self, y) -> float:
         """Height [m] of the swing foot D; the law's last kinematics are at this state."""
@@ -209,13 +209,13 @@ def simulate_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
     system.evaluate(y0)  # raises SynchronizationImpossible before integrating
     # a terminal condition already violated at touchdown is an event at t = 0
-    checks = system.events()
-    for i, (name, ev) in enumerate(zip(_STANCE_EVENT_NAMES, checks)):
+    events_fns = system.events()
+    for i, (name, ev) in enumerate(zip(_STANCE_EVENT_NAMES, events_fns)):
         if ev.terminal and i != 0 and ev(0.0, y0) < 0:
             ode = type("Ode", (), {"t": np.array([0.0]), "y": y0[:, None], "status": 1, "message": name})()
             return StanceSolution(np.array([0.0]), y0[:, None], [Event(name, 0.0, "stance")], name, ode,
                                   None, None, system.nfev)
-    sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=system.events(), **options.ivp())
+    sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=events_fns, **options.ivp())
     events = []
     for name, times in zip(_STANCE_EVENT_NAMES, sol.t_events):
         for t in times:
@@ -544,8 +544,7 @@ def _stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, opti
     for i in range(N):
         y = stance.y[:, i]
         terms = system.terms(y)
-        f = biped.total_mass * (terms.com_acceleration + np.array([0.0, GRAVITY]))
-        u[i], grf[i] = terms.u, f
+        u[i], grf[i] = terms.u, ground_force(biped.total_mass, terms.com_acceleration)
         com[i], comv[i] = terms.polar.com, terms.polar.com_velocity
         rho[i], gamma[i] = terms.polar.rho, terms.polar.gamma
         v = y[n:2 * n]

@@ -26,7 +26,7 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
-from .com_polar import ComPolar, polar_from_cartesian
+from .com_polar import ComPolar, polar_from_cartesian, polar_scalars
 from .errors import ParameterError, SynchronizationImpossible
 from .slip import SlipParams, slip_accelerations
 
@@ -120,12 +120,8 @@ class SynchronizationLaw:
         c, vc = d.com[0], d.vcom[0]
         x, y = c[i] - self.origin[i], c[j] - self.origin[j]
         vx, vy = vc[i], vc[j]
+        rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma = polar_scalars(x, y, vx, vy, ax, ay)
         r2 = x * x + y * y
-        rho = math.sqrt(r2)
-        rho_dot = (x * vx + y * vy) / rho
-        gamma_dot = (-y * vx + x * vy) / r2
-        drift_rho = (x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho
-        drift_gamma = (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho
         P = np.array([[x / rho, y / rho], [-y / r2, x / r2]])  # d(rho, gamma)/d(x, y)
         J = P @ Jc
         MinvBh = Minv @ self._Bh
@@ -135,7 +131,6 @@ class SynchronizationLaw:
         Bp = JMinvBh[:, :nu]
         (_, Jh0), (_, Jh1) = JMinvBh[:, nu - 1:].tolist()
         f_rho, f_gamma = drift_rho - Jh0, drift_gamma - Jh1
-        gamma = math.atan2(-x, y)
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
         d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g)
         G = Bp @ Bp.T
