@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 TARGETS = {
-    "rhs_pinocchio_us": ("<", 30.0),
-    "rhs_ratio": (">", 30.0),
+    "rhs_pinocchio_us": ("<", 25.0),
+    "rhs_overhead_ratio": ("<", 6.0),
     "full_step_ms": ("<", 50.0),
     "stability_map_50x50_s": ("<", 5.0),
     "reproduce_s": ("<", 30.0),
@@ -68,7 +68,8 @@ def timed(fn, repeat):
 
 def bench_rhs(quick: bool) -> dict:
     from biped_slip.model import build_biped
-    from biped_slip.simulation import SimulationOptions, StanceSystem
+    from biped_slip.sim import SimulationOptions
+    from biped_slip.sim.stance import StanceSystem
     from biped_slip.slip import SlipParams
     from biped_slip.symbolic import SymbolicBiped
 
@@ -124,6 +125,7 @@ def bench_rhs(quick: bool) -> dict:
     pt = stats(timed(pin_terms, repeat), 1e6 / n_calls)
     stt = stats(timed(sym_terms, repeat), 1e6 / (n_calls // 10))
     return {"pinocchio_us": p["median"], "symbolic_us": s["median"], "ratio": s["median"] / p["median"],
+            "overhead_ratio": p["median"] / pt["median"],
             "pinocchio": p, "symbolic": s, "calls_per_run": n_calls,
             "model_terms": {"pinocchio_us": pt["median"], "symbolic_us": stt["median"],
                             "ratio": stt["median"] / pt["median"], "pinocchio": pt, "symbolic": stt}}
@@ -133,20 +135,20 @@ def bench_phases(quick: bool) -> dict:
     from biped_slip.gait import find_periodic_gait
     from biped_slip.initial_state import initial_state
     from biped_slip.model import build_biped
-    from biped_slip.simulation import simulate_stance, simulate_step
+    from biped_slip.sim import simulate_robot_stance, simulate_robot_step
 
     repeat = 3 if quick else 7
     biped = build_biped("parallel")
     gait = find_periodic_gait()
     td = np.array([gait.params.leg_length, *gait.section_state])
     q0, qd0 = initial_state(biped, td, gait.params)
-    st = simulate_stance(biped, q0, qd0, td, gait.params)
-    stance = stats(timed(lambda: simulate_stance(biped, q0, qd0, td, gait.params), repeat), 1e3)
-    step = simulate_step(biped, gait)
-    full = stats(timed(lambda: simulate_step(biped, gait), repeat), 1e3)
+    st = simulate_robot_stance(biped, q0, qd0, td, gait.params)
+    stance = stats(timed(lambda: simulate_robot_stance(biped, q0, qd0, td, gait.params), repeat), 1e3)
+    step = simulate_robot_step(biped, gait)
+    full = stats(timed(lambda: simulate_robot_step(biped, gait), repeat), 1e3)
     gait_t = stats(timed(lambda: find_periodic_gait(), repeat), 1e3)
     tracemalloc.start()
-    simulate_stance(biped, q0, qd0, td, gait.params)
+    simulate_robot_stance(biped, q0, qd0, td, gait.params)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return {"stance_ms": {**stance, "rhs_calls": st.nfev}, "full_step_ms": {**full, "rhs_calls": step.nfev},
@@ -159,9 +161,13 @@ def bench_map(quick: bool) -> dict:
     n = 12 if quick else 50
     repeat = 1 if quick else 3
     angles, speeds = np.linspace(0.15, 0.45, n), np.linspace(3.0, 12.0, n)
-    t = stats(timed(lambda: stability_map(angles, speeds=speeds, processes=2, progress=False), repeat))
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
+        t = stats(timed(lambda: stability_map(angles, speeds=speeds, executor=pool), repeat))
     tracemalloc.start()
-    stability_map(angles, speeds=speeds, processes=1, progress=False)
+    stability_map(angles, speeds=speeds)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return {f"stability_map_{n}x{n}_s": t, "stability_map_peak_python_memory_MB (one process)": peak / 1e6}
@@ -218,10 +224,12 @@ def main(argv=None) -> int:
     for name, st, key in rows:
         print(f"| {name} | {st['median']:.4g} | {st['min']:.4g} | {st['max']:.4g} | {verdict(key, st['median'])} |")
     ratio = results["rhs"]["ratio"]
-    print(f"| rhs ratio sympy / Pinocchio | {ratio:.1f}x | | | {verdict('rhs_ratio', ratio)} |")
+    print(f"| rhs ratio sympy / Pinocchio | {ratio:.1f}x | | | |")
     mt = results["rhs"]["model_terms"]
     print(f"| model terms only: Pinocchio {mt['pinocchio_us']:.2f} us, sympy {mt['symbolic_us']:.1f} us | "
           f"{mt['ratio']:.1f}x | | | |")
+    over = results["rhs"]["overhead_ratio"]
+    print(f"| rhs overhead: rhs / Pinocchio's calls alone | {over:.1f}x | | | {verdict('rhs_overhead_ratio', over)} |")
     print(f"rhs calls: stance {results['stance_ms']['rhs_calls']}, full step {results['full_step_ms']['rhs_calls']}; "
           f"peak Python memory: stance {results['stance_peak_python_memory_MB']:.2f} MB, map (one process) "
           f"{results[[k for k in results if 'map_peak' in k][0]]:.1f} MB; process peak RSS {rss:.0f} MB")

@@ -55,24 +55,51 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=_json_default))
 
 
-def _add_model_args(p, rotor_default_help="the SRDF's 1.5e-3"):
+def _add_model_args(p, own_robot: bool = True):
+    from . import defaults
+
     p.add_argument("--variant", default="parallel", help="parallel, nospring or series (default parallel)")
+    if own_robot:
+        p.add_argument("--urdf", default=None, metavar="FILE",
+                       help="your own kneed-biped URDF instead of a shipped variant (same joint names)")
+        p.add_argument("--srdf", default=None, metavar="FILE",
+                       help="its SRDF (rotors, postures; default: the URDF's path with .srdf)")
     p.add_argument("--rotor-inertia", type=float, default=None, metavar="KGM2",
-                   help=f"rotor inertia Ir [kg m^2] (default {rotor_default_help}; 0 = no rotors)")
-    p.add_argument("--gear-ratio", type=float, default=None, help="gear ratio Kg (default 50)")
+                   help=f"rotor inertia Ir [kg m^2] (default: the SRDF's, {defaults.ROTOR_INERTIA:g} in the "
+                        "shipped ones; 0 = no rotors)")
+    p.add_argument("--gear-ratio", type=float, default=None,
+                   help=f"gear ratio Kg (default: the description's, {defaults.GEAR_RATIO:g} in the shipped ones)")
+
+
+def _build_biped(args):
+    from .model import build_biped
+
+    return build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio,
+                       urdf_path=getattr(args, "urdf", None), srdf_path=getattr(args, "srdf", None))
 
 
 def _add_gait_args(p):
-    p.add_argument("--speed", type=float, default=10.0, help="forward speed [m/s] (default 10)")
-    p.add_argument("--touchdown-angle", type=float, default=0.33, help="touchdown angle [rad] (default 0.33)")
-    p.add_argument("--stiffness", type=float, default=100e3, help="SLIP leg stiffness [N/m] (default 1e5)")
+    from . import defaults
+
+    p.add_argument("--speed", type=float, default=defaults.SPEED,
+                   help=f"forward speed [m/s] (default {defaults.SPEED:g})")
+    p.add_argument("--touchdown-angle", type=float, default=defaults.TOUCHDOWN_ANGLE,
+                   help=f"touchdown angle [rad] (default {defaults.TOUCHDOWN_ANGLE:g})")
+    p.add_argument("--stiffness", type=float, default=defaults.SLIP_STIFFNESS,
+                   help=f"SLIP leg stiffness [N/m] (default {defaults.SLIP_STIFFNESS:g})")
+
+
+def _gait(args):
+    from .gait import find_periodic_gait
+    from .slip import SlipParams
+
+    return find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle,
+                              params=SlipParams(stiffness=args.stiffness))
 
 
 # ---------------------------------------------------------------------------- commands
 def cmd_model(args) -> int:
-    from .model import build_biped
-
-    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio)
+    biped = _build_biped(args)
     s = biped.summary()
     if args.json:
         _print_json(s)
@@ -114,54 +141,82 @@ def cmd_gait_map(args) -> int:
     import numpy as np
 
     from .errors import OutputError, ParameterError
-    from .gait import plot_stability_map, stability_map
-    from .slip import SlipParams
+    from .gait import stability_map
+    from .plots import save
+    from .plots import stability_map as plot_stability_map
 
     if args.resolution < 2:
         raise ParameterError(f"--resolution {args.resolution}: it must be >= 2")
+    if args.processes is not None and args.processes < 1:
+        raise ParameterError(f"--processes {args.processes}: it must be >= 1")
     angles = np.linspace(*args.angle_range, args.resolution)
-    if args.axis == "speed":
-        smap = stability_map(angles, speeds=np.linspace(*args.speed_range, args.resolution),
-                             policy=args.policy, processes=args.processes, progress=not args.quiet)
-    else:
-        smap = stability_map(angles, stiffnesses=np.linspace(*args.stiffness_range, args.resolution),
-                             speed=args.speed, policy=args.policy, processes=args.processes, progress=not args.quiet,
-                             params=SlipParams())
+    axis = {"speeds": np.linspace(*args.speed_range, args.resolution)} if args.axis == "speed" else \
+        {"stiffnesses": np.linspace(*args.stiffness_range, args.resolution), "speed": args.speed}
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=args.resolution ** 2, desc=f"stability map ({args.axis})", unit="cell",
+               disable=args.quiet, leave=False)
+    with _executor(args.processes) as executor:
+        smap = stability_map(angles, policy=args.policy, executor=executor, progress=bar.update, **axis)
+    bar.close()
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        plot_stability_map(smap, out)
+        save(plot_stability_map(smap), out)
     except OSError as exc:
         raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
     if not args.quiet:
+        c = smap.counts()
         print(f"wrote {out}: {int(smap.exists.sum())} of {smap.exists.size} cells have a periodic gait, "
-              f"{int(smap.stable.sum())} stable")
+              f"{c['stable']} stable, {c['neutral']} neutral, {c['unstable']} unstable; "
+              f"{c['not_converged']} searches did not converge")
     return 0
+
+
+class _executor:
+    """A process pool for ``processes`` > 1 (default: all cores), else no executor (serial)."""
+
+    def __init__(self, processes):
+        import os
+
+        self.processes = processes or os.cpu_count() or 1
+        self.pool = None
+
+    def __enter__(self):
+        if self.processes > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+            self.pool = ProcessPoolExecutor(self.processes, mp_context=ctx)
+        return self.pool
+
+    def __exit__(self, *exc):
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+        return False
 
 
 def cmd_simulate(args) -> int:
     from .errors import SynchronizationImpossible
-    from .gait import find_periodic_gait
-    from .model import build_biped
-    from .simulation import SimulationOptions, simulate_step
     from .initial_state import InitialStateOptions
-    from .slip import SlipParams
+    from .sim import SimulationOptions, simulate_robot_step
 
-    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio)
-    gait = find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle, params=SlipParams(stiffness=args.stiffness))
+    biped = _build_biped(args)
+    gait = _gait(args)
     options = SimulationOptions(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
     initial = InitialStateOptions(zero_angular_momentum=args.zero_angular_momentum)
     try:
-        result = simulate_step(biped, gait, q0=args.q0, options=options, initial=initial)
+        result = simulate_robot_step(biped, gait, q0=args.q0, options=options, initial=initial)
     except SynchronizationImpossible as exc:
-        verdict = {"variant": args.variant, "synchronizable": False, "reason": str(exc),
+        verdict = {"variant": biped.variant, "synchronizable": False, "reason": str(exc),
                    "b_prime_norm": exc.b_prime_norm, "rotor_inertia": biped.rotor_inertia}
         if args.json:
             _print_json(verdict)
-        sys.stderr.write(f"biped-slip: the {args.variant} variant cannot be synchronized: ||B'|| = {exc.b_prime_norm:.3g}\n")
+        sys.stderr.write(f"biped-slip: the {biped.variant} variant cannot be synchronized: ||B'|| = {exc.b_prime_norm:.3g}\n")
         return EXIT_NOT_SYNCHRONIZABLE
     out = Path(args.out)
-    stem = f"step_{args.variant}"
+    stem = f"step_{biped.variant}"
     path = result.save_npz(out / f"{stem}.npz")
     result.save_csv(out, stem)
     summary = result.summary()
@@ -175,7 +230,7 @@ def cmd_simulate(args) -> int:
     if args.json:
         _print_json(summary)
     else:
-        print(f"{args.variant}, rotor inertia {biped.rotor_inertia:g} kg m^2: stance {summary['stance_time'] * 1e3:.2f} ms "
+        print(f"{biped.variant}, rotor inertia {biped.rotor_inertia:g} kg m^2: stance {summary['stance_time'] * 1e3:.2f} ms "
               f"({summary['stance_end']}), sync error rho {summary['sync_error']['rho']:.1e} m, "
               f"gamma {summary['sync_error']['gamma']:.1e} rad")
         print("  peak motor torque [N m]: " + ", ".join(f"{n} {v:.1f}" for n, v in zip(summary["motors"], summary["peak_torque"])))
@@ -194,13 +249,56 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from .viz import show_cli
+    """Simulate the step, then write HTML or serve it live."""
+    import time
 
-    return show_cli(args)
+    from .sim import simulate_robot_step
+    from .viz import export_html, start_viewer, stop_viewer
+
+    biped = _build_biped(args)
+    result = simulate_robot_step(biped, _gait(args))
+    if args.html:
+        path = export_html(result, biped, args.html, args.speed_factor, args.fps)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in any browser, no server needed")
+        return 0
+    vis, url = start_viewer(result, biped, args.speed_factor, args.fps, args.port)
+    print(f"meshcat viewer at {url} (Ctrl-C to stop)", flush=True)
+    try:
+        t_end = None if args.duration is None else time.monotonic() + args.duration
+        while t_end is None or time.monotonic() < t_end:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stop_viewer(vis)
+    return 0
+
+
+def cmd_check(args) -> int:
+    """Pinocchio against the sympy derivation (and MuJoCo) on a description; exit 1 above the tolerance."""
+    from .crosscheck import check_description
+
+    biped = _build_biped(args)
+    report = check_description(biped, states=args.states, seed=args.seed, tolerance=args.tolerance,
+                               mujoco=not args.no_mujoco)
+    if args.json:
+        _print_json(report)
+    else:
+        print(f"{report['robot']}: largest relative error over {report['states']} random states "
+              f"(tolerance {report['tolerance']:g})")
+        print(f"| {'quantity':34s} | {'reference':9s} | {'max rel. error':>14s} | verdict |")
+        for row in report["rows"]:
+            print(f"| {row['quantity']:34s} | {row['reference']:9s} | {row['max_relative_error']:14.2e} | "
+                  f"{'ok' if row['ok'] else 'FAIL'} |")
+        for note in report["notes"]:
+            print(f"  note: {note}")
+    return 0 if report["ok"] else 1
 
 
 # ---------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
+    from . import defaults
+
     parser = _Parser(prog="biped-slip", description="Synchronize kneed biped robots with the SLIP template.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
@@ -223,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--angle-range", type=_range, default=(0.15, 0.45), help="touchdown angles [rad], min,max")
     p.add_argument("--speed-range", type=_range, default=(3.0, 12.0), help="speeds [m/s], min,max")
     p.add_argument("--stiffness-range", type=_range, default=(20e3, 150e3), help="stiffness [N/m], min,max")
-    p.add_argument("--speed", type=float, default=10.0, help="speed [m/s] of the stiffness map")
+    p.add_argument("--speed", type=float, default=defaults.SPEED, help="speed [m/s] of the stiffness map")
     p.add_argument("--policy", default="fixed")
     p.add_argument("--processes", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--quiet", action="store_true")
@@ -235,19 +333,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q0", type=lambda s: _float_list(s, 4, "--q0"), default=None, metavar="Q1,Q2,Q3,Q4",
                    help="touchdown posture [rad] instead of the IK")
     p.add_argument("--zero-angular-momentum", action="store_true", help="also zero angular momentum about the CoM")
-    p.add_argument("--rtol", type=float, default=1e-9)
-    p.add_argument("--atol", type=float, default=1e-9)
-    p.add_argument("--max-step", type=float, default=0.002, help="[s]")
+    p.add_argument("--rtol", type=float, default=defaults.RTOL, help=f"(default {defaults.RTOL:g})")
+    p.add_argument("--atol", type=float, default=defaults.ATOL, help=f"(default {defaults.ATOL:g})")
+    p.add_argument("--max-step", type=float, default=defaults.MAX_STEP, help=f"[s] (default {defaults.MAX_STEP:g})")
     p.add_argument("--out", default="results", help="folder for the .npz, CSV and JSON (default results/)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("reproduce", help="the paper's study: figures, table, trajectories")
     p.add_argument("--out", default="results")
-    p.add_argument("--rotor-inertia", type=float, default=1.5e-3, help="rotor inertia of the 'with' cases [kg m^2]")
-    p.add_argument("--gear-ratio", type=float, default=50.0)
-    p.add_argument("--speed", type=float, default=10.0)
-    p.add_argument("--touchdown-angle", type=float, default=0.33)
+    p.add_argument("--rotor-inertia", type=float, default=defaults.ROTOR_INERTIA,
+                   help=f"rotor inertia of the 'with' cases [kg m^2] (default {defaults.ROTOR_INERTIA:g})")
+    p.add_argument("--gear-ratio", type=float, default=defaults.GEAR_RATIO)
+    p.add_argument("--speed", type=float, default=defaults.SPEED, help="[m/s]")
+    p.add_argument("--touchdown-angle", type=float, default=defaults.TOUCHDOWN_ANGLE, help="[rad]")
     p.add_argument("--no-html", action="store_true", help="skip the meshcat step.html")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_reproduce)
@@ -261,6 +360,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")
     p.add_argument("--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)")
     p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("check", help="Pinocchio against the sympy derivation and MuJoCo, on any description")
+    _add_model_args(p)
+    p.add_argument("--states", type=int, default=50, help="random states per comparison (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--tolerance", type=float, default=1e-9, help="largest relative error accepted (default 1e-9)")
+    p.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo comparison")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_check)
     return parser
 
 

@@ -56,19 +56,30 @@ class ComPolar:
         return np.array([self.drift_rho, self.drift_gamma])
 
 
-def polar_scalars(x: float, y: float, vx: float, vy: float, ax: float, ay: float):
-    """(rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma) from the CoM's planar position,
-    velocity and drift acceleration relative to the contact point (floats): the one place these
-    formulas are written (:func:`polar_from_cartesian` and the synchronization law use it)."""
+def _polar(x, y, vx, vy, ax, ay, sqrt, atan2):
     r2 = x * x + y * y
-    if not r2 > 0:
-        raise ParameterError("the CoM coincides with the contact point: rho = 0, gamma undefined")
-    rho = math.sqrt(r2)
+    rho = sqrt(r2)
     rho_dot = (x * vx + y * vy) / rho
     gamma_dot = (-y * vx + x * vy) / r2
     drift_rho = (x * ax + y * ay + vx * vx + vy * vy - rho_dot * rho_dot) / rho
     drift_gamma = (-y * ax + x * ay) / r2 - 2.0 * rho_dot * gamma_dot / rho
-    return rho, math.atan2(-x, y), rho_dot, gamma_dot, drift_rho, drift_gamma
+    return rho, atan2(-x, y), rho_dot, gamma_dot, drift_rho, drift_gamma
+
+
+def polar_scalars(x: float, y: float, vx: float, vy: float, ax: float, ay: float):
+    """(rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma) from the CoM's planar position,
+    velocity and drift acceleration relative to the contact point (floats): the one place these
+    formulas are written (:func:`polar_from_cartesian`, the synchronization law and the SLIP's
+    :func:`~biped_slip.slip.cartesian_to_polar` use it; :func:`polar_arrays` is the same for arrays)."""
+    if not x * x + y * y > 0:
+        raise ParameterError("the CoM coincides with the contact point: rho = 0, gamma undefined")
+    return _polar(x, y, vx, vy, ax, ay, math.sqrt, math.atan2)
+
+
+def polar_arrays(x, y, vx, vy, ax, ay):
+    """:func:`polar_scalars` for numpy arrays (elementwise; NaN where rho = 0)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return _polar(*(np.asarray(a, float) for a in (x, y, vx, vy, ax, ay)), np.sqrt, np.arctan2)
 
 
 def polar_from_cartesian(p, v, a0, J) -> ComPolar:

@@ -10,11 +10,14 @@ no raw parser traceback reaches the user.
 from __future__ import annotations
 
 import math
+import os
+import types
 import warnings
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
 from lxml import etree
 
 from .errors import DescriptionError
@@ -82,20 +85,45 @@ class Rotor:
 
 
 @dataclass(frozen=True)
+class Body:
+    """One link with mass, at the description's zero posture (all URDF joint angles 0).
+
+    Attributes
+    ----------
+    link : str
+    mass : [kg]
+    com : (3,) centre of mass in the root (stance foot) frame [m]
+    izz : inertia about the z axis through the centre of mass [kg m^2] (the only one a planar
+        model with joints about z uses)
+    """
+
+    link: str
+    mass: float
+    com: tuple[float, float, float]
+    izz: float
+
+
+@dataclass(frozen=True)
 class Description:
-    """A validated kneed-biped description (URDF + SRDF)."""
+    """A validated kneed-biped description (URDF + SRDF).
+
+    ``bodies`` are the links with mass and ``joint_origins`` the position [m] of every joint
+    (and of the ``swing_foot`` frame) in the root frame, both at the zero posture: what an
+    independent model (:mod:`biped_slip.symbolic`) needs to know of the geometry. ``postures``
+    maps each SRDF posture name to {URDF joint: angle [rad]}, read-only.
+    """
 
     name: str
     urdf_path: Path
     srdf_path: Path
     joints: tuple[str, ...]
     links: tuple[str, ...]
-    link_masses: dict = field(hash=False)
-    segment_lengths: dict = field(hash=False)
+    bodies: tuple[Body, ...]
+    joint_origins: types.MappingProxyType = field(hash=False)
     springs: tuple[Spring, ...]
     transmissions: tuple[Transmission, ...]
     rotors: tuple[Rotor, ...]
-    postures: dict = field(hash=False)
+    postures: types.MappingProxyType = field(hash=False)
 
     @property
     def is_series(self) -> bool:
@@ -105,15 +133,6 @@ class Description:
     def gear_ratio(self) -> float:
         """The common gear ratio of all transmissions."""
         return self.transmissions[0].reduction
-
-    def spring(self, name: str) -> Spring:
-        for s in self.springs:
-            if s.name == name:
-                return s
-        raise DescriptionError(
-            f"{self.urdf_path}: no spring named {name!r}; springs are "
-            f"{', '.join(s.name for s in self.springs)}"
-        )
 
 
 def _parse_xml(path: Path, kind: str) -> etree._Element:
@@ -160,33 +179,43 @@ def _parse_urdf(path: Path):
     return root, urdf
 
 
-def _masses_and_lengths(urdf, path: Path):
-    masses = {}
+def _bodies_and_origins(urdf, path: Path):
+    """Links with mass and joint positions at the zero posture, in the root frame (validated)."""
+    parent_joint = {j.child: j for j in urdf.robot.joints}
+    cache = {}
+
+    def link_pose(link):  # 4x4 pose of a link frame at the zero posture
+        if link not in cache:
+            j = parent_joint.get(link)
+            origin = np.eye(4) if j is None or j.origin is None else np.asarray(j.origin, float)
+            cache[link] = origin if j is None else link_pose(j.parent) @ origin
+        return cache[link]
+
+    bodies = []
     for link in urdf.robot.links:
-        if link.inertial is not None:
-            mass = link.inertial.mass
-            if mass is None or not mass > 0:
-                raise DescriptionError(
-                    f"{path}: link {link.name!r} has mass {mass!r}; masses must be > 0 kg"
-                )
-            masses[link.name] = float(mass)
-            izz = float(link.inertial.inertia[2, 2]) if link.inertial.inertia is not None else 0.0
-            if izz < 0:
-                raise DescriptionError(f"{path}: link {link.name!r} has izz = {izz} < 0")
-    lengths = {}
-    for joint in urdf.robot.joints:
-        if joint.origin is None:
+        inertial = link.inertial
+        if inertial is None:
             continue
-        offset = float(abs(joint.origin[1, 3]))
-        lengths[joint.name] = offset
-    # the segments: shank = knee offset, thigh = hip offset, swing thigh = swing knee offset, ...
+        mass = inertial.mass
+        if mass is None or not mass > 0:
+            raise DescriptionError(f"{path}: link {link.name!r} has mass {mass!r}; masses must be > 0 kg")
+        inertia = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, float)
+        pose = link_pose(link.name) @ (np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, float))
+        world_inertia = pose[:3, :3] @ inertia @ pose[:3, :3].T
+        izz = float(world_inertia[2, 2])
+        if izz < 0:
+            raise DescriptionError(f"{path}: link {link.name!r} has izz = {izz} < 0")
+        bodies.append(Body(link.name, float(mass), tuple(float(x) for x in pose[:3, 3]), izz))
+    origins = {j.name: tuple(float(x) for x in link_pose(j.child)[:3, 3]) for j in urdf.robot.joints}
+    by_name = {j.name: j for j in urdf.robot.joints}
     for name in ("stance_knee", "hip", "hip_mass_joint", "swing_knee", "swing_ankle"):
-        if name in lengths and not lengths[name] > 0:
+        j = by_name.get(name)
+        length = None if j is None else float(np.linalg.norm(np.subtract(origins[name], link_pose(j.parent)[:3, 3])))
+        if length is not None and not length > 0:
             raise DescriptionError(
-                f"{path}: joint {name!r} sits at a segment length of {lengths[name]} m; "
-                "segment lengths must be > 0 m"
+                f"{path}: joint {name!r} sits at a segment length of {length} m; segment lengths must be > 0 m"
             )
-    return masses, lengths
+    return tuple(bodies), types.MappingProxyType(origins)
 
 
 def _parse_springs(root, joints: set, path: Path) -> tuple[Spring, ...]:
@@ -216,6 +245,14 @@ def _parse_springs(root, joints: set, path: Path) -> tuple[Spring, ...]:
         if role not in ("stance", "swing", "both"):
             raise DescriptionError(f"{path}: spring {name!r} role={role!r}; valid roles: stance, swing, both")
         springs.append(Spring(name, joint, motor, k_st, k_sw, role, _float(el, "free_angle", path, 0.0)))
+    kinds = {s.motor_joint is not None for s in springs}
+    if len(kinds) > 1:
+        series = ", ".join(s.name for s in springs if s.motor_joint)
+        parallel = ", ".join(s.name for s in springs if not s.motor_joint)
+        raise DescriptionError(
+            f"{path}: springs mix series ({series}: with motor_joint) and parallel ({parallel}: without); "
+            "a description has either all springs in series with the motors or none"
+        )
     return tuple(springs)
 
 
@@ -275,13 +312,21 @@ def _parse_srdf(path: Path, joints: set):
                     f"{path}: posture {gs.get('name')!r} names unknown joint {el.get('name')!r}"
                 )
             values[el.get("name")] = _float(el, "value", path)
-        postures[gs.get("name")] = values
-    return tuple(rotors), postures
+        postures[gs.get("name")] = types.MappingProxyType(values)
+    return tuple(rotors), types.MappingProxyType(postures)
 
 
-@lru_cache(maxsize=32)
+def _file_state(path: Path):
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_mtime_ns, st.st_size, st.st_ino
+
+
 def load_description(urdf_path: Path, srdf_path: Path) -> Description:
-    """Parse and validate a URDF/SRDF pair; cached per pair of paths.
+    """Parse and validate a URDF/SRDF pair; cached per pair of paths and their files' state
+    (modification time, size, inode), so an edited file is read again.
 
     Raises
     ------
@@ -291,6 +336,11 @@ def load_description(urdf_path: Path, srdf_path: Path) -> Description:
         on the gear ratio. The message names the file and the problem.
     """
     urdf_path, srdf_path = Path(urdf_path), Path(srdf_path)
+    return _load_description(urdf_path, srdf_path, _file_state(urdf_path), _file_state(srdf_path))
+
+
+@lru_cache(maxsize=32)
+def _load_description(urdf_path: Path, srdf_path: Path, urdf_state, srdf_state) -> Description:
     root, urdf = _parse_urdf(urdf_path)
     movable = {j.name for j in urdf.robot.joints if j.type in ("revolute", "continuous", "prismatic")}
     links = tuple(link.name for link in urdf.robot.links)
@@ -305,7 +355,7 @@ def load_description(urdf_path: Path, srdf_path: Path) -> Description:
     missing = [f for f in REQUIRED_FRAMES if f not in links]
     if missing:
         raise DescriptionError(f"{urdf_path}: missing foot frame(s) {', '.join(missing)} (links: {', '.join(links)})")
-    masses, lengths = _masses_and_lengths(urdf, urdf_path)
+    bodies, origins = _bodies_and_origins(urdf, urdf_path)
     springs = _parse_springs(root, movable, urdf_path)
     transmissions = _parse_transmissions(root, movable, urdf_path)
     if len(transmissions) != 3:
@@ -329,6 +379,6 @@ def load_description(urdf_path: Path, srdf_path: Path) -> Description:
     return Description(
         name=root.get("name"), urdf_path=urdf_path, srdf_path=srdf_path,
         joints=tuple(j.name for j in urdf.robot.joints if j.name in movable), links=links,
-        link_masses=masses, segment_lengths=lengths, springs=springs,
+        bodies=bodies, joint_origins=origins, springs=springs,
         transmissions=transmissions, rotors=rotors, postures=postures,
     )

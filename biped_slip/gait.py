@@ -16,21 +16,36 @@ which equal the return map restricted to the energy level (the apex-height map).
 from __future__ import annotations
 
 import math
-import os
+import numbers
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.optimize import brentq
 
+from . import defaults
+from .defaults import GAIT_OPTIONS, IntegrationOptions
 from .errors import NoPeriodicGaitError, ParameterError, SlipFallError
-from .slip import (POLICIES, IntegrationOptions, SlipParams, polar_to_cartesian, poincare_map,
-                   simulate_stance, simulate_step, touchdown_state)
+from .slip import (POLICIES, SlipParams, poincare_map, polar_to_cartesian, polar_to_cartesian_jacobian,
+                   simulate_slip_stance, simulate_slip_step, slip_accelerations, touchdown_state)
+from .slip_batch import CONVERGED, NOT_CONVERGED, batch_periodic_gaits
 
-#: Tolerances used for fixed points (tight, so the residual is <= 1e-9).
-GAIT_OPTIONS = IntegrationOptions(rtol=1e-12, atol=1e-12)
-#: Default forward speed [m/s] and touchdown angle [rad] (CONVENTIONS.md).
-DEFAULT_SPEED = 10.0
-DEFAULT_TOUCHDOWN_ANGLE = 0.33
+#: The verdicts a gait (or a map cell) can get; "unknown" when its stability was not computed,
+#: "no_gait" and "not_converged" for map cells without a fixed point.
+VERDICTS = ("stable", "neutral", "unstable", "unknown", "no_gait", "not_converged")
+
+
+def classify_stability(max_abs_eigenvalue: float, neutral_tolerance: float = defaults.NEUTRAL_TOLERANCE) -> str:
+    """The one stability criterion (gaits, maps and the CLI): "stable" when the largest non-energy
+    |eigenvalue| is below 1 - ``neutral_tolerance``, "unstable" above 1 + ``neutral_tolerance``,
+    "neutral" in between, "unknown" when it is NaN."""
+    if not math.isfinite(max_abs_eigenvalue):
+        return "unknown"
+    if max_abs_eigenvalue < 1.0 - neutral_tolerance:
+        return "stable"
+    if max_abs_eigenvalue > 1.0 + neutral_tolerance:
+        return "unstable"
+    return "neutral"
 
 
 @dataclass
@@ -53,7 +68,7 @@ class PeriodicGait:
     eigenvalues: np.ndarray = field(repr=False)
     energy_eigenvalue: complex = 1.0
     max_abs_eigenvalue: float = 0.0  # largest |lambda| apart from the energy eigenvalue
-    verdict: str = "neutral"
+    verdict: str = "unknown"
 
     @property
     def stable(self) -> bool:
@@ -83,7 +98,7 @@ class PeriodicGait:
 
 
 def _check_inputs(speed, touchdown_angle, params, policy):
-    if not (isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
+    if not (isinstance(speed, numbers.Real) and math.isfinite(speed) and speed > 0):
         raise ParameterError(f"speed = {speed!r} m/s: it must be a finite number > 0")
     if touchdown_angle is not None and not 0 < touchdown_angle < math.pi / 2:
         raise ParameterError(f"touchdown_angle = {touchdown_angle!r} rad: it must be in (0, pi/2)")
@@ -95,7 +110,7 @@ def _check_inputs(speed, touchdown_angle, params, policy):
 
 def _symmetry_residual(params, alpha, vx, vy, options):
     """alpha_takeoff + alpha_touchdown (zero for the time-symmetric, periodic stance)."""
-    st = simulate_stance(params, touchdown_state(params, alpha, vx, vy), options)
+    st = simulate_slip_stance(params, touchdown_state(params, alpha, vx, vy), options)
     if polar_to_cartesian(*st.takeoff)[3] <= 0:
         raise SlipFallError("takes off moving down")
     return st.takeoff[1] + alpha
@@ -122,13 +137,7 @@ def _classify(J, neutral_tol):
     i_energy = int(np.argmin(np.abs(eig - 1.0)))
     rest = np.delete(eig, i_energy)
     rho = float(np.max(np.abs(rest))) if rest.size else 0.0
-    if rho < 1.0 - neutral_tol:
-        verdict = "stable"
-    elif rho > 1.0 + neutral_tol:
-        verdict = "unstable"
-    else:
-        verdict = "neutral"
-    return eig, eig[i_energy], rho, verdict
+    return eig, eig[i_energy], rho, classify_stability(rho, neutral_tol)
 
 
 def map_jacobian(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS, step=1e-5):
@@ -155,8 +164,6 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
     """
     from scipy.integrate import solve_ivp
 
-    from .slip import slip_accelerations
-
     m, g, k, l0 = params.mass, params.gravity, params.stiffness, params.leg_length
     kom = k / m
 
@@ -174,7 +181,7 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
 
     takeoff.terminal, takeoff.direction = True, 1.0
     x0 = np.array([l0, *np.asarray(section_state, float)])
-    sol = solve_ivp(rhs, (0.0, 5.0), np.concatenate([x0, np.eye(4).ravel()]), events=[takeoff], **options.kwargs())
+    sol = solve_ivp(rhs, (0.0, 5.0), np.concatenate([x0, np.eye(4).ravel()]), events=[takeoff], **options.ivp())
     if not len(sol.t_events[0]):
         raise SlipFallError("the SLIP did not take off: no step map to linearize")
     ze = sol.y_events[0][0]
@@ -182,12 +189,9 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
     fe = np.array([xe[2], xe[3], *slip_accelerations(*xe, kom, l0, g)])
     dte = -Phi[0] / fe[0]  # grad h = e_l: the event time's sensitivity
     dxe = Phi + np.outer(fe, dte)  # saltation: the take-off state on the moving event surface
-    l, a, ld, ad = xe
-    sa, ca = math.sin(a), math.cos(a)
-    y, vx, vy = l * ca, -ld * sa - l * ad * ca, ld * ca - l * ad * sa
-    dy = np.array([ca, -l * sa, 0, 0])
-    dvx = np.array([-ad * ca, -ld * ca + l * ad * sa, -sa, -l * ca])
-    dvy = np.array([-ad * sa, -ld * sa - l * ad * ca, ca, -l * sa])
+    _, y, vx, vy = polar_to_cartesian(*xe)
+    _, dy, dvx, dvy = polar_to_cartesian_jacobian(*xe)
+    a = xe[1]
     if policy == "fixed":
         an, dan = touchdown_angle, np.zeros(4)
     else:
@@ -205,10 +209,10 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
     return J_to @ dxe[:, 1:]
 
 
-def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | None = None,
+def find_periodic_gait(speed: float = defaults.SPEED, touchdown_angle: float | None = None,
                        apex_height: float | None = None, params: SlipParams | None = None,
                        policy: str = "fixed", options: IntegrationOptions = GAIT_OPTIONS,
-                       scan_points: int = 24, neutral_tol: float = 1e-3,
+                       scan_points: int = 24, neutral_tol: float = defaults.NEUTRAL_TOLERANCE,
                        with_stability: bool = True) -> PeriodicGait:
     """The periodic SLIP gait at forward speed ``speed`` [m/s].
 
@@ -224,7 +228,7 @@ def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | No
     if touchdown_angle is not None and apex_height is not None:
         raise ParameterError("give touchdown_angle or apex_height, not both")
     if touchdown_angle is None and apex_height is None:
-        touchdown_angle = DEFAULT_TOUCHDOWN_ANGLE
+        touchdown_angle = defaults.TOUCHDOWN_ANGLE
     _check_inputs(speed, touchdown_angle, params, policy)
     g, l0 = params.gravity, params.leg_length
 
@@ -265,13 +269,13 @@ def find_periodic_gait(speed: float = DEFAULT_SPEED, touchdown_angle: float | No
 
     x_td = touchdown_state(params, alpha, speed, vy)
     section = x_td[1:]
-    step = simulate_step(params, section, touchdown_angle, policy, options)
+    step = simulate_slip_step(params, section, touchdown_angle, policy, options)
     residual = float(np.max(np.abs(step.next_touchdown[1:] - section)))
     if with_stability:
         J = map_jacobian_variational(params, section, touchdown_angle, policy, options)
         eig, e_energy, rho, verdict = _classify(J, neutral_tol)
     else:
-        J, eig, e_energy, rho, verdict = np.full((3, 3), np.nan), np.zeros(3, complex), 1.0, float("nan"), "neutral"
+        J, eig, e_energy, rho, verdict = np.full((3, 3), np.nan), np.zeros(3, complex), 1.0, float("nan"), "unknown"
     return PeriodicGait(
         params=params, policy=policy, speed=float(speed), touchdown_angle=float(touchdown_angle),
         section_state=section, vx=float(speed), vy=float(vy), stance_time=step.stance.duration,
@@ -287,127 +291,74 @@ class StabilityMap:
     """Existence and stability of periodic gaits over a grid.
 
     ``max_abs_eigenvalue[i, j]`` is for ``touchdown_angles[j]`` and ``values[i]`` (speeds [m/s]
-    or stiffnesses [N/m], named by ``axis``); NaN where no fixed point exists.
+    or stiffnesses [N/m], named by ``axis``); NaN where no fixed point was found. ``status[i, j]``
+    tells why: :data:`~biped_slip.slip_batch.CONVERGED`, ``NO_GAIT`` or ``NOT_CONVERGED``.
     """
 
     axis: str
     values: np.ndarray
     touchdown_angles: np.ndarray
     max_abs_eigenvalue: np.ndarray
+    status: np.ndarray
     policy: str
     params: SlipParams
     speed: float | None = None
+    neutral_tolerance: float = defaults.NEUTRAL_TOLERANCE
 
     @property
     def exists(self) -> np.ndarray:
-        return np.isfinite(self.max_abs_eigenvalue)
+        """Cells with a periodic gait."""
+        return self.status == CONVERGED
+
+    @property
+    def not_converged(self) -> np.ndarray:
+        """Cells where a gait seems to exist but its search did not converge."""
+        return self.status == NOT_CONVERGED
+
+    @property
+    def verdict(self) -> np.ndarray:
+        """Per cell, one of :data:`VERDICTS`, by :func:`classify_stability` (the CLI's criterion)."""
+        out = np.full(self.status.shape, "no_gait", dtype=object)
+        out[self.status == NOT_CONVERGED] = "not_converged"
+        for idx in zip(*np.nonzero(self.exists)):
+            out[idx] = classify_stability(float(self.max_abs_eigenvalue[idx]), self.neutral_tolerance)
+        return out
 
     @property
     def stable(self) -> np.ndarray:
-        return np.where(self.exists, self.max_abs_eigenvalue < 1.0, False)
+        return self.verdict == "stable"
+
+    def counts(self) -> dict:
+        """How many cells got each verdict."""
+        v = self.verdict
+        return {name: int(np.sum(v == name)) for name in VERDICTS if name != "unknown"}
 
 
-def batch_periodic_gaits(speeds, touchdown_angles, params: SlipParams, policy: str = "fixed", stiffnesses=None,
-                         scan_points: int = 16, iterations: int = 40, fd_step: float = 1e-5):
-    """Fixed points and their largest non-energy |eigenvalue| for many cells at once (arrays of one
-    shape: speed [m/s], touchdown angle [rad], optionally stiffness [N/m]), vectorized.
-
-    The same search as :func:`find_periodic_gait` (time-symmetric stance, lowest apex, Illinois
-    iterations on the touchdown vertical speed, central finite-difference Jacobian of the 3-D
-    map), on :func:`~biped_slip.slip.batch_poincare_map`. Returns (vy (B,), max |eigenvalue|
-    (B,)), NaN where there is no fixed point.
-    """
-    from .slip import batch_poincare_map, batch_stance
-
-    vx = np.asarray(speeds, float).ravel()
-    alpha = np.broadcast_to(np.asarray(touchdown_angles, float), vx.shape).ravel()
-    k = None if stiffnesses is None else np.broadcast_to(np.asarray(stiffnesses, float), vx.shape).ravel()
-    B = vx.size
-    l0, g = params.leg_length, params.gravity
-    sa, ca = np.sin(alpha), np.cos(alpha)
-
-    def residual(vy, cells):
-        ld = -vx[cells] * sa[cells] + vy * ca[cells]
-        ad = (-vx[cells] * ca[cells] - vy * sa[cells]) / l0
-        x_to, _, _ = batch_stance(params, alpha[cells], ld, ad, None if k is None else k[cells])
-        l, a, ldt, adt = x_to
-        vy_to = ldt * np.cos(a) - l * adt * np.sin(a)
-        return np.where(vy_to > 0, a + alpha[cells], np.nan)
-
-    vy_max = math.sqrt(2 * g * 3 * l0) + vx
-    grid = -np.exp(np.linspace(np.log(vy_max), np.log(1e-4), scan_points).T)  # (B, G), increasing
-    all_cells = np.repeat(np.arange(B), scan_points)
-    r = residual(grid.ravel(), all_cells).reshape(B, scan_points)
-    ok = np.isfinite(r[:, :-1]) & np.isfinite(r[:, 1:]) & (r[:, :-1] * r[:, 1:] <= 0)
-    has = ok.any(axis=1)
-    last = scan_points - 2 - np.argmax(ok[:, ::-1], axis=1)  # the bracket with the smallest |vy|
-    cells = np.nonzero(has)[0]
-    a_, b_ = grid[cells, last[cells]], grid[cells, last[cells] + 1]
-    fa, fb = r[cells, last[cells]], r[cells, last[cells] + 1]
-    for _ in range(iterations):  # Illinois (regula falsi with halving), vectorized
-        if cells.size == 0 or np.all(np.abs(b_ - a_) < 1e-12):
-            break
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c = np.where(fb != fa, b_ - fb * (b_ - a_) / (fb - fa), 0.5 * (a_ + b_))
-        lo, hi = np.minimum(a_, b_), np.maximum(a_, b_)
-        c = np.where((c > lo) & (c < hi), c, 0.5 * (a_ + b_))
-        fc = residual(c, cells)
-        bad = ~np.isfinite(fc)
-        if np.any(bad):
-            c = np.where(bad, 0.5 * (a_ + b_), c)
-            fc = np.where(bad, residual(c, cells), fc)
-        same = np.sign(fc) == np.sign(fb)
-        a_, fa = np.where(same, a_, b_), np.where(same, fa * 0.5, fb)
-        b_, fb = c, fc
-    vy = np.full(B, np.nan)
-    if cells.size:
-        good = np.isfinite(fb) & (np.abs(fb) < 1e-8)
-        vy[cells[good]] = b_[good]
-    cells = np.nonzero(np.isfinite(vy))[0]
-    rho = np.full(B, np.nan)
-    if cells.size:
-        x0 = np.array([alpha[cells], -vx[cells] * sa[cells] + vy[cells] * ca[cells],
-                       (-vx[cells] * ca[cells] - vy[cells] * sa[cells]) / l0])  # (3, C)
-        C = cells.size
-        X = np.repeat(x0[:, :, None], 6, axis=2)  # (3, C, 6): +h and -h for each coordinate
-        hs = fd_step * np.maximum(1.0, np.abs(x0))
-        for j in range(3):
-            X[j, :, 2 * j] += hs[j]
-            X[j, :, 2 * j + 1] -= hs[j]
-        td = np.repeat(alpha[cells], 6)
-        kk = None if k is None else np.repeat(k[cells], 6)
-        nxt, *_ = batch_poincare_map(params, X[0].ravel(), X[1].ravel(), X[2].ravel(), td, policy, kk)
-        nxt = nxt.reshape(3, C, 6)
-        J = np.empty((C, 3, 3))
-        for j in range(3):
-            J[:, :, j] = ((nxt[:, :, 2 * j] - nxt[:, :, 2 * j + 1]) / (2 * hs[j])).T
-        finite = np.all(np.isfinite(J), axis=(1, 2))
-        mag = np.full((C, 3), np.nan)
-        eig = np.linalg.eigvals(J[finite])
-        i_energy = np.argmin(np.abs(eig - 1.0), axis=1)
-        m_ = np.abs(eig)
-        m_[np.arange(eig.shape[0]), i_energy] = -np.inf
-        mag[finite] = m_
-        rho[cells] = np.where(finite, np.max(np.where(np.isfinite(mag), mag, -np.inf), axis=1), np.nan)
-    return vy, rho
-
-
-def _map_chunk(args):
-    axis, values, angles, params, policy, speed = args
+def map_cells(job) -> tuple[np.ndarray, np.ndarray]:
+    """One chunk of a stability map, (max |eigenvalue|, status) of shape (rows, angles): the
+    function an executor runs (a plain, picklable module function)."""
+    axis, values, angles, params, policy, speed = job
     V, A = np.meshgrid(values, angles, indexing="ij")
     if axis == "stiffness":
-        _, rho = batch_periodic_gaits(np.full(V.size, speed), A.ravel(), params, policy, stiffnesses=V.ravel())
+        _, rho, status = batch_periodic_gaits(np.full(V.size, speed), A.ravel(), params, policy,
+                                              stiffnesses=V.ravel())
     else:
-        _, rho = batch_periodic_gaits(V.ravel(), A.ravel(), params, policy)
-    return rho.reshape(V.shape)
+        _, rho, status = batch_periodic_gaits(V.ravel(), A.ravel(), params, policy)
+    return rho.reshape(V.shape), status.reshape(V.shape)
 
 
-def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float = DEFAULT_SPEED,
-                  params: SlipParams | None = None, policy: str = "fixed", processes: int | None = None,
-                  progress: bool = True) -> StabilityMap:
-    """Self-stability map over touchdown angle x speed (or x stiffness, at ``speed``).
+def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float = defaults.SPEED,
+                  params: SlipParams | None = None, policy: str = "fixed", executor=None, chunks: int | None = None,
+                  progress: Callable[[int], None] | None = None) -> StabilityMap:
+    """Self-stability map over touchdown angle x speed (or x stiffness, at ``speed`` [m/s]).
 
-    ``processes`` worker processes (default: all cores); ``progress`` shows a progress bar.
+    Parameters
+    ----------
+    executor : anything with ``map(fn, iterable)`` that keeps the order, e.g. a
+        ``concurrent.futures.ProcessPoolExecutor`` or a Dask ``Client.get_executor()``;
+        None runs the chunks here, one after another.
+    chunks : number of row chunks (default: 4 per executor worker, or 1 without an executor).
+    progress : called with the number of cells each finished chunk holds.
     """
     params = params or SlipParams()
     if (speeds is None) == (stiffnesses is None):
@@ -421,62 +372,16 @@ def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float 
         raise ParameterError(f"{axis} values must be > 0")
     if np.any((angles <= 0) | (angles >= math.pi / 2)):
         raise ParameterError("touchdown angles must be in (0, pi/2)")
-    processes = processes or os.cpu_count() or 1
-    # rows of the grid in chunks, each chunk one vectorized batch; chunks spread over the processes
-    n_chunks = min(values.size, max(1, processes) * 4)
-    jobs = [(axis, c, angles, params, policy, speed) for c in np.array_split(values, n_chunks) if c.size]
-    from tqdm.auto import tqdm
-
-    bar = tqdm(total=values.size * angles.size, desc=f"stability map ({axis})", unit="cell",
-               disable=not progress, leave=False)
-    out = []
-    if processes > 1 and len(jobs) > 1:
-        import multiprocessing as mp
-
-        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
-        with ctx.Pool(processes) as pool:
-            for r in pool.imap(_map_chunk, jobs):
-                out.append(r)
-                bar.update(r.size)
-    else:
-        for job in jobs:
-            out.append(_map_chunk(job))
-            bar.update(out[-1].size)
-    bar.close()
-    grid = np.vstack(out)
-    return StabilityMap(axis, values, angles, grid, policy, params, speed if axis == "stiffness" else None)
-
-
-def plot_stability_map(smap: StabilityMap, path=None, ax=None):
-    """Draw the map: colour = largest |eigenvalue| (stable < 1), grey = no fixed point."""
-    import matplotlib
-
-    if path is not None and ax is None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import TwoSlopeNorm
-
-    fig = None
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
-    data = np.ma.masked_invalid(smap.max_abs_eigenvalue)
-    cmap = plt.get_cmap("RdYlGn_r").with_extremes(bad="0.85")
-    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=3.0)  # |lambda| > 3 saturates
-    scale = 1e-3 if smap.axis == "stiffness" else 1.0
-    im = ax.pcolormesh(smap.touchdown_angles, smap.values * scale, data, cmap=cmap, norm=norm, shading="nearest")
-    if np.any(smap.exists) and smap.values.size > 1 and smap.touchdown_angles.size > 1:
-        ax.contour(smap.touchdown_angles, smap.values * scale, np.nan_to_num(smap.max_abs_eigenvalue, nan=10.0),
-                   levels=[1.0], colors="k", linewidths=1.2)
-    cb = plt.colorbar(im, ax=ax, extend="max")
-    cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
-    ax.set_xlabel("touchdown angle alpha_td [rad]")
-    ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")
-    at = f" at {smap.speed:g} m/s" if smap.axis == "stiffness" else ""
-    title = f"SLIP self-stability{at} ({smap.policy} touchdown angle); grey: no periodic gait; black: |lambda| = 1"
-    ax.set_title(title, fontsize=9)
-    if fig is not None:
-        fig.tight_layout()
-        if path is not None:
-            fig.savefig(path)
-            plt.close(fig)
-    return ax
+    if chunks is None:
+        workers = getattr(executor, "_max_workers", None) or (2 if executor is not None else 1)
+        chunks = 1 if executor is None else 4 * workers
+    # rows of the grid in chunks, each chunk one vectorized batch
+    jobs = [(axis, c, angles, params, policy, speed) for c in np.array_split(values, min(values.size, chunks)) if c.size]
+    rho, status = [], []
+    for r, st in (map(map_cells, jobs) if executor is None else executor.map(map_cells, jobs)):
+        rho.append(r)
+        status.append(st)
+        if progress is not None:
+            progress(r.size)
+    return StabilityMap(axis, values, angles, np.vstack(rho), np.vstack(status), policy, params,
+                        speed if axis == "stiffness" else None)

@@ -16,6 +16,7 @@ from scipy.optimize import minimize
 
 from .com_polar import com_polar
 from .errors import ParameterError, UnreachableError
+from .model import symmetric_from_upper
 from .slip import SlipParams, polar_to_cartesian
 
 
@@ -163,11 +164,21 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
     return min(out), max(out)
 
 
+#: A posture is singular for the touchdown rates when the conditions' Gram matrix A M^-1 A^T has
+#: a condition number above this (e.g. straight legs: the CoM cannot move vertically).
+SINGULAR_CONDITION = 1e10
+
+
 def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool = False) -> np.ndarray:
-    """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s]."""
+    """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s].
+
+    Raises
+    ------
+    UnreachableError : at a singular posture no joint rates give that CoM velocity (straight
+        legs, for one); the message names the posture.
+    """
     q = biped.to_pinocchio(q_paper)
-    M = pin.crba(biped.model, biped.data, q)
-    M = np.triu(M) + np.triu(M, 1).T
+    M = symmetric_from_upper(pin.crba(biped.model, biped.data, q))
     J = pin.jacobianCenterOfMass(biped.model, biped.data, q)[:2]
     A, b = J, np.asarray(com_velocity, float)
     if zero_angular_momentum:
@@ -175,7 +186,17 @@ def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool
         A = np.vstack([J, Ag[5]])
         b = np.append(b, 0.0)
     MinvAt = np.linalg.solve(M, A.T)
-    v = MinvAt @ np.linalg.solve(A @ MinvAt, b)
+    G = A @ MinvAt
+    cond = np.linalg.cond(G)
+    if not cond < SINGULAR_CONDITION:
+        what = "CoM velocity and zero angular momentum" if zero_angular_momentum else "CoM velocity"
+        raise UnreachableError(
+            f"posture q = ({', '.join(f'{x:.4g}' for x in np.asarray(q_paper)[:4])}) rad is singular: the "
+            f"{what} conditions have rank {np.linalg.matrix_rank(G, tol=1e-10 * np.max(np.abs(G)))} of {len(b)} "
+            f"(condition {cond:.2g}), so no joint rates give the SLIP's CoM velocity; bend a knee "
+            "(q2 or q4 < 0) or tilt a leg"
+        )
+    v = MinvAt @ np.linalg.solve(G, b)
     return biped.to_paper(q, v)[1]
 
 

@@ -3,8 +3,9 @@
 Two models come from each description:
 
 * the **stance model**, rooted at the stance foot A by a revolute joint about z (fixed base);
-* the **flight model**, with a planar floating base at A (the ankle joint is then locked,
-  since the base rotation is the absolute shank angle).
+* the **flight model**, floating in the plane at A: a composite root joint (x, y, then a
+  rotation about z) replaces the ankle, so its q = (x_A, y_A, stance-shank angle, the other
+  joints) and v = dq/dt (no unit-complex rotation to integrate, unlike Pinocchio's Planar joint).
 
 Pinocchio's joint angles differ from the paper's coordinates (``CONVENTIONS.md``); this module
 keeps the one linear map between them, ``q_pin = T @ q_paper`` (and the same for rates), and
@@ -18,16 +19,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 import pinocchio as pin
 
-from .assets import variant_files
+from .assets import VARIANTS, variant_files
+from .defaults import GRAVITY
 from .description import Description, load_description
-from .errors import ParameterError
+from .errors import DescriptionError, ParameterError
 
-GRAVITY = 9.81  # [m/s^2], along -y
+
+def symmetric_from_upper(M: np.ndarray) -> np.ndarray:
+    """The full symmetric matrix from its upper triangle (Pinocchio < 3 filled only that one of
+    ``crba`` and ``computeMinverse``; from 3 on both come full and this changes nothing)."""
+    return np.triu(M) + np.triu(M, 1).T
 
 
 def ground_force(total_mass: float, com_acceleration) -> np.ndarray:
@@ -106,7 +113,10 @@ class _SpringSet:
             self.k.append(stiffness.get(s.name, s.stiffness))
             self.free.append(s.free_angle)
             self.names.append(s.name)
-        self.series = bool(self.motor_q) and self.motor_q[0] >= 0
+        kinds = {mq >= 0 for mq in self.motor_q}
+        if len(kinds) > 1:  # load_description rejects such files; a hand-built set as well
+            raise DescriptionError(f"springs {', '.join(self.names)} mix series and parallel springs")
+        self.series = kinds == {True}
         self.link_q, self.link_v = np.array(self.link_q, int), np.array(self.link_v, int)
         self.motor_q, self.motor_v = np.array(self.motor_q, int), np.array(self.motor_v, int)
         self.k, self.free = np.array(self.k, float), np.array(self.free, float)
@@ -176,7 +186,8 @@ class Biped:
     description : Description
     options : ModelOptions
     model, data : the stance model (nq = nv = n), rooted at the stance foot A.
-    flight_model, flight_data : the flight model, planar floating base at A.
+    flight_model, flight_data : the flight model, floating at A; q = (x_A, y_A, shank angle, ...),
+        v = dq/dt.
     n : number of paper coordinates (4, or 7 for the series variant).
     T : (n, n) array, ``q_pin = T @ q_paper`` for the stance model (also for rates).
     B : (n, 3) array, generalized motor forces on Pinocchio's coordinates per unit motor
@@ -202,7 +213,7 @@ class Biped:
     total_mass: float
     springs: _SpringSet = field(repr=False)
     flight_springs: _SpringSet = field(repr=False)
-    flight_B: np.ndarray = field(repr=False)
+    motor_joints: tuple = field(repr=False)
     _flight_joint_q: np.ndarray = field(repr=False)
     _flight_joint_v: np.ndarray = field(repr=False)
     _stance_joint_of_flight: np.ndarray = field(repr=False)
@@ -243,57 +254,53 @@ class Biped:
             )
         return x
 
+    def stance_to_flight(self, q, v, foot_xy=(0.0, 0.0), foot_xy_dot=(0.0, 0.0)):
+        """The stance model's (q, v) with foot A at ``foot_xy`` [m] moving at ``foot_xy_dot``
+        [m/s] -> the flight model's (q, v)."""
+        qf = np.empty(self.flight_model.nq)
+        vf = np.empty(self.flight_model.nv)
+        qf[:2], vf[:2] = foot_xy, foot_xy_dot
+        qf[2], vf[2] = q[self._root_index], v[self._root_index]
+        qf[self._flight_joint_q] = q[self._stance_joint_of_flight]
+        vf[self._flight_joint_v] = v[self._stance_joint_of_flight]
+        return qf, vf
+
+    def flight_to_stance(self, qf, vf):
+        """The flight model's (q, v) -> (foot_xy, foot_xy_dot, q, v of the stance model)."""
+        q = np.empty(self.n)
+        v = np.empty(self.n)
+        q[self._root_index], v[self._root_index] = qf[2], vf[2]
+        q[self._stance_joint_of_flight] = qf[self._flight_joint_q]
+        v[self._stance_joint_of_flight] = vf[self._flight_joint_v]
+        return np.array(qf[:2], float), np.array(vf[:2], float), q, v
+
     def flight_to_pinocchio(self, foot_xy, foot_xy_dot, q_paper, qd_paper):
         """Flight state in paper terms -> the flight model's (q, v).
 
         The flight state is the position [m] and velocity [m/s] of foot A in the world and the
-        paper coordinates and rates; Pinocchio's planar base carries (x, y, cos, sin) of the
-        shank angle q1 + q2 and its velocity in the base frame.
+        paper coordinates and rates.
         """
-        qs, vs = self.to_pinocchio(q_paper, qd_paper)
-        theta, omega = qs[self._root_index], vs[self._root_index]
-        c, s = math.cos(theta), math.sin(theta)
-        q = np.empty(self.flight_model.nq)
-        v = np.empty(self.flight_model.nv)
-        q[:4] = foot_xy[0], foot_xy[1], c, s
-        v[0] = c * foot_xy_dot[0] + s * foot_xy_dot[1]
-        v[1] = -s * foot_xy_dot[0] + c * foot_xy_dot[1]
-        v[2] = omega
-        q[self._flight_joint_q] = qs[self._stance_joint_of_flight]
-        v[self._flight_joint_v] = vs[self._stance_joint_of_flight]
-        return q, v
+        return self.stance_to_flight(*self.to_pinocchio(q_paper, qd_paper), foot_xy, foot_xy_dot)
 
     def flight_to_paper(self, q, v):
         """The flight model's (q, v) -> (foot_xy, foot_xy_dot, q_paper, qd_paper)."""
-        c, s = q[2], q[3]
-        qs = np.empty(self.n)
-        vs = np.empty(self.n)
-        qs[self._root_index] = math.atan2(s, c)
-        vs[self._root_index] = v[2]
-        qs[self._stance_joint_of_flight] = q[self._flight_joint_q]
-        vs[self._stance_joint_of_flight] = v[self._flight_joint_v]
-        foot_xy = np.array([q[0], q[1]])
-        foot_xy_dot = np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-        qp, vp = self.to_paper(qs, vs)
-        return foot_xy, foot_xy_dot, qp, vp
+        foot, foot_dot, qs, vs = self.flight_to_stance(q, v)
+        return (foot, foot_dot, *self.to_paper(qs, vs))
 
     # ------------------------------------------------------------------ forces and energy
     def generalized_forces(self, q, u) -> np.ndarray:
         """Spring torques plus B u on the stance model's coordinates [N m] (eq. 3, 7)."""
         return self.springs.torque(q) + self.B @ np.asarray(u, float)
 
-    def spring_energy(self, q) -> float:
-        return self.springs.energy(q)
-
     def energy(self, q, v) -> float:
         """Total energy of the stance model [J]: kinetic (with rotors) + gravity + springs."""
-        M = pin.crba(self.model, self.data, q)
+        M = symmetric_from_upper(pin.crba(self.model, self.data, q))
         pin.computePotentialEnergy(self.model, self.data, q)
         return 0.5 * float(v @ M @ v) + float(self.data.potential_energy) + self.springs.energy(q)
 
     def flight_energy(self, q, v) -> float:
         """Total energy of the flight model [J]."""
-        M = pin.crba(self.flight_model, self.flight_data, q)
+        M = symmetric_from_upper(pin.crba(self.flight_model, self.flight_data, q))
         pin.computePotentialEnergy(self.flight_model, self.flight_data, q)
         return (0.5 * float(v @ M @ v) + float(self.flight_data.potential_energy)
                 + self.flight_springs.energy(q))
@@ -304,7 +311,7 @@ class Biped:
         C_s holds Coriolis, centrifugal, gravity and spring terms: D_s qdd + C_s = B_s u.
         """
         q, v = self.to_pinocchio(q_paper, qd_paper)
-        M = pin.crba(self.model, self.data, q)
+        M = symmetric_from_upper(pin.crba(self.model, self.data, q))
         nle = pin.nonLinearEffects(self.model, self.data, q, v)
         D = self.T.T @ M @ self.T
         C = self.T.T @ (nle - self.springs.torque(q))
@@ -373,6 +380,24 @@ def _paper_name(joint: str) -> str:
     return out
 
 
+def floating_root_joint() -> pin.JointModelComposite:
+    """The flight model's root: translations along x and y, then a rotation about z (so that
+    v = dq/dt, unlike Pinocchio's Planar joint with its unit complex number)."""
+    root = pin.JointModelComposite(pin.JointModelPX())
+    root.addJoint(pin.JointModelPY())
+    root.addJoint(pin.JointModelRZ())
+    return root
+
+
+def actuation_matrix(model: pin.Model, motor_joints, gear_ratio: float) -> np.ndarray:
+    """(nv, 3): generalized forces on ``model``'s coordinates per unit motor torque u1..u3 [N m],
+    gear ratio and joint sense included (the hip, stance knee and swing knee motors, in order)."""
+    B = np.zeros((model.nv, len(motor_joints)))
+    for i, j in enumerate(motor_joints):
+        B[model.joints[model.getJointId(j)].idx_v, i] = gear_ratio * joint_sense(j)
+    return B
+
+
 def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
                 gear_ratio: float | None = None, stiffness: Mapping[str, float] | None = None,
                 urdf_path=None, srdf_path=None) -> Biped:
@@ -380,19 +405,31 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
 
     Parameters
     ----------
-    variant : "parallel", "nospring" or "series".
+    variant : "parallel", "nospring" or "series" (ignored when ``urdf_path`` is given).
     rotor_inertia : rotor inertia Ir in [kg m^2] (None: the SRDF's 1.5e-3; 0: no rotors).
     gear_ratio : Kg (None: the description's 50).
     stiffness : {spring name: [N m/rad]} overrides for the stance phase.
-    urdf_path, srdf_path : use these files instead of the installed ones (same variant layout).
+    urdf_path, srdf_path : a user's kneed-biped description instead of an installed variant (the
+        same joint and frame names; see ``urdf/``); the SRDF defaults to the URDF's path with the
+        suffix ``.srdf``. The Biped's ``variant`` is then the URDF's robot name.
 
     Raises
     ------
     UnknownVariantError, DescriptionError, ParameterError
     """
-    files = variant_files(variant)
+    if urdf_path is None:
+        files = variant_files(variant)
+        urdf_path, srdf_path = files.urdf_path, srdf_path or files.srdf_path
+    elif srdf_path is None:
+        srdf_path = Path(urdf_path).with_suffix(".srdf")
+        if Path(urdf_path).is_file() and not srdf_path.is_file():
+            raise DescriptionError(
+                f"no SRDF beside {urdf_path}: expected {srdf_path} (rotor parameters and postures); give one"
+            )
     options = ModelOptions(rotor_inertia, gear_ratio, tuple(sorted((stiffness or {}).items())))
-    description = load_description(urdf_path or files.urdf_path, srdf_path or files.srdf_path)
+    description = load_description(urdf_path, srdf_path)
+    if urdf_path is not None and description.urdf_path not in {f.urdf_path for f in VARIANTS.values()}:
+        variant = description.name
     known = {s.name for s in description.springs}
     unknown = [name for name, _ in options.stiffness if name not in known]
     if unknown:
@@ -402,7 +439,7 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
     model = pin.buildModelFromUrdf(urdf)
     model.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
     _apply_rotors(model, description, options)
-    full = pin.buildModelFromUrdf(urdf, pin.JointModelPlanar())
+    full = pin.buildModelFromUrdf(urdf, floating_root_joint())
     flight = pin.buildReducedModel(full, [full.getJointId(_ROOT)], pin.neutral(full))
     flight.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
     _apply_rotors(flight, description, options)
@@ -423,13 +460,7 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
     motor_joints = sorted(motor_joints, key=lambda j: order.index(j.replace("_motor", "")))
     kg = description.gear_ratio if gear_ratio is None else gear_ratio
 
-    def actuation(m):
-        B = np.zeros((m.nv, 3))
-        for i, j in enumerate(motor_joints):
-            B[m.joints[m.getJointId(j)].idx_v, i] = kg * joint_sense(j)
-        return B
-
-    B = actuation(model)
+    B = actuation_matrix(model, motor_joints, kg)
     ir = float(max(model.rotorInertia)) if rotor_inertia is None else float(rotor_inertia)
     if description.is_series and not np.all(model.armature[[model.joints[model.getJointId(j)].idx_v
                                                             for j in motor_joints]] > 0):
@@ -451,7 +482,7 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
         total_mass=total_mass,
         springs=_SpringSet(model, description.springs, stiff),
         flight_springs=_SpringSet(flight, description.springs, stiff),
-        flight_B=actuation(flight),
+        motor_joints=tuple(motor_joints),
         _flight_joint_q=flight_q, _flight_joint_v=flight_v,
         _stance_joint_of_flight=stance_of_flight, _root_index=root,
     )

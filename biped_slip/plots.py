@@ -1,11 +1,12 @@
 """Figures of the study (the paper's Fig. 3-5, and the synchronization error).
 
-Every function takes results (:class:`~biped_slip.simulation.StepResult`) and returns a
+Every function takes results (:class:`~biped_slip.sim.StepResult`) and returns a
 matplotlib Figure; :func:`save` writes it. The same colour is used for the same motor in every
 figure (:data:`MOTOR_COLORS`).
 """
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 
@@ -17,39 +18,50 @@ from .model import MOTOR_NAMES
 MOTOR_COLORS = ("#1f77b4", "#d62728", "#2ca02c")
 ROBOT_COLOR = "#222222"
 SLIP_COLOR = "#ff7f0e"
+#: Stability-map cells whose fixed-point search did not converge.
+NOT_CONVERGED_COLOR = "#9467bd"
 
 
-def _plt():
-    import matplotlib
+#: The figures' style, applied only while a figure is drawn (``matplotlib.rc_context``): no
+#: function of this module changes matplotlib's global state.
+STYLE = {"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}
 
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        try:
-            import IPython  # noqa: F401
 
-            if IPython.get_ipython() is None:
-                matplotlib.use("Agg")
-        except ImportError:
-            matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def _styled(fn):
+    """Run a figure function inside :data:`STYLE` (rc_context restores the caller's settings)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        import matplotlib
 
-    plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
-    return plt
+        with matplotlib.rc_context(STYLE):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+def _figure(**kwargs):
+    """A Figure that belongs to no pyplot window and no backend (saved with :func:`save`, shown
+    inline by Jupyter's figure formatter)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kwargs)
 
 
 def save(fig, path) -> Path:
+    """Write ``fig`` to ``path`` (PNG, 130 dpi)."""
     path = Path(path)
     fig.savefig(path, dpi=130, bbox_inches="tight")
-    _plt().close(fig)
     return path
 
 
+@_styled
 def com_trajectories(result, title=None):
     """Fig. 3a: CoM of the robot (thick) and the SLIP (thin) over one step; leg angles dashed.
 
     Top: to scale, with the legs at touchdown and take-off; bottom: the CoM height magnified.
     """
-    plt = _plt()
-    fig, (ax, zoom) = plt.subplots(2, 1, figsize=(8, 6.2), gridspec_kw={"height_ratios": [1.25, 1]})
+    fig = _figure(figsize=(8, 6.2))
+    ax, zoom = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.25, 1]})
     com = np.vstack([result.com, result.com_flight])
     n_st = result.t.size
     l0 = result.gait["slip"]["leg_length"]
@@ -81,12 +93,17 @@ def com_trajectories(result, title=None):
     return fig
 
 
+@_styled
 def stick_diagram(result, biped, n_frames: int = 9, title=None):
     """Fig. 3b: the robot in stance, touchdown to take-off (stance leg dark, swing leg light)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 5))
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    fig = _figure(figsize=(6, 5))
+    ax = fig.subplots()
     idx = np.unique(np.linspace(0, result.t.size - 1, n_frames).round().astype(int))
-    cmap = plt.get_cmap("viridis")
+    cmap = colormaps["viridis"]
     for k, i in enumerate(idx):
         p = biped.joint_positions(result.q[i, : biped.n])
         c = cmap(k / max(1, len(idx) - 1))
@@ -94,7 +111,7 @@ def stick_diagram(result, biped, n_frames: int = 9, title=None):
         ax.plot(*np.array([p["H"], p["C"], p["D"]]).T, "-", color=c, lw=1.2, alpha=0.7)
         ax.plot(*p["H"], "o", color=c, ms=6)
     ax.plot(result.com[:, 0], result.com[:, 1], ":", color="k", lw=1.2, label="CoM path")
-    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(1e3 * result.t[0], 1e3 * result.t[-1]))
+    sm = ScalarMappable(cmap=cmap, norm=Normalize(1e3 * result.t[0], 1e3 * result.t[-1]))
     fig.colorbar(sm, ax=ax, label="time from touchdown [ms]", shrink=0.75)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_aspect("equal")
@@ -105,12 +122,13 @@ def stick_diagram(result, biped, n_frames: int = 9, title=None):
     return fig
 
 
+@_styled
 def motor_series(result, quantity: str = "torque", title=None, ax=None):
     """Fig. 4/5: motor (rotor-side) torques [N m] or mechanical powers [kW] in stance."""
-    plt = _plt()
     fig = None
     if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 3.8))
+        fig = _figure(figsize=(7, 3.8))
+        ax = fig.subplots()
     data = result.u if quantity == "torque" else result.motor_power / 1e3
     what = "|u| {:.1f} N m" if quantity == "torque" else "|P| {:.1f} kW"
     for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
@@ -124,10 +142,11 @@ def motor_series(result, quantity: str = "torque", title=None, ax=None):
     return fig if fig is not None else ax.figure
 
 
+@_styled
 def sync_error(results: dict, title=None):
     """|rho - l| [m] and |gamma - alpha| [rad] over the stance, log scale, for each case."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True)
+    fig = _figure(figsize=(10, 3.8))
+    axes = fig.subplots(1, 2, sharex=True)
     floor = 1e-17
     for k, (label, r) in enumerate(results.items()):
         style = dict(lw=1.4, color=f"C{k}", label=label)
@@ -142,3 +161,44 @@ def sync_error(results: dict, title=None):
     fig.suptitle(title or "Synchronization error, robot CoM vs SLIP (RK45, rtol = atol = 1e-9)", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+@_styled
+def stability_map(smap, ax=None, title=None):
+    """A :class:`~biped_slip.gait.StabilityMap`: colour = largest non-energy |eigenvalue| (stable
+    below 1, black contour at 1), light grey = no periodic gait, violet = a gait seems to exist but
+    its search did not converge. Returns the Figure."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap, TwoSlopeNorm
+    from matplotlib.patches import Patch
+
+    fig = None
+    if ax is None:
+        fig = _figure(figsize=(7, 5), dpi=120)
+        ax = fig.subplots()
+    scale = 1e-3 if smap.axis == "stiffness" else 1.0
+    x, y = smap.touchdown_angles, smap.values * scale
+    no_gait = np.ma.masked_where(smap.status != 0, np.ones(smap.status.shape))
+    failed = np.ma.masked_where(~smap.not_converged, np.ones(smap.status.shape))
+    ax.pcolormesh(x, y, no_gait, cmap=ListedColormap(["0.85"]), shading="nearest")
+    ax.pcolormesh(x, y, failed, cmap=ListedColormap([NOT_CONVERGED_COLOR]), shading="nearest")
+    data = np.ma.masked_where(~smap.exists, smap.max_abs_eigenvalue)
+    norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=3.0)  # |lambda| > 3 saturates
+    im = ax.pcolormesh(x, y, data, cmap=colormaps["RdYlGn_r"], norm=norm, shading="nearest")
+    if np.any(smap.exists) and x.size > 1 and y.size > 1:
+        ax.contour(x, y, np.where(smap.exists, smap.max_abs_eigenvalue, 10.0), levels=[1.0], colors="k",
+                   linewidths=1.2)
+    cb = ax.figure.colorbar(im, ax=ax, extend="max")
+    cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
+    ax.set_xlabel("touchdown angle alpha_td [rad]")
+    ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")
+    counts = smap.counts()
+    handles = [Patch(color="0.85", label=f"no periodic gait ({counts['no_gait']})"),
+               Patch(color=NOT_CONVERGED_COLOR, label=f"search not converged ({counts['not_converged']})")]
+    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
+    at = f" at {smap.speed:g} m/s" if smap.axis == "stiffness" else ""
+    ax.set_title(title or f"SLIP self-stability{at} ({smap.policy} touchdown angle); black: |lambda| = 1",
+                 fontsize=9)
+    if fig is not None:
+        fig.tight_layout()
+    return fig if fig is not None else ax.figure

@@ -15,11 +15,15 @@ closed form (:func:`flight_time_to_height`), used where speed matters.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import defaults
+from .com_polar import polar_arrays, polar_scalars
+from .defaults import IntegrationOptions
 from .errors import ParameterError, SlipFallError
 
 
@@ -33,33 +37,23 @@ class SlipParams:
     stiffness : k [N/m]    gravity : g [m/s^2], acting along -y
     """
 
-    mass: float = 80.0
-    leg_length: float = 0.69
-    stiffness: float = 100e3
-    gravity: float = 9.81
+    mass: float = defaults.SLIP_MASS
+    leg_length: float = defaults.SLIP_LEG_LENGTH
+    stiffness: float = defaults.SLIP_STIFFNESS
+    gravity: float = defaults.GRAVITY
 
     def __post_init__(self):
         for name, unit in (("mass", "kg"), ("leg_length", "m"), ("stiffness", "N/m"), ("gravity", "m/s^2")):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            # any real number (numpy integers and float32 too), stored as a Python float
+            if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
+                    and math.isfinite(value) and value > 0):
                 raise ParameterError(f"SLIP {name} = {value!r} {unit}: it must be a finite number > 0")
+            object.__setattr__(self, name, float(value))
 
 
-@dataclass(frozen=True)
-class IntegrationOptions:
-    """Options forwarded to ``solve_ivp(method="RK45")``: tolerances and max step [s]."""
-
-    rtol: float = 1e-10
-    atol: float = 1e-10
-    max_step: float = np.inf
-
-    def __post_init__(self):
-        for name in ("rtol", "atol", "max_step"):
-            if not getattr(self, name) > 0:
-                raise ParameterError(f"{name} = {getattr(self, name)}: it must be > 0")
-
-    def kwargs(self) -> dict:
-        return {"method": "RK45", "rtol": self.rtol, "atol": self.atol, "max_step": self.max_step}
+#: Integration options of the SLIP functions when none are given (tight, no step limit).
+SLIP_OPTIONS = IntegrationOptions(rtol=defaults.SLIP_RTOL, atol=defaults.SLIP_ATOL, max_step=math.inf)
 
 
 # ---------------------------------------------------------------------------- dynamics
@@ -98,11 +92,6 @@ def stance_rhs(params: SlipParams):
     return f
 
 
-def leg_force(params: SlipParams, l) -> float:
-    """Leg force k (l0 - l) [N] (compression positive)."""
-    return params.stiffness * (params.leg_length - l)
-
-
 def energy_stance(params: SlipParams, x) -> float:
     """Total energy [J] at a stance state [l, alpha, l_dot, alpha_dot]."""
     l, alpha, l_dot, alpha_dot = x
@@ -118,24 +107,38 @@ def energy_flight(params: SlipParams, x) -> float:
 
 # ---------------------------------------------------------------------------- coordinates
 def polar_to_cartesian(l, alpha, l_dot, alpha_dot):
-    """Stance state -> CoM position and velocity relative to the foot: (x, y, vx, vy)."""
-    s, c = math.sin(alpha), math.cos(alpha)
+    """Stance state -> CoM position and velocity relative to the foot: (x, y, vx, vy).
+
+    Floats or numpy arrays of one shape (the result then has a leading axis of 4)."""
+    s, c = np.sin(alpha), np.cos(alpha)
     return np.array([-l * s, l * c, -l_dot * s - l * alpha_dot * c, l_dot * c - l * alpha_dot * s])
 
 
+def polar_to_cartesian_jacobian(l, alpha, l_dot, alpha_dot) -> np.ndarray:
+    """(4, 4) derivative of :func:`polar_to_cartesian` with respect to (l, alpha, l_dot, alpha_dot)."""
+    s, c = math.sin(alpha), math.cos(alpha)
+    return np.array([[-s, -l * c, 0.0, 0.0],
+                     [c, -l * s, 0.0, 0.0],
+                     [-alpha_dot * c, -l_dot * c + l * alpha_dot * s, -s, -l * c],
+                     [-alpha_dot * s, -l_dot * s - l * alpha_dot * c, c, -l * s]])
+
+
 def cartesian_to_polar(x, y, vx, vy):
-    """CoM position and velocity relative to the foot -> (l, alpha, l_dot, alpha_dot)."""
-    l = math.hypot(x, y)
-    alpha = math.atan2(-x, y)
-    l_dot = (x * vx + y * vy) / l
-    alpha_dot = (-y * vx + x * vy) / l**2
-    return np.array([l, alpha, l_dot, alpha_dot])
+    """CoM position and velocity relative to the foot -> (l, alpha, l_dot, alpha_dot).
+
+    Floats or numpy arrays; the formulas are :mod:`biped_slip.com_polar`'s (one copy)."""
+    if all(isinstance(v, (int, float)) for v in (x, y, vx, vy)):
+        return np.array(polar_scalars(float(x), float(y), float(vx), float(vy), 0.0, 0.0)[:4])
+    return np.array(polar_arrays(x, y, vx, vy, 0.0, 0.0)[:4])
 
 
 def touchdown_state(params: SlipParams, alpha, vx, vy) -> np.ndarray:
-    """Stance state [l0, alpha, l_dot, alpha_dot] at touchdown with CoM velocity (vx, vy)."""
+    """Stance state [l0, alpha, l_dot, alpha_dot] at touchdown with CoM velocity (vx, vy)
+    (floats or arrays of one shape)."""
     l0 = params.leg_length
-    return cartesian_to_polar(-l0 * math.sin(alpha), l0 * math.cos(alpha), vx, vy)
+    if all(isinstance(v, (int, float)) for v in (alpha, vx, vy)):
+        return cartesian_to_polar(-l0 * math.sin(alpha), l0 * math.cos(alpha), vx, vy)
+    return cartesian_to_polar(-l0 * np.sin(alpha), l0 * np.cos(alpha), vx, vy)
 
 
 # ---------------------------------------------------------------------------- phases
@@ -166,7 +169,7 @@ def _fall_event(t, x):
 _fall_event.terminal, _fall_event.direction = True, -1.0
 
 
-def simulate_stance(params: SlipParams, x0, options: IntegrationOptions | None = None,
+def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | None = None,
                     t_max: float = 5.0) -> StanceResult:
     """Integrate the stance from ``x0`` = [l, alpha, l_dot, alpha_dot] until take-off.
 
@@ -175,12 +178,12 @@ def simulate_stance(params: SlipParams, x0, options: IntegrationOptions | None =
     SlipFallError
         The CoM reaches the ground, or the leg has not left the ground after ``t_max`` [s].
     """
-    options = options or IntegrationOptions()
+    options = options or SLIP_OPTIONS
     x0 = np.asarray(x0, float)
     if not np.all(np.isfinite(x0)):
         raise ParameterError(f"stance initial state {x0} is not finite")
     sol = solve_ivp(stance_rhs(params), (0.0, t_max), x0, events=[_takeoff_event(params), _fall_event],
-                    **options.kwargs())
+                    **options.ivp())
     if sol.status == 1 and len(sol.t_events[0]):
         xt = sol.y_events[0][0]
         force = params.stiffness * (params.leg_length - np.min(sol.y[0]))
@@ -209,13 +212,13 @@ def flight_time_to_height(y0, vy0, height, gravity) -> float:
     return (vy0 + math.sqrt(disc)) / gravity
 
 
-def simulate_flight(params: SlipParams, state0, touchdown_angle: float,
+def simulate_slip_flight(params: SlipParams, state0, touchdown_angle: float,
                     options: IntegrationOptions | None = None, t_max: float = 10.0):
     """Integrate the ballistic flight from CoM state [x, y, vx, vy] until touchdown.
 
     Returns (t, X, touchdown state [x, y, vx, vy]).
     """
-    options = options or IntegrationOptions()
+    options = options or SLIP_OPTIONS
     h = params.leg_length * math.cos(touchdown_angle)
     g = params.gravity
 
@@ -233,7 +236,7 @@ def simulate_flight(params: SlipParams, state0, touchdown_angle: float,
             f"the flight apex {apex:.4f} m is below the touchdown height {h:.4f} m (touchdown angle "
             f"{touchdown_angle:.4g} rad): the leg cannot reach the ground from above"
         )
-    sol = solve_ivp(rhs, (0.0, t_max), state0, events=[ev], **options.kwargs())
+    sol = solve_ivp(rhs, (0.0, t_max), state0, events=[ev], **options.ivp())
     if not len(sol.t_events[0]):
         raise SlipFallError(f"the SLIP did not touch down within {t_max} s of flight")
     return sol.t, sol.y, sol.y_events[0][0]
@@ -266,7 +269,7 @@ class Step:
     next_touchdown_angle: float
 
 
-def simulate_step(params: SlipParams, section_state, touchdown_angle: float | None = None,
+def simulate_slip_step(params: SlipParams, section_state, touchdown_angle: float | None = None,
                   policy: str = "fixed", options: IntegrationOptions | None = None) -> Step:
     """One step from the touchdown section state [alpha, l_dot, alpha_dot] (l = l0).
 
@@ -275,7 +278,7 @@ def simulate_step(params: SlipParams, section_state, touchdown_angle: float | No
     """
     alpha, l_dot, alpha_dot = (float(v) for v in section_state)
     x0 = np.array([params.leg_length, alpha, l_dot, alpha_dot])
-    stance = simulate_stance(params, x0, options)
+    stance = simulate_slip_stance(params, x0, options)
     xc = polar_to_cartesian(*stance.takeoff)
     if xc[3] <= 0:
         raise SlipFallError(f"the SLIP takes off moving down (vy = {xc[3]:.4g} m/s): no flight phase")
@@ -293,10 +296,10 @@ def simulate_step(params: SlipParams, section_state, touchdown_angle: float | No
 def poincare_map(params: SlipParams, section_state, touchdown_angle: float | None = None,
                  policy: str = "fixed", options: IntegrationOptions | None = None) -> np.ndarray:
     """The step-to-step map on the touchdown section [alpha, l_dot, alpha_dot] (eq. 22)."""
-    return simulate_step(params, section_state, touchdown_angle, policy, options).next_touchdown[1:]
+    return simulate_slip_step(params, section_state, touchdown_angle, policy, options).next_touchdown[1:]
 
 
-def simulate_steps(params: SlipParams, section_state, n_steps: int, touchdown_angle: float | None = None,
+def simulate_slip_steps(params: SlipParams, section_state, n_steps: int, touchdown_angle: float | None = None,
                    policy: str = "fixed", options: IntegrationOptions | None = None) -> list[Step]:
     """``n_steps`` consecutive steps; stops early (raising) if the SLIP falls."""
     if n_steps < 1:
@@ -304,7 +307,7 @@ def simulate_steps(params: SlipParams, section_state, n_steps: int, touchdown_an
     steps, x = [], np.asarray(section_state, float)
     td = float(x[0]) if touchdown_angle is None else touchdown_angle
     for _ in range(n_steps):
-        step = simulate_step(params, x, td, policy, options)
+        step = simulate_slip_step(params, x, td, policy, options)
         steps.append(step)
         x = step.next_touchdown[1:]
     return steps
@@ -324,108 +327,5 @@ def apex_return_map(params: SlipParams, apex_height: float, energy: float, touch
     speed = math.sqrt(2 * kinetic)
     vy = -math.sqrt(2 * g * (apex_height - h_td))
     x0 = touchdown_state(params, touchdown_angle, speed, vy)
-    step = simulate_step(params, x0[1:], touchdown_angle, "fixed", options)
+    step = simulate_slip_step(params, x0[1:], touchdown_angle, "fixed", options)
     return step.apex_height
-
-
-# ---------------------------------------------------------------------------- batches
-def _batch_f(l, a, ld, ad, k_over_m, l0, g):
-    return (ld, ad, *slip_accelerations(l, a, ld, ad, k_over_m, l0, g))
-
-
-def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, steps_per_period: int = 400,
-                 t_max: float = 2.0):
-    """Many stance phases at once: fixed-step RK4, vectorized over touchdown states.
-
-    Each stance starts at l = l0 with (``alpha``, ``l_dot``, ``alpha_dot``) (arrays of one shape);
-    ``stiffness`` [N/m] may be an array too (default ``params.stiffness``). The step is the
-    spring period 2 pi sqrt(m/k) over ``steps_per_period``; the take-off (l = l0, l_dot > 0) is
-    located inside its step by the cubic Hermite interpolant of the two end states and Newton's
-    method, so its error is that of RK4 itself (O(dt^4)), not of the step.
-
-    Returns (takeoff state (4, B): l, alpha, l_dot, alpha_dot; stance time (B,) [s]; minimum leg
-    length (B,) [m]); NaN where the SLIP fell or did not take off within ``t_max``. This is the
-    fast path of the stability map; :func:`simulate_stance` is the reference.
-    """
-    alpha, l_dot, alpha_dot = (np.asarray(x, float).ravel() for x in np.broadcast_arrays(alpha, l_dot, alpha_dot))
-    B = alpha.size
-    k = np.broadcast_to(np.asarray(params.stiffness if stiffness is None else stiffness, float), (B,)).copy()
-    m, l0, g = params.mass, params.leg_length, params.gravity
-    kom = k / m
-    dt = 2 * math.pi / np.sqrt(kom) / steps_per_period  # per cell
-    out = np.full((4, B), np.nan)
-    t_out = np.full(B, np.nan)
-    lmin = np.full(B, l0)
-    idx = np.arange(B)
-    s = [np.full(B, l0), alpha.copy(), l_dot.copy(), alpha_dot.copy()]
-    t = np.zeros(B)
-    n_max = int(math.ceil(t_max / float(np.min(dt)))) + 1
-    for _ in range(n_max):
-        if idx.size == 0:
-            break
-        h, ko = dt[idx], kom[idx]
-        f0 = _batch_f(*s, ko, l0, g)
-        k1 = f0
-        k2 = _batch_f(*(x + 0.5 * h * d for x, d in zip(s, k1)), ko, l0, g)
-        k3 = _batch_f(*(x + 0.5 * h * d for x, d in zip(s, k2)), ko, l0, g)
-        k4 = _batch_f(*(x + h * d for x, d in zip(s, k3)), ko, l0, g)
-        s1 = [x + h / 6.0 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(s, k1, k2, k3, k4)]
-        lmin[idx] = np.minimum(lmin[idx], s1[0])
-        crossed = (s1[0] >= l0) & (s[0] < l0)
-        fallen = (s1[0] * np.cos(s1[1]) <= 0) | (s1[0] < 0.05 * l0) | ~np.isfinite(s1[0])
-        if np.any(crossed):
-            c = np.nonzero(crossed)[0]
-            hc = h[c]
-            f1 = _batch_f(*(x[c] for x in s1), ko[c], l0, g)
-            y0 = [x[c] for x in s]
-            y1 = [x[c] for x in s1]
-            d0 = [x[c] for x in f0]
-            th = (l0 - y0[0]) / (y1[0] - y0[0])  # linear guess, then Newton on the Hermite cubic
-            for _ in range(6):
-                h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
-                p = h00 * y0[0] + h10 * hc * d0[0] + h01 * y1[0] + h11 * hc * f1[0]
-                dp = ((6 * th**2 - 6 * th) * y0[0] + (3 * th**2 - 4 * th + 1) * hc * d0[0]
-                      + (-6 * th**2 + 6 * th) * y1[0] + (3 * th**2 - 2 * th) * hc * f1[0])
-                th = np.clip(th - (p - l0) / dp, 0.0, 1.0)
-            h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
-            for i in range(4):
-                out[i, idx[c]] = h00 * y0[i] + h10 * hc * d0[i] + h01 * y1[i] + h11 * hc * f1[i]
-            out[0, idx[c]] = l0
-            t_out[idx[c]] = t[c] + th * hc
-        keep = ~(crossed | fallen)
-        idx = idx[keep]
-        s = [x[keep] for x in s1]
-        t = t[keep] + h[keep]
-    return out, t_out, lmin
-
-
-def batch_poincare_map(params: SlipParams, alpha, l_dot, alpha_dot, touchdown_angle=None, policy: str = "fixed",
-                       stiffness=None, steps_per_period: int = 400):
-    """:func:`poincare_map` for many section states at once (see :func:`batch_stance`).
-
-    Returns (next section (3, B), take-off state (4, B), stance time (B,), flight time (B,),
-    minimum leg length (B,)); NaN where there is no next touchdown.
-    """
-    alpha = np.asarray(alpha, float).ravel()
-    td = alpha if touchdown_angle is None else np.broadcast_to(np.asarray(touchdown_angle, float), alpha.shape)
-    x_to, t_st, lmin = batch_stance(params, alpha, l_dot, alpha_dot, stiffness, steps_per_period)
-    l, a, ld, ad = x_to
-    sa, ca = np.sin(a), np.cos(a)
-    vx = -ld * sa - l * ad * ca
-    vy = ld * ca - l * ad * sa
-    y = l * ca
-    if policy == "fixed":
-        a_next = np.array(td, float)
-    elif policy == "mirror":
-        a_next = -a
-    else:
-        raise ParameterError(f"unknown touchdown policy {policy!r}: valid policies are {', '.join(POLICIES)}")
-    g, l0 = params.gravity, params.leg_length
-    with np.errstate(invalid="ignore"):
-        disc = vy * vy + 2 * g * (y - l0 * np.cos(a_next))
-        ok = (vy > 0) & (disc >= 0) & (a_next > 0) & (a_next < math.pi / 2)
-        tf = np.where(ok, (vy + np.sqrt(np.where(ok, disc, 0.0))) / g, np.nan)
-        vy_td = vy - g * tf
-        s, c = np.sin(a_next), np.cos(a_next)
-        nxt = np.array([np.where(ok, a_next, np.nan), -vx * s + vy_td * c, (-vx * c - vy_td * s) / l0])
-    return nxt, x_to, t_st, tf, lmin

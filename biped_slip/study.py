@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import defaults
+from .control.pinv import b_prime
 from .errors import OutputError, ParameterError, SynchronizationImpossible
 from .gait import find_periodic_gait
 from .model import MOTOR_NAMES, build_biped
-from .simulation import SimulationOptions, simulate_step
-from .synchronization import b_prime
+from .sim import SimulationOptions, simulate_robot_step
 
 #: The paper's headline numbers (section IV).
 PAPER = {
@@ -31,12 +32,20 @@ PAPER = {
     "parallel_without_vs_with_rotor_percent_lower": 80.0,
 }
 
+def _sci(x: float) -> str:
+    """1.5e-3, 1e-9: a number in short scientific notation."""
+    mantissa, exponent = f"{x:e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
+
+
 #: Assumptions that are not in the paper (listed in results.md beside the table).
 ASSUMPTIONS = (
-    "Touchdown angle 0.33 rad at 10 m/s (the paper gives no fixed point); the SLIP fixed point is the "
-    "time-symmetric one with the lowest apex.",
-    "Rotor inertia 1.5e-3 kg m^2 and gear ratio 50 (ATRIAS); 'with rotor inertia' = reflected inertia "
-    "Ir Kg^2 = 3.75 kg m^2 on each actuated relative coordinate (gyroscopic terms neglected).",
+    f"Touchdown angle {defaults.TOUCHDOWN_ANGLE:g} rad at {defaults.SPEED:g} m/s (the paper gives no fixed "
+    "point); the SLIP fixed point is the time-symmetric one with the lowest apex.",
+    f"Rotor inertia {_sci(defaults.ROTOR_INERTIA)} kg m^2 and gear ratio {defaults.GEAR_RATIO:g} (ATRIAS); "
+    "'with rotor inertia' = reflected inertia "
+    f"Ir Kg^2 = {defaults.ROTOR_INERTIA * defaults.GEAR_RATIO ** 2:g} kg m^2 on each actuated relative coordinate "
+    "(gyroscopic terms neglected).",
     "Initial posture: least-squares IK putting the CoM at (l0, alpha_td), closest to the SRDF 'touchdown' "
     "posture (q = 0.85, -1.05, -0.2, -1.3 rad), swing foot >= 2 cm above ground, no knee hyperextension; "
     "initial rates: minimum kinetic energy (rotors included) with the SLIP's CoM velocity.",
@@ -44,7 +53,8 @@ ASSUMPTIONS = (
     "eq. 12 measures from the horizontal).",
     "Peak torque = max |u| over the stance of the motor (rotor-side) torque; joint torque = Kg u.",
     "Flight: zero motor torque, springs still acting, stance/swing knee stiffness unchanged until touchdown.",
-    "Integration: RK45, rtol = atol = 1e-9, max step 2 ms (the paper's ode45 settings).",
+    f"Integration: RK45, rtol = atol = {_sci(defaults.RTOL)}, max step {defaults.MAX_STEP * 1e3:g} ms "
+    "(the paper's ode45 settings).",
 )
 
 
@@ -52,10 +62,10 @@ ASSUMPTIONS = (
 class StudyConfig:
     """The study's parameters (SI units)."""
 
-    speed: float = 10.0
-    touchdown_angle: float = 0.33
-    rotor_inertia: float = 1.5e-3  # of the "with rotor inertia" cases [kg m^2]
-    gear_ratio: float = 50.0
+    speed: float = defaults.SPEED
+    touchdown_angle: float = defaults.TOUCHDOWN_ANGLE
+    rotor_inertia: float = defaults.ROTOR_INERTIA  # of the "with rotor inertia" cases [kg m^2]
+    gear_ratio: float = defaults.GEAR_RATIO
     options: SimulationOptions = field(default_factory=SimulationOptions)
 
     def __post_init__(self):
@@ -137,7 +147,7 @@ def run_case(case: Case, config: StudyConfig, gait):
     ir = config.rotor_inertia if case.with_rotor else 0.0
     biped = build_biped(case.variant, rotor_inertia=ir, gear_ratio=config.gear_ratio)
     try:
-        return biped, simulate_step(biped, gait, options=config.options)
+        return biped, simulate_robot_step(biped, gait, options=config.options)
     except SynchronizationImpossible as exc:
         rng = np.random.default_rng(0)
         norms = []
@@ -257,8 +267,9 @@ def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
     return written
 
 
-def reproduce(out="results", rotor_inertia: float = 1.5e-3, gear_ratio: float = 50.0, speed: float = 10.0,
-              touchdown_angle: float = 0.33, quiet: bool = False, html: bool = True) -> Study:
+def reproduce(out="results", rotor_inertia: float = defaults.ROTOR_INERTIA, gear_ratio: float = defaults.GEAR_RATIO,
+              speed: float = defaults.SPEED, touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, quiet: bool = False,
+              html: bool = True) -> Study:
     """Run the study and write every output into ``out``. Returns the :class:`Study`."""
     out = Path(out)
     _check_writable(out)

@@ -14,22 +14,27 @@ and cached.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 
 import numpy as np
 import sympy as sp
 
-from .errors import ParameterError, UnknownVariantError
+from .errors import DescriptionError, ParameterError, UnknownVariantError
 
 
 @dataclass(frozen=True)
 class SymbolicParams:
     """Numeric parameters of the symbolic model (SI units; defaults: paper Table I, ATRIAS rotor).
 
+    Segments: thigh mass m1 [kg], length l1 [m], inertia I1 about its CoM [kg m^2], CoM at c1 [m]
+    from the hip; shank m2, l2, I2, CoM at c2 [m] from the knee (None: mid-length, the paper's
+    uniform rods); hip point mass mh [kg].
     Stiffness in [N m/rad]: k_hip on q3 - q1, k_stance_knee on q2, k_swing_knee on q4 (parallel),
     or on the deflections q5 - (q3 - q1), q6 - q2, q7 - q4 (series).
-    Free angles in [rad] (parallel only): hip_free on q3 - q1, knee_free on q2 and q4.
+    Free angles [rad]: the spring is relaxed at q3 - q1 = hip_free, q2 = stance_knee_free,
+    q4 = swing_knee_free (parallel), or where the deflection equals them (series).
     """
 
     m1: float = 8.0
@@ -39,6 +44,8 @@ class SymbolicParams:
     l2: float = 0.5
     I2: float = 0.146
     mh: float = 50.0
+    c1: float | None = None
+    c2: float | None = None
     g: float = 9.81
     rotor_inertia: float = 1.5e-3
     gear_ratio: float = 50.0
@@ -46,9 +53,14 @@ class SymbolicParams:
     k_stance_knee: float = 1000.0
     k_swing_knee: float = 500.0
     hip_free: float = 0.0
-    knee_free: float = -np.pi / 4
+    stance_knee_free: float = -np.pi / 4
+    swing_knee_free: float = -np.pi / 4
 
     def __post_init__(self):
+        if self.c1 is None:
+            object.__setattr__(self, "c1", self.l1 / 2)
+        if self.c2 is None:
+            object.__setattr__(self, "c2", self.l2 / 2)
         for name in ("m1", "l1", "m2", "l2", "mh", "gear_ratio"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"{name} = {getattr(self, name)}: it must be > 0")
@@ -59,8 +71,81 @@ class SymbolicParams:
     def without_springs(self) -> "SymbolicParams":
         return SymbolicParams(**{**asdict(self), "k_hip": 0.0, "k_stance_knee": 0.0, "k_swing_knee": 0.0})
 
+    @classmethod
+    def from_biped(cls, biped) -> "SymbolicParams":
+        """The parameters of a built :class:`~biped_slip.model.Biped`, read from its description
+        (bodies and joint positions at the zero posture, springs) and its rotor options; no
+        Pinocchio quantity is used.
+
+        Raises
+        ------
+        DescriptionError : the description does not have the structure the symbolic model
+            derives (straight legs along y at the zero posture, identical legs, CoMs on the
+            segments, a point mass at the hip and no other body).
+        """
+        return _params_from_description(biped.description, biped.rotor_inertia, biped.gear_ratio,
+                                        dict(zip(biped.springs.names, biped.springs.k)))
+
 
 _PARAM_NAMES = tuple(SymbolicParams.__dataclass_fields__)
+
+#: Link names the symbolic model gives a place to (the hip mass is a point at H).
+_SEGMENTS = {"stance_shank": ("B", "A", "shank"), "stance_thigh": ("H", "B", "thigh"),
+             "swing_thigh": ("H", "C", "thigh"), "swing_shank": ("C", "D", "shank")}
+
+
+def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stiffness: dict) -> SymbolicParams:
+    """SymbolicParams from a :class:`~biped_slip.description.Description` (see ``from_biped``)."""
+    where = f"{desc.urdf_path.name}: the symbolic reference"
+    o = desc.joint_origins
+    points = {"A": np.zeros(3), "B": np.asarray(o["stance_knee"]), "H": np.asarray(o["hip"]),
+              "C": np.asarray(o["swing_knee"]), "D": np.asarray(o["swing_ankle"])}
+    for name, p in points.items():
+        if abs(p[0]) > 1e-9 or abs(p[2]) > 1e-9:
+            raise DescriptionError(f"{where} needs the points A, B, H, C, D on the y axis at the zero posture; "
+                                   f"{name} is at {p.tolist()} m")
+    lengths = {"shank": [], "thigh": []}
+    for proximal, distal, kind in _SEGMENTS.values():
+        lengths[kind].append(float(np.linalg.norm(points[proximal] - points[distal])))
+    seg = {}
+    for body in desc.bodies:
+        com = np.asarray(body.com)
+        if body.link == "hip_mass":
+            if np.linalg.norm(com - points["H"]) > 1e-9 or body.izz > 1e-12:
+                raise DescriptionError(f"{where} needs the hip mass as a point (izz = 0) at the hip H; it is "
+                                       f"at {com.tolist()} m with izz = {body.izz} kg m^2")
+            seg["mh"] = body.mass
+            continue
+        if body.link not in _SEGMENTS:
+            raise DescriptionError(f"{where} has no place for link {body.link!r} with mass {body.mass} kg "
+                                   f"(bodies: {', '.join(_SEGMENTS)}, hip_mass)")
+        near, _, kind = _SEGMENTS[body.link]
+        if abs(com[0]) > 1e-9 or abs(com[2]) > 1e-9:
+            raise DescriptionError(f"{where} needs each segment's CoM on the segment; {body.link} has it at "
+                                   f"{com.tolist()} m")
+        seg.setdefault(kind, []).append((body.mass, body.izz, float(np.linalg.norm(com - points[near]))))
+    for kind, values in (("thigh", seg.get("thigh", [])), ("shank", seg.get("shank", []))):
+        rows = [tuple(v) for v in values] + [(None, None, None)] * (2 - len(values))
+        a, b = rows[0], rows[1]
+        if None in a or None in b or not np.allclose(a, b, rtol=1e-12, atol=1e-12) or \
+                not math.isclose(*lengths[kind], rel_tol=1e-12):
+            raise DescriptionError(f"{where} needs two identical legs (they swap roles); the {kind}s differ: "
+                                   f"(mass, izz, CoM offset) {a} and {b}, lengths {lengths[kind]} m")
+    if "mh" not in seg:
+        raise DescriptionError(f"{where} needs a point mass at the hip (link 'hip_mass')")
+    (m1, i1, c1), (m2, i2, c2) = seg["thigh"][0], seg["shank"][0]
+    free = {}
+    from .model import joint_sense
+
+    for spring in desc.springs:  # paper free angle = sense x URDF free angle (CONVENTIONS.md)
+        free[spring.name] = joint_sense(spring.joint) * spring.free_angle
+    return SymbolicParams(
+        m1=m1, l1=lengths["thigh"][0], I1=i1, m2=m2, l2=lengths["shank"][0], I2=i2, mh=seg["mh"], c1=c1, c2=c2,
+        rotor_inertia=rotor_inertia, gear_ratio=gear_ratio,
+        k_hip=stiffness.get("hip_spring", 0.0), k_stance_knee=stiffness.get("stance_knee_spring", 0.0),
+        k_swing_knee=stiffness.get("swing_knee_spring", 0.0), hip_free=free.get("hip_spring", 0.0),
+        stance_knee_free=free.get("stance_knee_spring", 0.0), swing_knee_free=free.get("swing_knee_spring", 0.0),
+    )
 _OUTPUTS = ("D", "C", "B", "com", "rho", "gamma", "grad_rho", "grad_gamma",
             "hess_rho", "hess_gamma", "drift_rho", "drift_gamma", "energy")
 
@@ -79,6 +164,7 @@ def _derive(series: bool):
     P = sp.symbols(" ".join(_PARAM_NAMES))
     p = dict(zip(_PARAM_NAMES, P))
     m1, l1, I1, m2, l2, I2, mh, g = (p[k] for k in ("m1", "l1", "I1", "m2", "l2", "I2", "mh", "g"))
+    c1, c2 = p["c1"], p["c2"]
     Ir, Kg = p["rotor_inertia"], p["gear_ratio"]
     q1, q2, q3, q4 = q[0], q[1], q[2], q[3]
 
@@ -88,12 +174,12 @@ def _derive(series: bool):
     H = B - l1 * _d(q1)
     C = H + l1 * _d(q3)
     D = C + l2 * _d(q3 + q4)
-    # uniform rods: centre of mass at mid-length
+    # segment CoMs: c1 from the hip along each thigh, c2 from the knee along each shank
     bodies = [  # (mass, inertia about own CoM, CoM position, absolute angle)
-        (m2, I2, (A + B) / 2, q1 + q2),
-        (m1, I1, (B + H) / 2, q1),
-        (m1, I1, (H + C) / 2, q3),
-        (m2, I2, (C + D) / 2, q3 + q4),
+        (m2, I2, B + c2 * _d(q1 + q2), q1 + q2),
+        (m1, I1, H + c1 * _d(q1), q1),
+        (m1, I1, H + c1 * _d(q3), q3),
+        (m2, I2, C + c2 * _d(q3 + q4), q3 + q4),
     ]
 
     def rate(expr):
@@ -111,15 +197,15 @@ def _derive(series: bool):
     if series:
         q5, q6, q7 = q[4], q[5], q[6]
         T += sp.Rational(1, 2) * Ir * Kg**2 * (qd[4] ** 2 + qd[5] ** 2 + qd[6] ** 2)
-        V += sp.Rational(1, 2) * (p["k_hip"] * (q5 - (q3 - q1)) ** 2
-                                  + p["k_stance_knee"] * (q6 - q2) ** 2
-                                  + p["k_swing_knee"] * (q7 - q4) ** 2)
+        V += sp.Rational(1, 2) * (p["k_hip"] * (q5 - (q3 - q1) - p["hip_free"]) ** 2
+                                  + p["k_stance_knee"] * (q6 - q2 - p["stance_knee_free"]) ** 2
+                                  + p["k_swing_knee"] * (q7 - q4 - p["swing_knee_free"]) ** 2)
         work = Kg * (u[0] * q5 + u[1] * q6 + u[2] * q7)  # virtual work of the motors
     else:
         T += sp.Rational(1, 2) * Ir * Kg**2 * ((qd[2] - qd[0]) ** 2 + qd[1] ** 2 + qd[3] ** 2)
         V += sp.Rational(1, 2) * (p["k_hip"] * (q3 - q1 - p["hip_free"]) ** 2
-                                  + p["k_stance_knee"] * (q2 - p["knee_free"]) ** 2
-                                  + p["k_swing_knee"] * (q4 - p["knee_free"]) ** 2)
+                                  + p["k_stance_knee"] * (q2 - p["stance_knee_free"]) ** 2
+                                  + p["k_swing_knee"] * (q4 - p["swing_knee_free"]) ** 2)
         work = Kg * (u[0] * (q3 - q1) + u[1] * q2 + u[2] * q4)
 
     # Lagrange (eq. 1): d/dt dL/dqd - dL/dq = Q  ->  D qdd + C = B u
@@ -150,6 +236,11 @@ class SymbolicBiped:
     >>> sym = SymbolicBiped("parallel")
     >>> out = sym.evaluate(q, qd)          # dict: D, C, B, com, rho, gamma, ...
     """
+
+    @classmethod
+    def from_biped(cls, biped) -> "SymbolicBiped":
+        """The symbolic model of a built Biped, parameters from its description (any URDF)."""
+        return cls("series" if biped.is_series else "parallel", SymbolicParams.from_biped(biped))
 
     def __init__(self, variant: str = "parallel", params: SymbolicParams | None = None):
         if variant not in ("parallel", "nospring", "series"):
@@ -182,7 +273,7 @@ class SymbolicBiped:
         """The paper's law from the symbolic terms alone (paper coordinates): (u, qdd).
 
         An independent implementation of eq. 15-21 (``numpy.linalg.pinv`` of B', D_s solved
-        directly), to check :class:`biped_slip.synchronization.SynchronizationLaw` against.
+        directly), to check :class:`biped_slip.control.SynchronizationLaw` against.
         """
         from .slip import stance_accelerations
 

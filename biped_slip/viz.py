@@ -91,8 +91,10 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 # ---------------------------------------------------------------------------- scene
 def _visual_models(biped):
     """Flight-model-shaped model and its visual geometry (the ankle locked, as in biped.flight_model)."""
+    from .model import floating_root_joint
+
     urdf = str(biped.description.urdf_path)
-    full = pin.buildModelFromUrdf(urdf, pin.JointModelPlanar())
+    full = pin.buildModelFromUrdf(urdf, floating_root_joint())
     geom = pin.buildGeomFromUrdf(full, urdf, pin.VISUAL)
     model, visual = pin.buildReducedModel(full, geom, [full.getJointId("stance_ankle")], pin.neutral(full))
     return model, visual
@@ -114,7 +116,7 @@ def _trace(points, color, depth=0.0):
 
 
 class StepPlayback:
-    """Samples a :class:`~biped_slip.simulation.StepResult` at any time [s] from touchdown."""
+    """Samples a :class:`~biped_slip.sim.StepResult` at any time [s] from touchdown."""
 
     def __init__(self, result):
         self.r = result
@@ -294,30 +296,3 @@ def stop_viewer(vis) -> None:
             proc.wait(timeout=5)
         except subprocess.TimeoutExpired:
             proc.kill()
-
-
-def show_cli(args) -> int:
-    """``biped-slip show``: simulate the step, then write HTML or serve it live."""
-    from .gait import find_periodic_gait
-    from .model import build_biped
-    from .simulation import simulate_step
-    from .slip import SlipParams
-
-    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio)
-    gait = find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle, params=SlipParams(stiffness=args.stiffness))
-    result = simulate_step(biped, gait)
-    if args.html:
-        path = export_html(result, biped, args.html, args.speed_factor, args.fps)
-        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in any browser, no server needed")
-        return 0
-    vis, url = start_viewer(result, biped, args.speed_factor, args.fps, args.port)
-    print(f"meshcat viewer at {url} (Ctrl-C to stop)", flush=True)
-    try:
-        t_end = None if args.duration is None else time.monotonic() + args.duration
-        while t_end is None or time.monotonic() < t_end:
-            time.sleep(0.2)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        stop_viewer(vis)
-    return 0

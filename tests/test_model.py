@@ -166,20 +166,14 @@ def test_passive_flight_energy_parabola_and_angular_momentum(variant, rng):
     dd = b.flight_data
     q0, v0 = b.flight_to_pinocchio([0.2, 0.1], [3.0, 1.0], np.array([0.5, -0.8, -0.3, -1.0]), rng.uniform(-2, 2, 4))
 
+    assert m.nq == m.nv  # the composite root (x, y, rotation): v = dq/dt
+
     def state(y):
-        # integrate Pinocchio's q on the manifold: y = [q (nq), v (nv)] with q updated by integrate
         return y[: m.nq], y[m.nq:]
 
     def rhs(t, y):
         q, v = state(y)
-        a = pin.aba(m, dd, q, v, b.flight_springs.torque(q))
-        # qdot in the (x, y, cos, sin) chart of the planar joint
-        c, s = q[2], q[3]
-        qdot = np.empty(m.nq)
-        qdot[0], qdot[1] = c * v[0] - s * v[1], s * v[0] + c * v[1]
-        qdot[2], qdot[3] = -s * v[2], c * v[2]
-        qdot[4:] = v[3:]
-        return np.concatenate([qdot, a])
+        return np.concatenate([v, pin.aba(m, dd, q, v, b.flight_springs.torque(q))])
 
     T = 0.4
     sol = solve_ivp(rhs, (0, T), np.concatenate([q0, v0]), method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
@@ -193,8 +187,6 @@ def test_passive_flight_energy_parabola_and_angular_momentum(variant, rng):
     for t in np.linspace(0, T, 9):
         y = sol.sol(t)
         q, v = state(y)
-        q = q.copy()
-        q[2:4] /= np.hypot(q[2], q[3])
         assert abs(b.flight_energy(q, v) - e0) / abs(e0) < 1e-9
         pin.centerOfMass(m, dd, q, v)
         np.testing.assert_allclose(dd.com[0][:2], c0 + vc0 * t + 0.5 * np.array([0, -9.81]) * t * t, atol=1e-9)

@@ -1,5 +1,4 @@
 """One synchronized running step: exact synchronization, simultaneous take-off, events, results."""
-import dataclasses
 import json
 
 import numpy as np
@@ -9,8 +8,8 @@ import pytest
 from biped_slip.errors import SynchronizationImpossible
 from biped_slip.initial_state import InitialStateOptions, initial_state, swing_foot_height
 from biped_slip.model import build_biped
-from biped_slip.simulation import EVENTS, SimulationOptions, load_result, simulate_step
-from biped_slip.synchronization import biped_control
+from biped_slip.sim import EVENTS, SimulationOptions, load_result, simulate_robot_step
+from biped_slip.control import biped_law
 
 
 @pytest.fixture(scope="module")
@@ -22,12 +21,12 @@ def gait():
 
 @pytest.fixture(scope="module")
 def parallel_step(gait):
-    return simulate_step(build_biped("parallel"), gait)
+    return simulate_robot_step(build_biped("parallel"), gait)
 
 
 @pytest.mark.parametrize("variant,ir", [("parallel", None), ("parallel", 0.0), ("nospring", None), ("nospring", 0.0)])
 def test_robot_and_slip_are_synchronized(variant, ir, gait):
-    r = simulate_step(build_biped(variant, rotor_inertia=ir), gait)
+    r = simulate_robot_step(build_biped(variant, rotor_inertia=ir), gait)
     s = r.summary()
     assert r.stance_end == "takeoff"
     assert s["sync_error"]["rho"] <= 1e-6 and s["sync_error"]["gamma"] <= 1e-6
@@ -85,28 +84,49 @@ def test_unreachable_target_names_the_range(gait):
 
 def test_series_cannot_be_synchronized(gait):
     with pytest.raises(SynchronizationImpossible) as info:
-        simulate_step(build_biped("series"), gait)
+        simulate_robot_step(build_biped("series"), gait)
     assert info.value.b_prime_norm <= 1e-12
 
 
-def _scaled_law(k):
-    def control(b, q, v, s):
-        t = biped_control(b, q, v, s)
-        u = k * t.u
-        return dataclasses.replace(t, u=u, qdd=pin.aba(b.model, b.data, q, v, b.generalized_forces(q, u)))
-    return control
+class _ScaledLaw:
+    """The paper's law with its torques scaled by k: a ControlLaw that does not synchronize."""
+
+    def __init__(self, biped, slip, k):
+        self.b, self.law, self.k = biped, biped_law(biped, slip), k
+        self.data = biped.model.createData()
+        self.condition = 1.0
+
+    def __call__(self, q, v, t=0.0):
+        self.law(q, v)
+        self.u = self.k * self.law.u
+        self.qdd = pin.aba(self.b.model, self.data, q, v, self.b.generalized_forces(q, self.u))
+        pin.centerOfMass(self.b.model, self.data, q, v, self.qdd)
+        self.com_acceleration = self.data.acom[0][:2].copy()
+        return self.qdd
 
 
-def _nan_after(n_calls):
-    calls = {"n": 0}
+class _NanAfter:
+    """The paper's law, returning NaN accelerations after n calls."""
 
-    def control(b, q, v, s):
-        calls["n"] += 1
-        t = biped_control(b, q, v, s)
-        if calls["n"] > n_calls:
-            return dataclasses.replace(t, qdd=np.full_like(t.qdd, np.nan))
-        return t
-    return control
+    def __init__(self, biped, slip, n_calls):
+        self.law, self.n, self.calls = biped_law(biped, slip), n_calls, 0
+
+    def __getattr__(self, name):  # u, com_acceleration, condition: the wrapped law's
+        return getattr(self.law, name)
+
+    def __call__(self, q, v, t=0.0):
+        self.calls += 1
+        qdd = self.law(q, v)
+        return np.full_like(qdd, np.nan) if self.calls > self.n else qdd
+
+
+def test_custom_laws_follow_the_protocol(gait):
+    from biped_slip.control import ControlLaw
+
+    b = build_biped("parallel")
+    for law in (biped_law(b, gait.params), _ScaledLaw(b, gait.params, 0.5)):
+        law(*b.to_pinocchio(*initial_state(b, [gait.params.leg_length, *gait.section_state], gait.params)))
+        assert isinstance(law, ControlLaw)
 
 
 @pytest.mark.parametrize("name,kwargs", [
@@ -114,12 +134,16 @@ def _nan_after(n_calls):
     ("stance_knee_hyperextension", dict(q0=[0.3, -0.02, -0.5, -1.3])),
     ("swing_knee_hyperextension", dict(q0=[0.5, -0.05, -0.17, -1.3])),
     ("b_prime_ill_conditioned", dict(options=SimulationOptions(max_condition=3.0))),
-    ("normal_force_negative", dict(control=_scaled_law(0.5))),
-    ("non_finite_state", dict(control=_nan_after(40))),
+    ("normal_force_negative", dict(law=(_ScaledLaw, 0.5))),
+    ("non_finite_state", dict(law=(_NanAfter, 40))),
     ("stance_time_limit", dict(options=SimulationOptions(stance_time_limit=0.01))),
 ])
 def test_each_terminal_event_is_reported_by_name(name, kwargs, gait):
-    r = simulate_step(build_biped("parallel"), gait, **kwargs)
+    b = build_biped("parallel")
+    if "law" in kwargs:
+        cls, arg = kwargs["law"]
+        kwargs = dict(law=cls(b, gait.params, arg))
+    r = simulate_robot_step(b, gait, **kwargs)
     assert r.stance_end == name
     assert name in [e.name for e in r.events] and name in EVENTS
     assert r.flight_end == "not_simulated"

@@ -7,7 +7,7 @@ import pytest
 from biped_slip.errors import NoPeriodicGaitError, ParameterError, SlipFallError
 from biped_slip.gait import find_periodic_gait, map_jacobian, stability_map
 from biped_slip.slip import (IntegrationOptions, SlipParams, apex_return_map, energy_flight, energy_stance,
-                             polar_to_cartesian, simulate_flight, simulate_stance, simulate_steps,
+                             polar_to_cartesian, simulate_slip_flight, simulate_slip_stance, simulate_slip_steps,
                              slip_matrices, stance_accelerations, touchdown_state)
 
 P = SlipParams()
@@ -15,19 +15,19 @@ P = SlipParams()
 
 def test_energy_is_conserved_in_stance_and_flight():
     x0 = touchdown_state(P, 0.3, 8.0, -1.0)
-    st = simulate_stance(P, x0, IntegrationOptions(1e-12, 1e-12))
+    st = simulate_slip_stance(P, x0, IntegrationOptions(1e-12, 1e-12))
     e = np.array([energy_stance(P, x) for x in st.x.T])
     assert np.max(np.abs(e - e[0])) / e[0] <= 1e-8
     c = polar_to_cartesian(*st.takeoff)
     alpha_next = -st.takeoff[1]  # the mirror policy: always reachable from above
-    t, X, td = simulate_flight(P, c, alpha_next, IntegrationOptions(1e-12, 1e-12))
+    t, X, td = simulate_slip_flight(P, c, alpha_next, IntegrationOptions(1e-12, 1e-12))
     ef = np.array([energy_flight(P, x) for x in X.T])
     assert np.max(np.abs(ef - e[0])) / e[0] <= 1e-8
     assert td[1] == pytest.approx(P.leg_length * math.cos(alpha_next), abs=1e-10)
     from biped_slip.errors import SlipFallError
 
     with pytest.raises(SlipFallError, match="apex .* below the touchdown height"):
-        simulate_flight(P, [0.0, 0.5, 1.0, 0.1], 0.3)
+        simulate_slip_flight(P, [0.0, 0.5, 1.0, 0.1], 0.3)
 
 
 def test_matrices_match_accelerations():
@@ -37,7 +37,7 @@ def test_matrices_match_accelerations():
 
 def test_periodic_stance_is_time_symmetric(default_gait):
     g = default_gait
-    st = simulate_stance(P, [P.leg_length, *g.section_state], IntegrationOptions(1e-12, 1e-12))
+    st = simulate_slip_stance(P, [P.leg_length, *g.section_state], IntegrationOptions(1e-12, 1e-12))
     assert st.takeoff[1] == pytest.approx(-g.touchdown_angle, abs=1e-9)
     assert st.takeoff[2] == pytest.approx(-g.section_state[1], abs=1e-8)
     assert st.takeoff[3] == pytest.approx(g.section_state[2], abs=1e-8)
@@ -80,7 +80,7 @@ def test_stable_gait_converges_and_unstable_diverges():
     stable = find_periodic_gait(10.0, 0.33)
     assert stable.verdict == "stable" and stable.stable
     x = stable.section_state + np.array([0.0, 0.02, 0.0])  # same alpha: perturb the touchdown velocity
-    steps = simulate_steps(P, x, 6, 0.33, "fixed", IntegrationOptions(1e-12, 1e-12))
+    steps = simulate_slip_steps(P, x, 6, 0.33, "fixed", IntegrationOptions(1e-12, 1e-12))
     apex = [s.apex_height for s in steps]
     # the apex height converges to the fixed point of the perturbed energy level
     d = np.abs(np.diff(apex))
@@ -88,7 +88,7 @@ def test_stable_gait_converges_and_unstable_diverges():
     unstable = find_periodic_gait(10.0, 0.25)
     assert unstable.verdict == "unstable" and unstable.max_abs_eigenvalue > 1.0
     x = unstable.section_state + np.array([0.0, 1e-4, 0.0])
-    steps = simulate_steps(P, x, 3, 0.25, "fixed", IntegrationOptions(1e-12, 1e-12))
+    steps = simulate_slip_steps(P, x, 3, 0.25, "fixed", IntegrationOptions(1e-12, 1e-12))
     dev = [np.max(np.abs(s.next_touchdown[1:] - unstable.section_state)) for s in steps]
     assert dev[-1] > 3 * dev[0]
 
@@ -131,7 +131,7 @@ def test_no_fixed_point_is_a_clear_error():
 
 def test_small_stability_map_agrees_with_single_gaits():
     angles = np.array([0.25, 0.33, 0.45])
-    smap = stability_map(angles, speeds=[5.0, 10.0], processes=1, progress=False)
+    smap = stability_map(angles, speeds=[5.0, 10.0])
     assert smap.max_abs_eigenvalue.shape == (2, 3)
     assert not smap.exists[0, 2]  # 5 m/s, 0.45 rad: no fixed point
     assert smap.max_abs_eigenvalue[1, 1] == pytest.approx(find_periodic_gait(10.0, 0.33).max_abs_eigenvalue, abs=1e-4)
@@ -139,7 +139,8 @@ def test_small_stability_map_agrees_with_single_gaits():
 
 
 def test_batch_map_agrees_with_solve_ivp_map(default_gait):
-    from biped_slip.slip import batch_poincare_map, poincare_map
+    from biped_slip.slip import poincare_map
+    from biped_slip.slip_batch import batch_poincare_map
 
     rng = np.random.default_rng(3)
     X = default_gait.section_state + rng.normal(scale=[0.02, 0.2, 0.3], size=(8, 3))
@@ -154,16 +155,16 @@ def test_batch_map_agrees_with_solve_ivp_map(default_gait):
                 continue
             np.testing.assert_allclose(nxt[:, i], ref, atol=1e-7)
             checked += 1
-            st = simulate_stance(P, [P.leg_length, *x], IntegrationOptions(1e-12, 1e-12))
+            st = simulate_slip_stance(P, [P.leg_length, *x], IntegrationOptions(1e-12, 1e-12))
             assert t_st[i] == pytest.approx(st.duration, abs=1e-9)
         assert checked >= 5
 
 
 def test_batch_gaits_agree_with_single_searches():
-    from biped_slip.gait import batch_periodic_gaits
+    from biped_slip.slip_batch import batch_periodic_gaits
 
     cells = [(10.0, 0.33, 1e5), (10.0, 0.25, 1e5), (6.0, 0.3, 1e5), (10.0, 0.3, 60e3), (5.0, 0.45, 1e5)]
-    vy, rho = batch_periodic_gaits([c[0] for c in cells], [c[1] for c in cells], P, stiffnesses=[c[2] for c in cells])
+    vy, rho, status = batch_periodic_gaits([c[0] for c in cells], [c[1] for c in cells], P, stiffnesses=[c[2] for c in cells])
     for (v, a, k), y, r in zip(cells, vy, rho):
         try:
             g = find_periodic_gait(v, a, params=SlipParams(stiffness=k))
@@ -175,8 +176,57 @@ def test_batch_gaits_agree_with_single_searches():
 
 
 def test_stability_map_on_two_processes_equals_one():
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
     angles = np.linspace(0.2, 0.4, 4)
-    a = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], processes=1, progress=False)
-    b = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], processes=2, progress=False)
+    done = []
+    a = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], progress=done.append)
+    assert sum(done) == 12
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
+        b = stability_map(angles, stiffnesses=[60e3, 100e3, 140e3], executor=pool)
     np.testing.assert_array_equal(a.max_abs_eigenvalue, b.max_abs_eigenvalue)
+    np.testing.assert_array_equal(a.status, b.status)
     assert a.axis == "stiffness" and a.speed == 10.0
+
+
+def test_one_stability_criterion_for_gaits_maps_and_cli():
+    from biped_slip.gait import classify_stability
+
+    # |lambda| = 0.9995 is inside the neutral band: "neutral" everywhere (the map used to say stable)
+    assert classify_stability(0.9995) == "neutral"
+    assert classify_stability(0.5) == "stable" and classify_stability(1.5) == "unstable"
+    assert classify_stability(float("nan")) == "unknown"
+    from biped_slip.gait import StabilityMap
+    from biped_slip.slip_batch import CONVERGED, NO_GAIT, NOT_CONVERGED
+
+    smap = StabilityMap("speed", np.array([10.0]), np.array([0.2, 0.3, 0.4, 0.5]),
+                        np.array([[0.9995, 0.5, np.nan, np.nan]]),
+                        np.array([[CONVERGED, CONVERGED, NO_GAIT, NOT_CONVERGED]]), "fixed", P)
+    assert list(smap.verdict[0]) == ["neutral", "stable", "no_gait", "not_converged"]
+    assert not smap.stable[0, 0] and smap.stable[0, 1]
+    assert smap.counts() == {"stable": 1, "neutral": 1, "unstable": 0, "no_gait": 1, "not_converged": 1}
+
+
+def test_unconverged_cells_are_their_own_class():
+    from biped_slip.slip_batch import CONVERGED, NOT_CONVERGED, batch_periodic_gaits
+
+    # one Illinois iteration cannot converge: the cells have a bracket but no fixed point yet
+    vy, rho, status = batch_periodic_gaits([10.0, 10.0], [0.33, 0.3], P, iterations=1)
+    assert np.all(status == NOT_CONVERGED) and np.all(np.isnan(rho))
+    vy, rho, status = batch_periodic_gaits([10.0, 10.0], [0.33, 0.3], P)
+    assert np.all(status == CONVERGED) and np.all(np.isfinite(rho))
+
+
+def test_gait_without_stability_is_unknown():
+    g = find_periodic_gait(10.0, 0.33, with_stability=False)
+    assert g.verdict == "unknown" and not g.stable
+    assert g.to_dict()["verdict"] == "unknown"
+
+
+def test_slip_params_accept_any_real_number():
+    p = SlipParams(mass=np.int64(80), leg_length=np.float32(0.69), stiffness=np.float64(1e5))
+    assert p.mass == 80.0 and type(p.mass) is float and p.leg_length == pytest.approx(0.69)
+    for bad in (True, "80", float("nan"), -1):
+        with pytest.raises(ParameterError, match="mass"):
+            SlipParams(mass=bad)

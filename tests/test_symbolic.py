@@ -21,7 +21,8 @@ def test_pinocchio_matches_symbolic(variant, rotor_inertia, rng):
     if variant == "series" and rotor_inertia == 0.0:
         rotor_inertia = 4e-4  # the series robot needs rotors (massless motor shafts); another value
     b = build_biped(variant, rotor_inertia=rotor_inertia)
-    sym = SymbolicBiped(variant, SymbolicParams(rotor_inertia=rotor_inertia))
+    free = dict(stance_knee_free=0.0, swing_knee_free=0.0) if variant == "series" else {}  # series: relaxed at 0
+    sym = SymbolicBiped(variant, SymbolicParams(rotor_inertia=rotor_inertia, **free))
     for _ in range(N_STATES):
         q = rng.uniform(-1.5, 1.5, b.n)
         q[0] = rng.uniform(-0.6, 0.6)

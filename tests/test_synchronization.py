@@ -7,7 +7,7 @@ from biped_slip.com_polar import com_polar
 from biped_slip.errors import SynchronizationImpossible
 from biped_slip.model import build_biped
 from biped_slip.slip import SlipParams, stance_accelerations
-from biped_slip.synchronization import b_prime, biped_control, synchronizing_control
+from biped_slip.control.pinv import b_prime, biped_control, synchronizing_control
 
 P = SlipParams()
 
@@ -109,7 +109,7 @@ def test_pinocchio_law_matches_symbolic_law(variant, ir, rng):
 
 
 def test_rank_test_still_fires_after_the_first_call(rng):
-    from biped_slip.synchronization import biped_law
+    from biped_slip.control.pinv import biped_law
 
     b = build_biped("parallel")
     law = biped_law(b, P)

@@ -17,10 +17,10 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsaf
 def step():
     from biped_slip.gait import find_periodic_gait
     from biped_slip.model import build_biped
-    from biped_slip.simulation import simulate_step
+    from biped_slip.sim import simulate_robot_step
 
     biped = build_biped("parallel")
-    return biped, simulate_step(biped, find_periodic_gait())
+    return biped, simulate_robot_step(biped, find_periodic_gait())
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def html(step, tmp_path_factory):
 
 
 def test_viz_is_optional():
-    code = ("import sys, biped_slip, biped_slip.cli, biped_slip.simulation, biped_slip.study; "
+    code = ("import sys, biped_slip, biped_slip.cli, biped_slip.sim, biped_slip.study; "
             "print('biped_slip.viz' in sys.modules, 'meshcat' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

@@ -174,4 +174,11 @@
   <spring name="hip_spring" joint="hip" stiffness="200" free_angle="0"/>
   <spring name="stance_knee_spring" joint="stance_knee" stiffness_stance="1000" stiffness_swing="500" role="stance" free_angle="0.7853981633974483"/>
   <spring name="swing_knee_spring" joint="swing_knee" stiffness_stance="1000" stiffness_swing="500" role="swing" free_angle="-0.7853981633974483"/>
+  <!-- MuJoCo reads this element (other URDF parsers ignore it). MuJoCo refuses bodies without
+       inertia about some axis (thin rods, the hip point mass, massless shafts): bound masses and
+       principal inertias below by 1e-12. Only the inertia about z acts in the plane, so the planar
+       dynamics change by at most 1e-12 kg m^2 (biped_slip.crosscheck). -->
+  <mujoco>
+    <compiler angle="radian" discardvisual="true" fusestatic="true" boundmass="1e-12" boundinertia="1e-12"/>
+  </mujoco>
 </robot>

@@ -12,6 +12,10 @@ so the CoM's polar accelerations equal the SLIP's. u is the motor (rotor-side) t
 when B includes the gear ratio. When B' has no rank (the series-elastic robot: the motors act
 on no coordinate the CoM depends on), :class:`SynchronizationImpossible` is raised.
 
+pinv(B') is the closed form B'^T (B' B'^T)^-1 while the 2 x 2 Gram matrix B' B'^T is well
+conditioned (det >= GRAM_TOLERANCE trace^2); below that (a rank-1 B', e.g. one motor) it is a true
+SVD pseudo-inverse, and :attr:`SyncTerms.pseudo_inverse` says which was used.
+
 :class:`SynchronizationLaw` evaluates the law for one model with preallocated buffers (the
 integrator calls it thousands of times: Pinocchio passes for M^-1, h, the CoM with its velocity
 and drift, and its Jacobian, then 2 x nv algebra with a closed-form 2 x 2 pseudo-inverse);
@@ -26,12 +30,17 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
-from .com_polar import ComPolar, polar_from_cartesian, polar_scalars
-from .errors import ParameterError, SynchronizationImpossible
-from .slip import SlipParams, slip_accelerations
+from ..com_polar import ComPolar, polar_from_cartesian, polar_scalars
+from ..errors import ParameterError, SynchronizationImpossible
+from ..model import symmetric_from_upper
+from ..slip import SlipParams, slip_accelerations
 
 #: B' is taken as zero (no rank) when ||B'|| <= RANK_TOLERANCE * ||J|| ||M^-1 B||.
 RANK_TOLERANCE = 1e-10
+#: The closed-form pseudo-inverse is used while det(B' B'^T) >= GRAM_TOLERANCE trace(B' B'^T)^2
+#: (i.e. B''s singular values differ by less than a factor 1e6); below, an SVD pseudo-inverse
+#: that drops singular values under sqrt(GRAM_TOLERANCE) of the largest.
+GRAM_TOLERANCE = 1e-12
 
 SERIES_EXPLANATION = (
     "B' = J M^-1 B vanishes: the CoM depends only on the link angles q1..q4, while the motors act "
@@ -48,11 +57,11 @@ class SyncTerms:
     u: np.ndarray  # (nu,) motor torques [N m]
     qdd: np.ndarray  # (nv,) resulting joint accelerations
     B_prime: np.ndarray  # (2, nu)
-    C_prime: np.ndarray  # (2,)
-    f: np.ndarray  # (2,) = -C'
+    f: np.ndarray  # (2,) drift of (rho, gamma) at u = 0; the paper's C' = -f
     slip_acceleration: np.ndarray  # (2,) -D_slip^-1 C_slip at (rho, gamma, rho_dot, gamma_dot)
     polar: ComPolar
     condition: float  # condition number of diag(1/rho, 1) B'
+    pseudo_inverse: str = "closed_form"  # or "svd" where B' B'^T is (nearly) singular
 
     @property
     def com_acceleration(self) -> np.ndarray:
@@ -74,10 +83,12 @@ class SynchronizationLaw:
 
     Calling ``law(q, v)`` returns qdd and leaves ``u``, ``com_acceleration``, ``condition``,
     ``rho``... in attributes; :meth:`terms` packs the last evaluation into a :class:`SyncTerms`.
+    It is a :class:`~biped_slip.control.ControlLaw` (time-invariant: ``t`` is accepted and unused).
     """
 
     def __init__(self, model: pin.Model, data: pin.Data, B: np.ndarray, passive_torque: Callable | None,
-                 slip: SlipParams, origin=None, plane=(0, 1), rank_tolerance: float = RANK_TOLERANCE):
+                 slip: SlipParams, origin=None, plane=(0, 1), rank_tolerance: float = RANK_TOLERANCE,
+                 gram_tolerance: float = GRAM_TOLERANCE):
         self.model, self.data, self.slip = model, data, slip
         self.B = np.ascontiguousarray(B, float)
         if self.B.shape[0] != model.nv:
@@ -90,10 +101,18 @@ class SynchronizationLaw:
         # a slice is cheaper than fancy indexing in the hot loop
         self._rows = slice(h, vert + 1, vert - h) if vert > h else self.axes
         self.origin = np.zeros(3) if origin is None else np.asarray(origin, float)
+        self._o = (float(self.origin[h]), float(self.origin[vert]))
         self.rank_tolerance = rank_tolerance
+        self.gram_tolerance = gram_tolerance
+        self.u = np.zeros(self.B.shape[1])
+        self.qdd = np.zeros(model.nv)
+        self._bp = (np.zeros(self.B.shape[1]), np.zeros(self.B.shape[1]))
+        self._G = (0.0, 0.0, 0.0)
+        self.pseudo_inverse = "closed_form"
         self._zero = np.zeros(model.nv)
         self._Bh = np.zeros((model.nv, self.B.shape[1] + 1))  # [B | h]: one product with M^-1
         self._Bh[:, :-1] = self.B
+        self._h = self._Bh[:, -1]  # a view: h is written into [B | h] in place
         self._nu = self.B.shape[1]
         # trace(B' B'^T) above which the full rank test is skipped: set by the first call (which
         # always runs it) to 1e-12 of that call's trace
@@ -105,53 +124,71 @@ class SynchronizationLaw:
         self.k_over_m = slip.stiffness / slip.mass
         self.l0, self.g = slip.leg_length, slip.gravity
 
-    def __call__(self, q, v) -> np.ndarray:
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
         m, d = self.model, self.data
         Minv = pin.computeMinverse(m, d, q)
         if self._symmetrize:
-            Minv = np.triu(Minv) + np.triu(Minv, 1).T
-        nle = pin.nonLinearEffects(m, d, q, v)
-        self._Bh[:, -1] = nle if self.passive is None else nle - self.passive(q)
+            Minv = symmetric_from_upper(Minv)
+        h = self._h
+        h[:] = pin.nonLinearEffects(m, d, q, v)
+        if self.passive is not None:
+            h -= self.passive(q)
         # CoM, its velocity and drift (acceleration at qdd = 0); then its Jacobian on those kinematics
         pin.centerOfMass(m, d, q, v, self._zero)
         Jc = pin.jacobianCenterOfMass(m, d, False)[self._rows]
         i, j = self.axes
-        ax, ay = d.acom[0][self._rows]
-        c, vc = d.com[0], d.vcom[0]
-        x, y = c[i] - self.origin[i], c[j] - self.origin[j]
-        vx, vy = vc[i], vc[j]
+        # Python floats from here on (numpy scalars make every operation several times slower)
+        c, vc, ac = d.com[0].tolist(), d.vcom[0].tolist(), d.acom[0].tolist()
+        x, y, vx, vy, ax, ay = c[i] - self._o[0], c[j] - self._o[1], vc[i], vc[j], ac[i], ac[j]
         rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma = polar_scalars(x, y, vx, vy, ax, ay)
         r2 = x * x + y * y
-        P = np.array([[x / rho, y / rho], [-y / r2, x / r2]])  # d(rho, gamma)/d(x, y)
-        J = P @ Jc
-        MinvBh = Minv @ self._Bh
+        MinvBh = Minv @ self._Bh  # [M^-1 B | M^-1 h]
+        # the 2 x (nu + 1) algebra in Python floats: rows d(rho, gamma)/d(x, y) applied to Jc M^-1 [B | h]
+        cx, cy = (Jc @ MinvBh).tolist()
+        xr, yr, xg, yg = x / rho, y / rho, x / r2, y / r2
+        rr = [xr * a + yr * b for a, b in zip(cx, cy)]
+        rg = [xg * b - yg * a for a, b in zip(cx, cy)]
         nu = self._nu
-        MinvB, Minvh = MinvBh[:, :nu], MinvBh[:, nu]
-        JMinvBh = J @ MinvBh
-        Bp = JMinvBh[:, :nu]
-        (_, Jh0), (_, Jh1) = JMinvBh[:, nu - 1:].tolist()
-        f_rho, f_gamma = drift_rho - Jh0, drift_gamma - Jh1
+        br, bg = rr[:nu], rg[:nu]  # the rows of B'
+        f_rho, f_gamma = drift_rho - rr[nu], drift_gamma - rg[nu]
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
         d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g)
-        G = Bp @ Bp.T
-        (g00, g01), (g10, g11) = G.tolist()
+        g00 = g01 = g11 = 0.0
+        for a, b in zip(br, bg):
+            g00, g01, g11 = g00 + a * a, g01 + a * b, g11 + b * b
         tr = g00 + g11
         if not tr > self._tr_check:  # B' small against its size at the first call: the full test
+            J = np.array([[x / rho, y / rho], [-y / r2, x / r2]]) @ Jc
+            MinvB = MinvBh[:, :nu]
             scale = self.rank_tolerance * math.sqrt(np.vdot(J, J) * np.vdot(MinvB, MinvB))
             if not tr > scale * scale:
                 norm = math.sqrt(max(tr, 0.0))
                 raise SynchronizationImpossible(f"{SERIES_EXPLANATION} (||B'|| = {norm:.3g})", norm)
             if self._tr_check == math.inf:
                 self._tr_check = 1e-12 * tr
-        det = g00 * g11 - g01 * g10
+        det = g00 * g11 - g01 * g01
         r0, r1 = d_rho - f_rho, d_gamma - f_gamma
-        u = Bp[0] * ((g11 * r0 - g01 * r1) / det) + Bp[1] * ((g00 * r1 - g10 * r0) / det)
-        qdd = MinvB @ u - Minvh
-        self.u, self.qdd, self.B_prime, self._G = u, qdd, Bp, G
+        if det >= self.gram_tolerance * tr * tr:
+            c0, c1 = (g11 * r0 - g01 * r1) / det, (g00 * r1 - g01 * r0) / det
+            u = [a * c0 + b * c1 for a, b in zip(br, bg)]
+            self.pseudo_inverse = "closed_form"
+        else:  # B' (nearly) rank 1: the closed form would divide by ~0
+            u = (np.linalg.pinv(np.array([br, bg]), rcond=math.sqrt(self.gram_tolerance)) @ [r0, r1]).tolist()
+            self.pseudo_inverse = "svd"
+        u.append(-1.0)
+        w = np.array(u)
+        qdd = MinvBh @ w  # M^-1 (B u - h)
+        self.u, self.qdd = w[:nu], qdd
+        self._bp, self._G = (br, bg), (g00, g01, g11)
         self._f, self._desired = (f_rho, f_gamma), (d_rho, d_gamma)
         self.rho, self.gamma, self.rho_dot, self.gamma_dot = rho, gamma, rho_dot, gamma_dot
         self._cart = (x, y, vx, vy, ax, ay, Jc)
         return qdd
+
+    @property
+    def B_prime(self) -> np.ndarray:
+        """(2, nu) B' of the last evaluation."""
+        return np.array(self._bp)
 
     @property
     def com_acceleration(self) -> np.ndarray:
@@ -163,8 +200,8 @@ class SynchronizationLaw:
     def condition(self) -> float:
         """Condition number of diag(1/rho, 1) B' (rows in comparable units) of the last evaluation,
         from its 2 x 2 Gram matrix in closed form."""
-        G, rho = self._G, self.rho
-        a, bb, cc = G[0, 0] / (rho * rho), G[0, 1] / rho, G[1, 1]
+        (g00, g01, g11), rho = self._G, self.rho
+        a, bb, cc = g00 / (rho * rho), g01 / rho, g11
         half_tr, dw = 0.5 * (a + cc), a * cc - bb * bb
         disc = math.sqrt(max(half_tr * half_tr - dw, 0.0))
         lo = half_tr - disc
@@ -174,9 +211,8 @@ class SynchronizationLaw:
         """The last evaluation as a :class:`SyncTerms` (with every intermediate quantity)."""
         x, y, vx, vy, ax, ay, Jc = self._cart
         polar = polar_from_cartesian((x, y), (vx, vy), (ax, ay), Jc.copy())
-        f = np.array(self._f)
-        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), -f, f,
-                         np.array(self._desired), polar, self.condition)
+        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), np.array(self._f),
+                         np.array(self._desired), polar, self.condition, self.pseudo_inverse)
 
 
 def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray, tau_passive,
@@ -203,11 +239,10 @@ def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray,
 
 def b_prime(model: pin.Model, data: pin.Data, q, B, origin=None, plane=(0, 1)) -> np.ndarray:
     """B' = J M^-1 B at q (it does not depend on the velocity)."""
-    from .com_polar import com_polar
+    from ..com_polar import com_polar
 
     polar = com_polar(model, data, q, np.zeros(model.nv), origin, plane)
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
+    M = symmetric_from_upper(pin.crba(model, data, q))
     return polar.jacobian @ np.linalg.solve(M, B)
 
 

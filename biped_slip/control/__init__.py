@@ -1,0 +1,44 @@
+"""Control laws the simulator runs, behind one protocol.
+
+A law is any object with the :class:`ControlLaw` shape: called at a state (Pinocchio's q, v of
+the model it controls, and the time), it returns the closed-loop accelerations and keeps, for
+the events and the outputs, the motor torques, the CoM acceleration and a condition number of
+its last evaluation. The simulator never looks inside a law, nor relies on kinematics a law has
+left in a ``pinocchio.Data``: what an event needs, it computes with its own data or asks for
+through these attributes.
+
+* :mod:`biped_slip.control.pinv` - the paper's synchronization law, u = pinv(B') (C' - D^-1 C).
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .pinv import SyncTerms, SynchronizationLaw, biped_law, synchronizing_control
+
+
+@runtime_checkable
+class ControlLaw(Protocol):
+    """What the simulator needs of a control law.
+
+    ``law(q, v, t)`` returns qdd (nv,) [rad/s^2, m/s^2] for the Pinocchio state (q, v) at time
+    ``t`` [s] from the phase's start. After a call, ``u`` (nu,) holds the motor (rotor-side)
+    torques [N m], ``com_acceleration`` (2,) the CoM's planar acceleration [m/s^2] and
+    ``condition`` a condition number of the law's input map (``inf`` where it is singular; 1.0
+    for a law without one), all at that state.
+    """
+
+    def __call__(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray: ...
+
+    @property
+    def u(self) -> np.ndarray: ...
+
+    @property
+    def com_acceleration(self) -> np.ndarray: ...
+
+    @property
+    def condition(self) -> float: ...
+
+
+__all__ = ["ControlLaw", "SynchronizationLaw", "SyncTerms", "biped_law", "synchronizing_control"]

@@ -1,0 +1,107 @@
+"""The flight: the floating robot and the ballistic SLIP, side by side, until touchdown.
+
+State y = [q (nf), v (nf), x, y, vx, vy]: the flight model's Pinocchio coordinates
+(q = x_A, y_A, shank angle, the other joints; v = dq/dt) and the SLIP's CoM. The robot's
+accelerations come from a :class:`~biped_slip.control.ControlLaw` on the flight model (default:
+motors off, springs acting). The robot's phase ends when its swing foot reaches the ground; the
+SLIP touches down at its touchdown angle (continued alone if the robot lands first).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+
+from ..control import ControlLaw
+from ..control.passive import MotorsOff
+from ..model import Biped
+from ..slip import SlipParams, simulate_slip_flight
+from .events import Event, EventSpec, first_time, occurrences
+from .options import SimulationOptions
+
+
+class FlightSystem:
+    """Robot (flight model) + ballistic SLIP right-hand side and events."""
+
+    def __init__(self, biped: Biped, slip: SlipParams, law: ControlLaw | None = None):
+        self.biped, self.slip = biped, slip
+        self.m = biped.flight_model.nv
+        self.law = MotorsOff(biped.flight_model, biped.flight_springs.torque) if law is None else law
+        self._data = biped.flight_model.createData()
+        self._foot = biped.frame_id("swing_foot", flight=True)
+        self.nfev = 0
+
+    def rhs(self, t, y):
+        self.nfev += 1
+        m = self.m
+        out = np.empty_like(y)
+        out[:m] = y[m:2 * m]
+        out[m:2 * m] = self.law(y[:m], y[m:2 * m], t)
+        out[2 * m:] = (y[2 * m + 2], y[2 * m + 3], 0.0, -self.slip.gravity)
+        return out
+
+    def swing_foot(self, y) -> np.ndarray:
+        """Position [m] of the swing foot D in the world."""
+        pin.framesForwardKinematics(self.biped.flight_model, self._data, y[:self.m])
+        return self._data.oMf[self._foot].translation[:2].copy()
+
+    def com(self, y) -> np.ndarray:
+        """The robot's CoM [m] in the world."""
+        return pin.centerOfMass(self.biped.flight_model, self._data, y[:self.m])[:2].copy()
+
+    def events(self, touchdown_angle: float) -> list[EventSpec]:
+        h = self.slip.leg_length * math.cos(touchdown_angle)
+        m = self.m
+        return [
+            EventSpec("robot_touchdown", lambda t, y: self.swing_foot(y)[1]),
+            EventSpec("slip_touchdown", lambda t, y: y[2 * m + 1] - h, terminal=False),
+            EventSpec("stance_foot_below_ground", lambda t, y: y[1] + 1e-3, terminal=False),
+        ]
+
+
+@dataclass
+class FlightSolution:
+    """One integrated flight: samples ``t`` [s], states ``y`` (2 nf + 4, N), events, its end, the
+    raw ``OdeResult`` and the SLIP's flight on its own time base until its touchdown."""
+
+    t: np.ndarray
+    y: np.ndarray
+    events: list
+    end: str
+    ode: object
+    slip_t: np.ndarray
+    slip_y: np.ndarray  # (4, K): x, y, vx, vy
+    nfev: int
+
+
+def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, touchdown_angle: float,
+                          options: SimulationOptions = SimulationOptions(), t0: float = 0.0,
+                          law: ControlLaw | None = None) -> FlightSolution:
+    """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
+    :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
+    from ``t0`` [s]. ``law`` drives the motors (default: off)."""
+    system = FlightSystem(biped, slip, law)
+    y0 = np.concatenate([q, v, slip_com_state])
+    specs = system.events(touchdown_angle)
+    sol = solve_ivp(system.rhs, (t0, t0 + options.flight_time_limit), y0, events=specs, **options.ivp())
+    events = occurrences(specs, sol, "flight")
+    end = "robot_touchdown" if sol.status == 1 else ("flight_time_limit" if sol.status == 0 else "non_finite_state")
+    if end != "robot_touchdown":
+        events.append(Event(end, float(sol.t[-1]), "flight"))
+    m = system.m
+    slip_rows = sol.y[2 * m:]
+    t_td, y_td = first_time(specs, sol, "slip_touchdown")
+    if t_td is not None:
+        keep = sol.t < t_td
+        slip_t = np.append(sol.t[keep], t_td)
+        slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m:]])
+    else:
+        t_rest, y_rest, _ = simulate_slip_flight(slip, slip_rows[:, -1], touchdown_angle, options)
+        slip_t = np.concatenate([sol.t, sol.t[-1] + t_rest[1:]])
+        slip_y = np.column_stack([slip_rows, y_rest[:, 1:]])
+        events.append(Event("slip_touchdown", float(slip_t[-1]), "flight"))
+    events.sort(key=lambda e: e.time)
+    return FlightSolution(sol.t, sol.y, events, end, sol, slip_t, slip_y, system.nfev)

@@ -1,0 +1,157 @@
+"""The synchronized stance: robot and SLIP in one state vector, integrated side by side.
+
+State y = [q (n), v (n), l, alpha, l_dot, alpha_dot]: the stance model's Pinocchio coordinates
+and the SLIP's stance state. The robot's accelerations come from a
+:class:`~biped_slip.control.ControlLaw` (default: the paper's law); the phase ends at take-off,
+when the robot's normal ground force m (a_c + g) . y reaches zero, or at another terminal event
+(:mod:`biped_slip.sim.events`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+
+from ..com_polar import com_polar
+from ..control import ControlLaw, biped_law
+from ..model import Biped, ground_force
+from ..slip import SlipParams, simulate_slip_stance, stance_accelerations
+from .events import Event, EventSpec, first_time, occurrences, violated_at_start
+from .options import SimulationOptions
+
+
+class StanceSystem:
+    """Robot + SLIP stance right-hand side and events; the law is evaluated once per state.
+
+    Events compute what they need with the system's own ``pinocchio.Data`` (the swing foot's
+    height) or ask the law (normal force from its CoM acceleration, its condition number).
+    """
+
+    def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions, law: ControlLaw | None = None):
+        self.biped, self.slip, self.options = biped, slip, options
+        self.n = biped.n
+        self.law = biped_law(biped, slip) if law is None else law
+        self._data = biped.model.createData()
+        self._key = None
+        self._qdd = None
+        self._foot = biped.frame_id("swing_foot")
+        self._knee = biped.model.joints[biped.model.getJointId("stance_knee")].idx_q
+        self._swing_knee = biped.model.joints[biped.model.getJointId("swing_knee")].idx_q
+        self.nfev = 0
+
+    def evaluate(self, y) -> np.ndarray:
+        """qdd at state ``y``; the law then holds its u, CoM acceleration and condition there."""
+        key = y.tobytes()
+        if key != self._key:
+            n = self.n
+            self._qdd = self.law(y[:n], y[n:2 * n], 0.0)
+            self._key = key
+        return self._qdd
+
+    def normal_force(self, y) -> float:
+        """Normal ground force [N] on the robot, m (a_c + g) . y."""
+        self.evaluate(y)
+        return float(ground_force(self.biped.total_mass, self.law.com_acceleration)[1])
+
+    def swing_foot_height(self, y) -> float:
+        """Height [m] of the swing foot D (forward kinematics on the system's own data)."""
+        pin.framesForwardKinematics(self.biped.model, self._data, y[:self.n])
+        return float(self._data.oMf[self._foot].translation[1])
+
+    def condition_margin(self, y) -> float:
+        """log(max condition) - log(condition of the law's input map): falls through 0."""
+        self.evaluate(y)
+        return math.log(self.options.max_condition) - math.log(max(self.law.condition, 1e-300))
+
+    def rhs(self, t, y):
+        self.nfev += 1
+        n = self.n
+        if not math.isfinite(y.sum()):  # NaN and inf propagate through the sum
+            return np.full_like(y, np.nan)
+        qdd = self.evaluate(y)
+        l, a, ld, ad = y[2 * n:].tolist()
+        return np.concatenate((y[n:2 * n], qdd, (ld, ad, *stance_accelerations(self.slip, l, a, ld, ad))))
+
+    def events(self) -> list[EventSpec]:
+        n, l0 = self.n, self.slip.leg_length
+        knee, swing_knee = self._knee, self._swing_knee
+        return [
+            # a positive normal force at touchdown is the normal case; not a start condition
+            EventSpec("takeoff", lambda t, y: self.normal_force(y), check_at_start=False),
+            EventSpec("slip_takeoff", lambda t, y: y[2 * n] - l0, terminal=False, direction=1.0),
+            EventSpec("swing_foot_scuff", lambda t, y: self.swing_foot_height(y)),
+            EventSpec("stance_knee_hyperextension", lambda t, y: y[knee]),  # Pinocchio angle = -q2
+            EventSpec("swing_knee_hyperextension", lambda t, y: -y[swing_knee]),  # -q4
+            EventSpec("b_prime_ill_conditioned", lambda t, y: self.condition_margin(y)),
+        ]
+
+
+@dataclass
+class StanceSolution:
+    """One integrated stance: samples ``t`` [s] and states ``y`` (2n + 4, N) (Pinocchio
+    coordinates, then the SLIP), the events, the one that ended it, the raw ``OdeResult`` (None
+    when the start state already violated a condition) and the SLIP's own take-off."""
+
+    t: np.ndarray
+    y: np.ndarray
+    events: list
+    end: str
+    ode: object
+    slip_takeoff_state: np.ndarray | None
+    slip_takeoff_time: float | None
+    nfev: int
+
+
+def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
+                          options: SimulationOptions = SimulationOptions(),
+                          law: ControlLaw | None = None) -> StanceSolution:
+    """Integrate the synchronized stance from the robot state (q0, qd0) (paper coordinates)
+    and the SLIP state [l, alpha, l_dot, alpha_dot].
+
+    law : the control law (default the paper's, :func:`~biped_slip.control.biped_law`).
+
+    Raises
+    ------
+    SynchronizationImpossible : from the law at the initial state (series variant).
+    """
+    system = StanceSystem(biped, slip, options, law)
+    q, v = biped.to_pinocchio(q0, qd0)
+    y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
+    system.evaluate(y0)  # raises SynchronizationImpossible before integrating
+    specs = system.events()
+    broken = violated_at_start(specs, 0.0, y0)
+    if broken is not None:
+        return StanceSolution(np.array([0.0]), y0[:, None], [Event(broken.name, 0.0, "stance")], broken.name,
+                              None, None, None, system.nfev)
+    sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=specs, **options.ivp())
+    events = occurrences(specs, sol, "stance")
+    slip_time, slip_state = first_time(specs, sol, "slip_takeoff")
+    if slip_state is not None:
+        slip_state = slip_state[2 * biped.n:]
+    terminal = {s.name for s in specs if s.terminal}
+    if sol.status == 1:
+        last = max((e for e in events if e.name in terminal), key=lambda e: e.time)
+        end = last.name
+        if end == "takeoff":
+            # a vanishing normal force is a take-off only where the SLIP leg unloads too
+            qe, ve = sol.y[:biped.n, -1], sol.y[biped.n:2 * biped.n, -1]
+            rho = com_polar(biped.model, system._data, qe, ve).rho
+            if abs(rho - slip.leg_length) > options.takeoff_tolerance:
+                end = "normal_force_negative"
+                events = [Event(end, e.time, e.phase) if e is last else e for e in events]
+    elif sol.status == 0:
+        end = "stance_time_limit"
+        events.append(Event(end, float(sol.t[-1]), "stance"))
+    else:
+        end = "non_finite_state"
+        events.append(Event(end, float(sol.t[-1]), "stance"))
+    if slip_state is None and end == "takeoff":
+        # the robot took off a hair before the SLIP: finish the SLIP's stance alone
+        rest = simulate_slip_stance(slip, sol.y[2 * biped.n:, -1], options)
+        slip_state, slip_time = rest.takeoff, float(sol.t[-1] + rest.duration)
+        events.append(Event("slip_takeoff", slip_time, "stance"))
+    events.sort(key=lambda e: e.time)
+    return StanceSolution(sol.t, sol.y, events, end, sol, slip_state, slip_time, system.nfev)
