@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 from ..com_polar import com_polar
 from ..control import ControlLaw, biped_law
 from ..model import Biped, ground_force
-from ..slip import SlipParams, simulate_slip_stance, stance_accelerations
+from ..slip import SlipParams, simulate_slip_stance, slip_accelerations
 from .events import Event, EventSpec, first_time, occurrences, violated_at_start
 from .options import SimulationOptions
 
@@ -40,6 +40,8 @@ class StanceSystem:
         self._foot = biped.frame_id("swing_foot")
         self._knee = biped.model.joints[biped.model.getJointId("stance_knee")].idx_q
         self._swing_knee = biped.model.joints[biped.model.getJointId("swing_knee")].idx_q
+        self._slip_constants = (slip.stiffness / slip.mass, slip.leg_length, slip.gravity)
+        self._out = np.empty(2 * self.n + 4)
         self.nfev = 0
 
     def evaluate(self, y) -> np.ndarray:
@@ -69,11 +71,16 @@ class StanceSystem:
     def rhs(self, t, y):
         self.nfev += 1
         n = self.n
-        if not math.isfinite(y.sum()):  # NaN and inf propagate through the sum
+        values = y.tolist()
+        if not math.isfinite(sum(values)):  # NaN and inf propagate through the sum
             return np.full_like(y, np.nan)
         qdd = self.evaluate(y)
-        l, a, ld, ad = y[2 * n:].tolist()
-        return np.concatenate((y[n:2 * n], qdd, (ld, ad, *stance_accelerations(self.slip, l, a, ld, ad))))
+        l, a, ld, ad = values[2 * n:]
+        out = self._out.copy()
+        out[:n] = y[n:2 * n]
+        out[n:2 * n] = qdd
+        out[2 * n:] = (ld, ad, *slip_accelerations(l, a, ld, ad, *self._slip_constants))
+        return out
 
     def events(self) -> list[EventSpec]:
         n, l0 = self.n, self.slip.leg_length
