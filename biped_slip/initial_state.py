@@ -169,8 +169,11 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
 SINGULAR_CONDITION = 1e10
 
 
-def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool = False) -> np.ndarray:
-    """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s].
+def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool = False,
+                       angular_momentum: float | None = None) -> np.ndarray:
+    """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s], and
+    the angular momentum about the CoM H_G = ``angular_momentum`` [kg m^2/s] when given (0 with
+    ``zero_angular_momentum``).
 
     Raises
     ------
@@ -181,15 +184,15 @@ def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool
     M = symmetric_from_upper(pin.crba(biped.model, biped.data, q))
     J = pin.jacobianCenterOfMass(biped.model, biped.data, q)[:2]
     A, b = J, np.asarray(com_velocity, float)
-    if zero_angular_momentum:
+    if zero_angular_momentum or angular_momentum is not None:
         Ag = pin.computeCentroidalMap(biped.model, biped.data, q)
         A = np.vstack([J, Ag[5]])
-        b = np.append(b, 0.0)
+        b = np.append(b, 0.0 if angular_momentum is None else float(angular_momentum))
     MinvAt = np.linalg.solve(M, A.T)
     G = A @ MinvAt
     cond = np.linalg.cond(G)
     if not cond < SINGULAR_CONDITION:
-        what = "CoM velocity and zero angular momentum" if zero_angular_momentum else "CoM velocity"
+        what = "CoM velocity and angular momentum" if len(b) == 3 else "CoM velocity"
         raise UnreachableError(
             f"posture q = ({', '.join(f'{x:.4g}' for x in np.asarray(q_paper)[:4])}) rad is singular: the "
             f"{what} conditions have rank {np.linalg.matrix_rank(G, tol=1e-10 * np.max(np.abs(G)))} of {len(b)} "

@@ -197,6 +197,22 @@ def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | N
     raise SlipFallError(f"the SLIP leg did not leave the ground within {t_max} s (solver: {sol.message})")
 
 
+def slip_stance_reference(params: SlipParams, x0, duration: float = 0.5, options: IntegrationOptions | None = None):
+    """The SLIP's stance from ``x0`` = [l, alpha, l_dot, alpha_dot] as a function of time:
+    ``reference(t) -> (l, alpha, l_dot, alpha_dot)`` on [0, ``duration``] [s] (the stance equations
+    go on past the take-off, so a robot that takes off late still has a reference)."""
+    options = options or SLIP_OPTIONS
+    sol = solve_ivp(stance_rhs(params), (0.0, duration), np.asarray(x0, float), dense_output=True, **options.ivp())
+    if not sol.success:
+        raise SlipFallError(f"the SLIP reference could not be integrated: {sol.message}")
+    dense = sol.sol
+
+    def reference(t: float):
+        return dense(t).tolist()
+
+    return reference
+
+
 def flight_time_to_height(y0, vy0, height, gravity) -> float:
     """Time [s] for a ballistic CoM at (y0, vy0) to come down through ``height`` (closed form).
 

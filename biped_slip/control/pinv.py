@@ -88,7 +88,8 @@ class SynchronizationLaw:
 
     def __init__(self, model: pin.Model, data: pin.Data, B: np.ndarray, passive_torque: Callable | None,
                  slip: SlipParams, origin=None, plane=(0, 1), rank_tolerance: float = RANK_TOLERANCE,
-                 gram_tolerance: float = GRAM_TOLERANCE):
+                 gram_tolerance: float = GRAM_TOLERANCE, reference: Callable | None = None,
+                 feedback_frequency: float = 0.0, feedback_damping: float = 1.0):
         self.model, self.data, self.slip = model, data, slip
         self.B = np.ascontiguousarray(B, float)
         if self.B.shape[0] != model.nv:
@@ -104,6 +105,13 @@ class SynchronizationLaw:
         self._o = (float(self.origin[h]), float(self.origin[vert]))
         self.rank_tolerance = rank_tolerance
         self.gram_tolerance = gram_tolerance
+        if feedback_frequency < 0 or feedback_damping < 0:
+            raise ParameterError(f"feedback frequency {feedback_frequency} rad/s and damping {feedback_damping}: "
+                                 "both must be >= 0")
+        if feedback_frequency > 0 and reference is None:
+            raise ParameterError("synchronization feedback needs a reference SLIP trajectory (reference=...)")
+        self.reference = reference if feedback_frequency > 0 else None
+        self.kp, self.kd = feedback_frequency ** 2, 2.0 * feedback_damping * feedback_frequency
         self.u = np.zeros(self.B.shape[1])
         self.qdd = np.zeros(model.nv)
         self._bp = (np.zeros(self.B.shape[1]), np.zeros(self.B.shape[1]))
@@ -153,6 +161,10 @@ class SynchronizationLaw:
         f_rho, f_gamma = drift_rho - rr[nu], drift_gamma - rg[nu]
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
         d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g)
+        if self.reference is not None:  # PD on the synchronization error, toward the SLIP's trajectory
+            l_ref, a_ref, ld_ref, ad_ref = self.reference(t)
+            d_rho += self.kp * (l_ref - rho) + self.kd * (ld_ref - rho_dot)
+            d_gamma += self.kp * (a_ref - gamma) + self.kd * (ad_ref - gamma_dot)
         g00 = g01 = g11 = 0.0
         for a, b in zip(br, bg):
             g00, g01, g11 = g00 + a * a, g01 + a * b, g11 + b * b
@@ -246,9 +258,10 @@ def b_prime(model: pin.Model, data: pin.Data, q, B, origin=None, plane=(0, 1)) -
     return polar.jacobian @ np.linalg.solve(M, B)
 
 
-def biped_law(biped, slip: SlipParams) -> SynchronizationLaw:
-    """The law for a :class:`~biped_slip.model.Biped` in stance (stance foot A at the origin)."""
-    return SynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip)
+def biped_law(biped, slip: SlipParams, **kwargs) -> SynchronizationLaw:
+    """The law for a :class:`~biped_slip.model.Biped` in stance (stance foot A at the origin);
+    ``kwargs`` go to :class:`SynchronizationLaw` (e.g. the feedback)."""
+    return SynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip, **kwargs)
 
 
 def biped_control(biped, q, v, slip: SlipParams, **kwargs) -> SyncTerms:

@@ -28,6 +28,9 @@ EVENTS = {
     "slip_touchdown": "the SLIP leg, at its touchdown angle, reached the ground",
     "stance_foot_below_ground": "the robot's trailing foot dipped 1 mm below the ground in flight",
     "flight_time_limit": "the robot did not touch down within the time limit",
+    "planned_touchdown": "the flight reached the SLIP's touchdown time, where the plan lands the swing foot",
+    "landing_foot_late": "at the planned touchdown time the landing foot was still above the ground",
+    "orientation_not_closed": "no flight plan closes the orientation at touchdown (landing with an impact)",
 }
 
 

@@ -52,13 +52,14 @@ class FlightSystem:
         """The robot's CoM [m] in the world."""
         return pin.centerOfMass(self.biped.flight_model, self._data, y[:self.m])[:2].copy()
 
-    def events(self, touchdown_angle: float) -> list[EventSpec]:
+    def events(self, touchdown_angle: float, trailing_foot_terminal: bool = False,
+               touchdown_margin: float = 0.0) -> list[EventSpec]:
         h = self.slip.leg_length * math.cos(touchdown_angle)
         m = self.m
         return [
-            EventSpec("robot_touchdown", lambda t, y: self.swing_foot(y)[1]),
+            EventSpec("robot_touchdown", lambda t, y: self.swing_foot(y)[1] + touchdown_margin),
             EventSpec("slip_touchdown", lambda t, y: y[2 * m + 1] - h, terminal=False),
-            EventSpec("stance_foot_below_ground", lambda t, y: y[1] + 1e-3, terminal=False),
+            EventSpec("stance_foot_below_ground", lambda t, y: y[1] + 1e-3, terminal=trailing_foot_terminal),
         ]
 
 
@@ -79,17 +80,32 @@ class FlightSolution:
 
 def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, touchdown_angle: float,
                           options: SimulationOptions = SimulationOptions(), t0: float = 0.0,
-                          law: ControlLaw | None = None) -> FlightSolution:
+                          law: ControlLaw | None = None, t_end: float | None = None,
+                          trailing_foot_terminal: bool = False, touchdown_margin: float = 0.0) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
     :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
-    from ``t0`` [s]. ``law`` drives the motors (default: off)."""
+    from ``t0`` [s]. ``law`` drives the motors (default: off).
+
+    t_end : stop there [s] (the planned touchdown; ``end`` is then "planned_touchdown") unless the
+        swing foot reaches the ground first. trailing_foot_terminal : the trailing foot dipping
+        1 mm below the ground ends the flight (running), instead of being only reported.
+    touchdown_margin : [m] the swing foot's contact event fires this far below the ground (a planned
+        landing arrives at zero height with zero speed, a tangency the event must not catch early).
+    """
     system = FlightSystem(biped, slip, law)
     y0 = np.concatenate([q, v, slip_com_state])
-    specs = system.events(touchdown_angle)
-    sol = solve_ivp(system.rhs, (t0, t0 + options.flight_time_limit), y0, events=specs, **options.ivp())
+    specs = system.events(touchdown_angle, trailing_foot_terminal, touchdown_margin)
+    stop = t0 + options.flight_time_limit if t_end is None else t_end
+    sol = solve_ivp(system.rhs, (t0, stop), y0, events=specs, **options.ivp())
     events = occurrences(specs, sol, "flight")
-    end = "robot_touchdown" if sol.status == 1 else ("flight_time_limit" if sol.status == 0 else "non_finite_state")
-    if end != "robot_touchdown":
+    if sol.status == 1:
+        end = next(e.name for e in sorted(events, key=lambda e: -e.time)
+                   if next(s for s in specs if s.name == e.name).terminal)
+    elif sol.status == 0:
+        end = "flight_time_limit" if t_end is None else "planned_touchdown"
+    else:
+        end = "non_finite_state"
+    if end in ("flight_time_limit", "non_finite_state", "planned_touchdown"):
         events.append(Event(end, float(sol.t[-1]), "flight"))
     m = system.m
     slip_rows = sol.y[2 * m:]

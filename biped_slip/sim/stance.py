@@ -32,6 +32,7 @@ class StanceSystem:
 
     def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions, law: ControlLaw | None = None):
         self.biped, self.slip, self.options = biped, slip, options
+        self.mass = biped.total_mass  # the simulated robot's (the law may run on another model)
         self.n = biped.n
         self.law = biped_law(biped, slip) if law is None else law
         self._data = biped.model.createData()
@@ -44,28 +45,29 @@ class StanceSystem:
         self._out = np.empty(2 * self.n + 4)
         self.nfev = 0
 
-    def evaluate(self, y) -> np.ndarray:
-        """qdd at state ``y``; the law then holds its u, CoM acceleration and condition there."""
-        key = y.tobytes()
+    def evaluate(self, y, t: float = 0.0) -> np.ndarray:
+        """qdd at state ``y`` and time ``t`` [s]; the law then holds its u, CoM acceleration and
+        condition there (evaluated once per (t, y))."""
+        key = (t, y.tobytes())
         if key != self._key:
             n = self.n
-            self._qdd = self.law(y[:n], y[n:2 * n], 0.0)
+            self._qdd = self.law(y[:n], y[n:2 * n], t)
             self._key = key
         return self._qdd
 
-    def normal_force(self, y) -> float:
+    def normal_force(self, y, t: float = 0.0) -> float:
         """Normal ground force [N] on the robot, m (a_c + g) . y."""
-        self.evaluate(y)
-        return float(ground_force(self.biped.total_mass, self.law.com_acceleration)[1])
+        self.evaluate(y, t)
+        return float(ground_force(self.mass, self.law.com_acceleration)[1])
 
     def swing_foot_height(self, y) -> float:
         """Height [m] of the swing foot D (forward kinematics on the system's own data)."""
         pin.framesForwardKinematics(self.biped.model, self._data, y[:self.n])
         return float(self._data.oMf[self._foot].translation[1])
 
-    def condition_margin(self, y) -> float:
+    def condition_margin(self, y, t: float = 0.0) -> float:
         """log(max condition) - log(condition of the law's input map): falls through 0."""
-        self.evaluate(y)
+        self.evaluate(y, t)
         return math.log(self.options.max_condition) - math.log(max(self.law.condition, 1e-300))
 
     def rhs(self, t, y):
@@ -74,7 +76,7 @@ class StanceSystem:
         values = y.tolist()
         if not math.isfinite(sum(values)):  # NaN and inf propagate through the sum
             return np.full_like(y, np.nan)
-        qdd = self.evaluate(y)
+        qdd = self.evaluate(y, t)
         l, a, ld, ad = values[2 * n:]
         out = self._out.copy()
         out[:n] = y[n:2 * n]
@@ -87,12 +89,12 @@ class StanceSystem:
         knee, swing_knee = self._knee, self._swing_knee
         return [
             # a positive normal force at touchdown is the normal case; not a start condition
-            EventSpec("takeoff", lambda t, y: self.normal_force(y), check_at_start=False),
+            EventSpec("takeoff", lambda t, y: self.normal_force(y, t), check_at_start=False),
             EventSpec("slip_takeoff", lambda t, y: y[2 * n] - l0, terminal=False, direction=1.0),
             EventSpec("swing_foot_scuff", lambda t, y: self.swing_foot_height(y)),
             EventSpec("stance_knee_hyperextension", lambda t, y: y[knee]),  # Pinocchio angle = -q2
             EventSpec("swing_knee_hyperextension", lambda t, y: -y[swing_knee]),  # -q4
-            EventSpec("b_prime_ill_conditioned", lambda t, y: self.condition_margin(y)),
+            EventSpec("b_prime_ill_conditioned", lambda t, y: self.condition_margin(y, t)),
         ]
 
 
@@ -127,7 +129,7 @@ def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
     system = StanceSystem(biped, slip, options, law)
     q, v = biped.to_pinocchio(q0, qd0)
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
-    system.evaluate(y0)  # raises SynchronizationImpossible before integrating
+    system.evaluate(y0, 0.0)  # raises SynchronizationImpossible before integrating
     specs = system.events()
     broken = violated_at_start(specs, 0.0, y0)
     if broken is not None:

@@ -1,0 +1,170 @@
+"""Flight control: computed torque on the floating robot, so its shape follows a plan.
+
+In flight nothing external acts but gravity: the CoM is ballistic and the angular momentum about
+it, H_G, is constant. The three motors control the shape (the actuated joints, Pinocchio's
+stance_knee = -q2, hip = q3 - q1, swing_knee = q4); the base (x_A, y_A, shank angle) follows from
+the unactuated rows of the dynamics. With the plan's acceleration and a PD term on the shape
+error as the actuated accelerations a_s,
+
+    M_bb a_b + M_bs a_s + h_b = 0            (unactuated rows: no torque on the base)
+    M_sb a_b + M_ss a_s + h_s = B_s u        (actuated rows)
+
+give the base accelerations a_b and the motor torques u in closed form (h includes the springs).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model import Biped, actuation_matrix, symmetric_from_upper
+from .plans import QuinticPlan
+
+#: Default shape feedback: natural frequency [rad/s] and damping ratio of the tracking error.
+SHAPE_FREQUENCY = 60.0
+SHAPE_DAMPING = 1.0
+
+
+def actuated_joints(biped: Biped) -> np.ndarray:
+    """Indices of the flight model's velocity coordinates that carry a motor (the shape)."""
+    B = actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio)
+    return np.nonzero(np.any(B != 0, axis=1))[0]
+
+
+class ShapeTracking:
+    """A :class:`~biped_slip.control.ControlLaw` on ``biped``'s flight model: the actuated joint
+    angles follow ``plan`` (in Pinocchio's joint angles, time from the flight's start ``t0`` [s]).
+
+    Parameters
+    ----------
+    frequency [rad/s], damping : the PD feedback on the shape error (kp = w^2, kd = 2 zeta w);
+        with an exact model the error stays zero and the feedback does nothing.
+    """
+
+    condition = 1.0
+
+    def __init__(self, biped: Biped, plan: QuinticPlan, t0: float = 0.0,
+                 frequency: float = SHAPE_FREQUENCY, damping: float = SHAPE_DAMPING):
+        self.biped, self.plan, self.t0 = biped, plan, float(t0)
+        self.model = biped.flight_model
+        self.data = self.model.createData()
+        B = actuation_matrix(self.model, biped.motor_joints, biped.gear_ratio)
+        self.s = actuated_joints(biped)
+        self.b = np.array([i for i in range(self.model.nv) if i not in set(self.s)])
+        self.Bs = B[self.s]  # square, invertible (gear ratio times joint sense)
+        self.kp, self.kd = frequency ** 2, 2.0 * damping * frequency
+        self.u = np.zeros(B.shape[1])
+        self.qdd = np.zeros(self.model.nv)
+        self._state = None
+
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
+        m, d, s, b = self.model, self.data, self.s, self.b
+        sd, vd, ad = self.plan(t - self.t0)
+        a_s = ad + self.kp * (sd - q[s]) + self.kd * (vd - v[s])
+        M = symmetric_from_upper(pin.crba(m, d, q))
+        h = pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q)
+        a_b = np.linalg.solve(M[np.ix_(b, b)], -(M[np.ix_(b, s)] @ a_s + h[b]))
+        qdd = np.empty(m.nv)
+        qdd[b], qdd[s] = a_b, a_s
+        self.u = np.linalg.solve(self.Bs, M[s] @ qdd + h[s])
+        self.qdd, self._state = qdd, (q, v)
+        return qdd
+
+    @property
+    def com_acceleration(self) -> np.ndarray:
+        q, v = self._state
+        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
+        return np.array(self.data.acom[0][:2])
+
+
+class OnPlant:
+    """Apply a law's motor torques to another model (the "true" robot): for model-error studies.
+
+    ``law`` computes u on its own (wrong) model; the accelerations are the plant's,
+    ABA(plant, q, v, springs(q) + B u). ``com_acceleration`` is the plant's, ``condition`` the law's.
+    """
+
+    def __init__(self, law, model: pin.Model, passive_torque, B: np.ndarray):
+        self.law, self.model, self.passive, self.B = law, model, passive_torque, B
+        self.data = model.createData()
+        self.qdd = np.zeros(model.nv)
+        self._state = None
+
+    @property
+    def u(self) -> np.ndarray:
+        return self.law.u
+
+    @property
+    def condition(self) -> float:
+        return self.law.condition
+
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
+        self.law(q, v, t)
+        self.qdd = pin.aba(self.model, self.data, q, v, self.passive(q) + self.B @ self.law.u).copy()
+        self._state = (q, v)
+        return self.qdd
+
+    @property
+    def com_acceleration(self) -> np.ndarray:
+        q, v = self._state
+        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
+        return np.array(self.data.acom[0][:2])
+
+
+# ---------------------------------------------------------------------------- planning
+#: Gauss-Legendre nodes of the orientation quadrature over the flight.
+ORIENTATION_NODES = 48
+
+
+def angular_momentum_row(biped: Biped, qf) -> np.ndarray:
+    """(nv,) the row of the centroidal map that gives H_G [kg m^2/s] = row . v on the flight model
+    (it does not depend on the base position or orientation)."""
+    m = biped.flight_model
+    return pin.computeCentroidalMap(m, m.createData(), np.asarray(qf, float))[5].copy()
+
+
+def flight_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float,
+                       nodes: int = ORIENTATION_NODES) -> float:
+    """The base orientation (stance-shank angle, Pinocchio's root rotation [rad]) at the end of
+    ``plan``, from H_G conservation: theta_dot = (H - A_s . sigma_dot) / A_theta along the plan,
+    integrated by Gauss-Legendre quadrature (the integrand does not depend on theta itself)."""
+    s = actuated_joints(biped)
+    T = plan.duration
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    m = biped.flight_model
+    d = m.createData()
+    q = pin.neutral(m)
+    total = 0.0
+    for xi, wi in zip(x, w):
+        sig, sig_dot, _ = plan(0.5 * T * (xi + 1.0))
+        q[s] = sig
+        row = pin.computeCentroidalMap(m, d, q)[5]
+        total += wi * (H - row[s] @ sig_dot) / row[2]
+    return float(theta0 + 0.5 * T * total)
+
+
+def close_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float, theta_target: float,
+                      coordinate: int = 1, tolerance: float = 1e-12, max_bump: float = 1.5):
+    """The plan with the bump on shape ``coordinate`` (0: stance knee, 1: hip, 2: swing knee) that
+    makes the orientation at touchdown ``theta_target`` [rad] (secant iterations).
+
+    Returns (plan, orientation miss [rad]); the miss is not zero where no bump within
+    +-``max_bump`` [rad] closes it (the caller then lands with an impact).
+    """
+    def miss(b):
+        bump = np.zeros(plan.coefficients.shape[1])
+        bump[coordinate] = b
+        return flight_orientation(biped, plan.with_bump(bump), theta0, H) - theta_target
+
+    b0, b1 = 0.0, 0.05
+    f0, f1 = miss(b0), miss(b1)
+    for _ in range(30):
+        if abs(f1) <= tolerance or f1 == f0:
+            break
+        b0, b1, f0 = b1, b1 - f1 * (b1 - b0) / (f1 - f0), f1
+        b1 = float(np.clip(b1, -max_bump, max_bump))
+        f1 = miss(b1)
+    if abs(f0) < abs(f1):
+        b1, f1 = b0, f0
+    bump = np.zeros(plan.coefficients.shape[1])
+    bump[coordinate] = b1
+    return plan.with_bump(bump), float(f1)

@@ -1,0 +1,72 @@
+"""Trajectories of the robot's shape in flight: quintic plans with a free "bump".
+
+A :class:`QuinticPlan` takes each shape coordinate from its take-off value, rate and acceleration
+to its touchdown value, rate and acceleration in the flight time T (six conditions, one quintic
+per coordinate). Matching the accelerations at both ends keeps the motor torques continuous
+across take-off and touchdown (the stance law's torques flow into the flight's and back), which
+a cubic or a cubic spline cannot; Bezier curves of degree 5 are the same polynomials in another
+basis. The plan also carries a bump b 64 tau^3 (1 - tau)^3 per coordinate (tau = t / T): it
+vanishes with its first two derivatives at both ends, so it changes the path, and with it the
+orientation that angular-momentum conservation gives at touchdown, without touching the end
+conditions. That is the planner's free parameter for closing the orientation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+def quintic_coefficients(T: float, s0, v0, a0, s1, v1, a1) -> np.ndarray:
+    """(6, m) coefficients c_k of s(tau) = sum c_k tau^k, tau = t / T, meeting (s, ds/dt, d2s/dt2)
+    = (s0, v0, a0) at t = 0 and (s1, v1, a1) at t = T (arrays of m coordinates)."""
+    s0, v0, a0, s1, v1, a1 = (np.asarray(x, float) for x in (s0, v0, a0, s1, v1, a1))
+    d, V0, V1, A0, A1 = s1 - s0, v0 * T, v1 * T, a0 * T * T, a1 * T * T
+    return np.array([s0, V0, A0 / 2,
+                     10 * d - 6 * V0 - 4 * V1 - (3 * A0 - A1) / 2,
+                     -15 * d + 8 * V0 + 7 * V1 + (3 * A0 - 2 * A1) / 2,
+                     6 * d - 3 * (V0 + V1) - (A0 - A1) / 2])
+
+
+@dataclass(frozen=True)
+class QuinticPlan:
+    """Shape s(t) [rad] for t in [0, T] [s]: a quintic per coordinate plus the bump ``bump``
+    [rad] (its value at mid-flight). After T the plan goes on at the final rate (no acceleration)."""
+
+    duration: float
+    coefficients: np.ndarray  # (6, m)
+    bump: np.ndarray  # (m,)
+
+    def __post_init__(self):
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"plan duration = {self.duration} s: it must be finite and > 0")
+
+    @classmethod
+    def between(cls, duration: float, start, end, bump=None) -> "QuinticPlan":
+        """The plan from ``start`` = (s, ds/dt, d2s/dt2) to ``end`` (each a tuple of three arrays)."""
+        c = quintic_coefficients(duration, *start, *end)
+        return cls(float(duration), c, np.zeros(c.shape[1]) if bump is None else np.asarray(bump, float))
+
+    def with_bump(self, bump) -> "QuinticPlan":
+        return QuinticPlan(self.duration, self.coefficients, np.asarray(bump, float))
+
+    def __call__(self, t: float):
+        """(s, ds/dt, d2s/dt2) at time ``t`` [s] from take-off."""
+        T = self.duration
+        if t > T:
+            s, v, _ = self._at(1.0)
+            return s + v * (t - T), v, np.zeros_like(v)
+        return self._at(max(t, 0.0) / T)
+
+    def _at(self, tau: float):
+        T, c = self.duration, self.coefficients
+        p = np.array([1.0, tau, tau ** 2, tau ** 3, tau ** 4, tau ** 5])
+        dp = np.array([0.0, 1.0, 2 * tau, 3 * tau ** 2, 4 * tau ** 3, 5 * tau ** 4])
+        ddp = np.array([0.0, 0.0, 2.0, 6 * tau, 12 * tau ** 2, 20 * tau ** 3])
+        w = 1.0 - tau  # bump 64 tau^3 w^3 and its derivatives in tau
+        b0 = 64 * tau ** 3 * w ** 3
+        b1 = 64 * (3 * tau ** 2 * w ** 3 - 3 * tau ** 3 * w ** 2)
+        b2 = 64 * (6 * tau * w ** 3 - 18 * tau ** 2 * w ** 2 + 6 * tau ** 3 * w)
+        return (p @ c + b0 * self.bump, (dp @ c + b1 * self.bump) / T, (ddp @ c + b2 * self.bump) / (T * T))

@@ -1,0 +1,567 @@
+"""Running: the multibody robot on the SLIP for many steps.
+
+Each step is
+
+1. **stance**, synchronized with a SLIP started from the robot's own CoM state (the paper's law,
+   with a PD term toward that SLIP's trajectory, on by default here);
+2. **flight**: the CoM is ballistic; a quintic plan takes the shape (the three actuated joints)
+   from its take-off state to the next touchdown state in the SLIP's flight time (closed form
+   from the take-off CoM state), computed torque makes the robot follow it
+   (:mod:`biped_slip.control.flight`). The orientation then follows from H_G conservation: the
+   planner picks the plan's free bump so that it closes (:func:`~biped_slip.control.flight.close_orientation`);
+3. **touchdown**: the landing foot arrives where and when the SLIP's does, at rest: no impulse,
+   and the CoM state and H_G carry into the next stance. Otherwise the impulse is applied
+   (:mod:`biped_slip.sim.touchdown`). The legs swap.
+
+The next touchdown state is the target posture (the CoM at (l0, alpha_td) from the landing foot)
+with the least-kinetic-energy rates that give the SLIP's CoM velocity at touchdown and the
+robot's (conserved) H_G: so the planner retargets every step, whatever the SLIP does.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .. import defaults
+from ..com_polar import com_polar
+from ..control import biped_law
+from ..control.flight import (SHAPE_DAMPING, SHAPE_FREQUENCY, OnPlant, ShapeTracking, actuated_joints,
+                              angular_momentum_row, close_orientation)
+from ..control.plans import QuinticPlan
+from ..errors import OutputError, ParameterError, SlipFallError
+from ..gait import PeriodicGait, find_periodic_gait
+from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
+from ..model import Biped, actuation_matrix, ground_force
+from ..slip import flight_time_to_height, polar_to_cartesian, slip_stance_reference, touchdown_state
+from .flight import simulate_robot_flight
+from .options import SimulationOptions
+from .stance import simulate_robot_stance
+from .step import ballistic
+from .touchdown import relabel, touch_down
+
+#: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0).
+FEEDBACK_FREQUENCY = 150.0
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Options of a run (SI units).
+
+    posture : SRDF posture the touchdown posture is searched near ("running": q = 0.3, -0.9,
+        -0.6, -2.2 rad, the swing leg folded).
+    feedback_frequency [rad/s], feedback_damping : the stance's PD on the synchronization error
+        (0: off, the paper's law alone).
+    shape_frequency [rad/s], shape_damping : the flight's PD on the shape error.
+    impact_speed_tolerance [m/s] : a landing foot slower than this lands without an impulse.
+    contact_tolerance [m] : at the planned touchdown time a landing foot this close to the ground
+        has landed; higher, the flight goes on until it touches (reported "landing_foot_late").
+    orientation_coordinate : the shape coordinate whose bump closes the orientation (1: hip).
+    simulation : integration and event options. A take-off is accepted within 1 cm of l0: with a
+        model error the controller synchronizes its own estimate of the CoM, which is a few mm
+        off the true one, so the true normal force vanishes where the true rho is a few mm from l0.
+    """
+
+    posture: str = "running"
+    feedback_frequency: float = FEEDBACK_FREQUENCY
+    feedback_damping: float = 1.0
+    shape_frequency: float = SHAPE_FREQUENCY
+    shape_damping: float = SHAPE_DAMPING
+    impact_speed_tolerance: float = 1e-6
+    contact_tolerance: float = 1e-6
+    orientation_coordinate: int = 1
+    simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(takeoff_tolerance=1e-2))
+
+    def __post_init__(self):
+        for name in ("feedback_frequency", "feedback_damping", "shape_frequency", "shape_damping",
+                     "impact_speed_tolerance", "contact_tolerance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
+        if self.orientation_coordinate not in (0, 1, 2):
+            raise ParameterError(f"orientation_coordinate = {self.orientation_coordinate}: 0, 1 or 2")
+
+
+# ---------------------------------------------------------------------------- planning
+@dataclass(frozen=True)
+class FlightPlan:
+    """The plan of one flight: duration [s], shape plan, target touchdown state (paper
+    coordinates of the next stance), H_G [kg m^2/s] and the orientation miss [rad]."""
+
+    duration: float
+    shape: QuinticPlan
+    target_q: np.ndarray
+    target_qd: np.ndarray
+    angular_momentum: float
+    orientation_miss: float
+    landing_com_velocity: np.ndarray
+
+
+def _flight_shape(biped: Biped, q_pin, v_pin, a_pin=None):
+    """Shape (actuated flight joints), its rate and acceleration from stance Pinocchio coordinates."""
+    s = actuated_joints(biped)
+    qf, vf = biped.stance_to_flight(q_pin, v_pin)
+    af = biped.stance_to_flight(q_pin, a_pin)[1] if a_pin is not None else None
+    return qf[s], vf[s], (af[s] if af is not None else None), qf[2]
+
+
+def touchdown_accelerations(biped: Biped, slip, q, qd) -> np.ndarray:
+    """The stance law's qdd (Pinocchio stance coordinates) at a touchdown state (paper
+    coordinates): what the flight plan ends on, so the torques are continuous across touchdown."""
+    law = biped_law(biped, slip)
+    return law(*biped.to_pinocchio(q, qd)).copy()
+
+
+def plan_flight(controller: Biped, qf, vf, slip, touchdown_angle: float, target_posture,
+                accelerations_at_takeoff, coordinate: int = 1) -> FlightPlan:
+    """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
+
+    accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the
+    plan's start acceleration.
+    """
+    m = controller.flight_model
+    d = m.createData()
+    pin.centerOfMass(m, d, qf, vf)
+    c, vc = d.com[0][:2].copy(), d.vcom[0][:2].copy()
+    g, l0 = slip.gravity, slip.leg_length
+    T = flight_time_to_height(c[1], vc[1], l0 * math.cos(touchdown_angle), g)
+    v_land = np.array([vc[0], vc[1] - g * T])
+    H = float(angular_momentum_row(controller, qf) @ vf)
+    q_t = np.asarray(target_posture, float)
+    qd_t = touchdown_velocity(controller, q_t, v_land, angular_momentum=H)
+    a_t = touchdown_accelerations(controller, slip, q_t, qd_t)
+    # the target in the flight's labels (the landing leg is the flight model's swing leg)
+    q_old, qd_old = relabel(q_t), relabel(qd_t)
+    a_old = controller.T @ relabel(controller.T_inv @ a_t)
+    s1, v1, a1, theta1 = _flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
+    s = actuated_joints(controller)
+    plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1))
+    plan, miss = close_orientation(controller, plan, float(qf[2]), H, float(theta1), coordinate)
+    return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land)
+
+
+# ---------------------------------------------------------------------------- one step
+def _swing_clearance(biped: Biped, q_pin_samples) -> float:
+    m, d = biped.model, biped.model.createData()
+    fid = biped.frame_id("swing_foot")
+    out = math.inf
+    for q in q_pin_samples:
+        pin.framesForwardKinematics(m, d, q)
+        out = min(out, float(d.oMf[fid].translation[1]))
+    return out
+
+
+@dataclass
+class RunStep:
+    """One simulated step of a run: its summary (JSON-ready) and its samples."""
+
+    summary: dict
+    arrays: dict
+    end: str
+    touchdown: object = None  # the Touchdown that ends it (None when the step failed)
+
+
+def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle: float, q, qd,
+                          foot_x: float, t_start: float, index: int, target_posture,
+                          options: RunOptions = RunOptions()) -> RunStep:
+    """One step of a run from the touchdown state (q, qd) (paper coordinates) with the stance foot
+    at x = ``foot_x`` [m]; times from ``t_start`` [s]. ``controller`` is the model the controller
+    believes in (``biped`` itself, or one with a model error)."""
+    sim = options.simulation
+    n = biped.n
+    qp, vp = biped.to_pinocchio(q, qd)
+    p = com_polar(biped.model, biped.model.createData(), qp, vp)
+    slip0 = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
+    feedback = {}
+    if options.feedback_frequency > 0:
+        # the controller's reference starts from its own estimate of the CoM state (its model's)
+        pc = p if controller is biped else com_polar(controller.model, controller.model.createData(), qp, vp)
+        feedback = dict(reference=slip_stance_reference(slip, [pc.rho, pc.gamma, pc.rho_dot, pc.gamma_dot]),
+                        feedback_frequency=options.feedback_frequency, feedback_damping=options.feedback_damping)
+    law = biped_law(controller, slip, **feedback)
+    if controller is not biped:
+        law = OnPlant(law, biped.model, biped.springs.torque, biped.B)
+    stance = simulate_robot_stance(biped, q, qd, slip0, slip, sim, law)
+    ts = stance.t
+    N = ts.size
+    u_st, grf, com_st, comv_st = np.empty((N, 3)), np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2))
+    q_st, qd_st, pw_st = np.empty((N, n)), np.empty((N, n)), np.empty((N, 3))
+    rho_err, gamma_err = np.empty(N), np.empty(N)
+    data = biped.model.createData()
+    H_st = np.empty(N)
+    for i in range(N):
+        qi, vi = stance.y[:n, i], stance.y[n:2 * n, i]
+        law(qi, vi, float(ts[i]))
+        u_st[i], grf[i] = law.u, ground_force(biped.total_mass, law.com_acceleration)
+        pi = com_polar(biped.model, data, qi, vi)
+        com_st[i], comv_st[i] = pi.com + (foot_x, 0.0), pi.com_velocity
+        rho_err[i], gamma_err[i] = pi.rho - stance.y[2 * n, i], pi.gamma - stance.y[2 * n + 1, i]
+        pw_st[i] = u_st[i] * (biped.B.T @ vi)
+        q_st[i], qd_st[i] = biped.to_paper(qi, vi)
+        H_st[i] = pin.computeCentroidalMomentum(biped.model, data, qi, vi).angular[2]
+    slip_st = polar_to_cartesian(*stance.y[2 * n:2 * n + 2], 0.0 * ts, 0.0 * ts)[:2].T + (foot_x, 0.0)
+    clearance = _swing_clearance(biped, stance.y[:n].T)
+    summary = {"index": index, "stance_end": stance.end, "stance_time": float(ts[-1]),
+               "sync_error_rho": float(np.max(np.abs(rho_err))), "sync_error_gamma": float(np.max(np.abs(gamma_err))),
+               "min_swing_clearance": clearance, "angular_momentum_about_com": float(H_st[0]),
+               "angular_momentum_change_in_stance": float(np.max(np.abs(H_st - H_st[0])))}
+    summary["sync_error"] = max(summary["sync_error_rho"], summary["sync_error_gamma"])
+    arrays = dict(t=t_start + ts, com=com_st, com_velocity=comv_st, phase=np.zeros(N, np.int8),
+                  step=np.full(N, index), q=q_st, qd=qd_st, u=u_st, power=pw_st,
+                  stance_foot=np.tile((foot_x, 0.0), (N, 1)), slip_com=slip_st)
+    if stance.end != "takeoff":
+        return RunStep(summary, arrays, stance.end)
+
+    # ---------------------------------------------------------------- flight
+    qe, ve = stance.y[:n, -1], stance.y[n:2 * n, -1]
+    qf0, vf0 = biped.stance_to_flight(qe, ve, (foot_x, 0.0), (0.0, 0.0))
+    a_takeoff = biped.stance_to_flight(qe, law.qdd)[1]  # the stance's accelerations at take-off
+    try:
+        plan = plan_flight(controller, qf0, vf0, slip, touchdown_angle, target_posture, a_takeoff,
+                           options.orientation_coordinate)
+    except SlipFallError:
+        return RunStep(summary, arrays, "no_flight")
+    t0 = float(ts[-1])
+    flight_law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
+    if controller is not biped:
+        flight_law = OnPlant(flight_law, biped.flight_model, biped.flight_springs.torque,
+                             actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio))
+    slip_c = ballistic(polar_to_cartesian(*stance.slip_takeoff_state), t0 - stance.slip_takeoff_time, slip.gravity)
+    slip_c[0] += foot_x
+    fl = simulate_robot_flight(biped, qf0, vf0, slip_c, slip, touchdown_angle, sim, t0, flight_law,
+                               t_end=t0 + plan.duration, trailing_foot_terminal=True,
+                               touchdown_margin=options.contact_tolerance)
+    pieces, end = [fl], fl.end
+    nf = biped.flight_model.nv
+    if end == "planned_touchdown":
+        from .touchdown import landing_foot_state
+
+        height = landing_foot_state(biped, fl.y[:nf, -1], fl.y[nf:2 * nf, -1])[0][1]
+        if height > options.contact_tolerance:  # late: go on until the foot touches
+            more = simulate_robot_flight(biped, fl.y[:nf, -1], fl.y[nf:2 * nf, -1], fl.y[2 * nf:, -1], slip,
+                                         touchdown_angle, sim, float(fl.t[-1]), flight_law,
+                                         trailing_foot_terminal=True)
+            pieces.append(more)
+            end = "landing_foot_late" if more.end == "robot_touchdown" else more.end
+        else:
+            end = "robot_touchdown"
+    tf = np.concatenate([pieces[0].t] + [pc.t[1:] for pc in pieces[1:]])
+    yf = np.hstack([pieces[0].y] + [pc.y[:, 1:] for pc in pieces[1:]])
+    K = tf.size
+    mdl, dat = biped.flight_model, biped.flight_model.createData()
+    Bf = actuation_matrix(mdl, biped.motor_joints, biped.gear_ratio)
+    u_f, com_f, comv_f, q_f, qd_f, foot_f, pw_f = (np.empty((K, 3)), np.empty((K, 2)), np.empty((K, 2)),
+                                                   np.empty((K, n)), np.empty((K, n)), np.empty((K, 2)),
+                                                   np.empty((K, 3)))
+    for i in range(K):
+        qi, vi = yf[:nf, i], yf[nf:2 * nf, i]
+        flight_law(qi, vi, float(tf[i]))
+        u_f[i] = flight_law.u
+        pw_f[i] = u_f[i] * (Bf.T @ vi)
+        pin.centerOfMass(mdl, dat, qi, vi)
+        com_f[i], comv_f[i] = dat.com[0][:2], dat.vcom[0][:2]
+        foot_f[i], _, q_f[i], qd_f[i] = biped.flight_to_paper(qi, vi)
+    for k, v in dict(t=t_start + tf, com=com_f, com_velocity=comv_f, phase=np.ones(K, np.int8), step=np.full(K, index),
+                     q=q_f, qd=qd_f, u=u_f, power=pw_f, stance_foot=foot_f,
+                     slip_com=yf[2 * nf:2 * nf + 2].T).items():
+        arrays[k] = np.concatenate([arrays[k], v])
+    c0, v0 = com_f[0], comv_f[0]
+    summary.update({
+        "flight_end": end, "flight_time": float(tf[-1] - t0), "planned_flight_time": plan.duration,
+        "apex_height": float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * slip.gravity)),
+        "orientation_miss": plan.orientation_miss, "plan_bump": float(np.max(np.abs(plan.shape.bump))),
+        "peak_torque_stance": np.max(np.abs(u_st), axis=0).tolist(), "peak_power_stance": np.max(np.abs(pw_st), axis=0).tolist(),
+        "peak_torque_flight": np.max(np.abs(u_f), axis=0).tolist(), "peak_power_flight": np.max(np.abs(pw_f), axis=0).tolist(),
+        "min_trailing_foot_height": float(np.min(foot_f[:, 1])),
+    })
+    summary["peak_torque"] = np.maximum(summary["peak_torque_stance"], summary["peak_torque_flight"]).tolist()
+    summary["peak_power"] = np.maximum(summary["peak_power_stance"], summary["peak_power_flight"]).tolist()
+    if end not in ("robot_touchdown", "landing_foot_late"):
+        return RunStep(summary, arrays, end)
+    td = touch_down(biped, yf[:nf, -1], yf[nf:2 * nf, -1], options.impact_speed_tolerance)
+    summary.update({"landing_foot_speed": td.landing_foot_speed, "impulse": float(np.linalg.norm(td.impulse)),
+                    "impulse_vector": td.impulse.tolist(), "kinetic_energy_lost": td.kinetic_energy_lost,
+                    "spring_energy_change": td.spring_energy_change, "step_length": float(td.foot[0] - foot_x),
+                    "landing_foot_height": float(td.foot[1])})
+    return RunStep(summary, arrays, "touchdown", td)
+
+
+# ---------------------------------------------------------------------------- the periodic gait
+def _touchdown(gait: PeriodicGait):
+    """The SLIP's touchdown: [l0, alpha, l_dot, alpha_dot] and the CoM velocity [m/s]."""
+    x = np.array([gait.params.leg_length, *gait.section_state])
+    return x, polar_to_cartesian(*x)[2:]
+
+
+def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, options: RunOptions = RunOptions()):
+    """The orientation miss [rad] at the next touchdown of the pure quintic plan (no bump), from
+    the touchdown state (posture, least-kinetic-energy rates with H_G = ``H``): what H must zero."""
+    x, v = _touchdown(gait)
+    qd = touchdown_velocity(biped, posture, v, angular_momentum=H)
+    stance = simulate_robot_stance(biped, posture, qd, x, gait.params, options.simulation)
+    if stance.end != "takeoff":
+        raise SlipFallError(f"the stance from H_G = {H:.4g} kg m^2/s ends by {stance.end}")
+    n = biped.n
+    qe, ve = stance.y[:n, -1], stance.y[n:2 * n, -1]
+    law = biped_law(biped, gait.params)
+    a = biped.stance_to_flight(qe, law(qe, ve))[1]
+    qf, vf = biped.stance_to_flight(qe, ve)
+    plan = plan_flight(biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, options.orientation_coordinate)
+    bump = plan.shape.bump
+    from ..control.flight import flight_orientation
+
+    theta1 = _flight_shape(biped, *(biped.T @ relabel(z) for z in (plan.target_q, plan.target_qd)))[3]
+    return flight_orientation(biped, plan.shape.with_bump(0.0 * bump), float(qf[2]), plan.angular_momentum) - theta1
+
+
+@dataclass
+class RobotGait:
+    """The robot's periodic running gait on a SLIP gait: touchdown posture and rates (paper
+    coordinates), H_G [kg m^2/s], the one-step residual and the step map's eigenvalues."""
+
+    gait: PeriodicGait
+    posture: np.ndarray
+    rates: np.ndarray
+    angular_momentum: float
+    residual: float = float("nan")
+    eigenvalues: np.ndarray | None = None
+    step: dict | None = None
+
+    def to_dict(self) -> dict:
+        eig = [] if self.eigenvalues is None else sorted(self.eigenvalues, key=lambda z: -abs(z))
+        return {"speed": self.gait.speed, "touchdown_angle": self.gait.touchdown_angle,
+                "posture": self.posture.tolist(), "rates": self.rates.tolist(),
+                "angular_momentum_about_com": self.angular_momentum, "periodic_residual": self.residual,
+                "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+                "eigenvalue_magnitudes": [float(abs(z)) for z in eig], "step": self.step}
+
+
+#: Integration tolerance of the periodic-gait search (its residual is then <= 1e-8).
+GAIT_TOLERANCE = 1e-10
+
+
+def find_robot_gait(biped: Biped, gait: PeriodicGait | None = None, options: RunOptions = RunOptions(),
+                    with_stability: bool = False, tolerance: float = GAIT_TOLERANCE) -> RobotGait:
+    """The robot's periodic gait on ``gait`` (default: 10 m/s, 0.33 rad).
+
+    The touchdown posture puts the CoM at (l0, alpha_td), nearest the SRDF posture
+    ``options.posture``; the rates are the least kinetic energy with the SLIP's CoM velocity and
+    H_G; H_G is the root of the orientation miss of the pure quintic flight plan (secant), so one
+    step maps the state to itself with no bump. ``with_stability`` adds the eigenvalues of the
+    step-to-step map (central differences of one simulated step, 16 steps). The search integrates
+    at rtol = atol = ``tolerance``.
+    """
+    from scipy.optimize import brentq
+
+    gait = gait or find_periodic_gait()
+    options = replace(options, simulation=replace(options.simulation, rtol=tolerance, atol=tolerance))
+    x, v = _touchdown(gait)
+    posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=options.posture))
+    H0 = float(pin.computeCentroidalMomentum(biped.model, biped.data, *biped.to_pinocchio(
+        posture, touchdown_velocity(biped, posture, v))).angular[2])
+
+    def miss(H):
+        return orientation_miss(biped, gait, posture, H, options)
+
+    # bracket the root from the least-kinetic-energy H_G outwards
+    lo, hi, f_lo = H0, None, miss(H0)
+    for step in (5.0, 10.0, 20.0, 40.0):
+        for H in (H0 - step, H0 + step):
+            try:
+                fH = miss(H)
+            except SlipFallError:
+                continue
+            if np.sign(fH) != np.sign(f_lo):
+                lo, hi = (H, H0) if H < H0 else (H0, H)
+                break
+        if hi is not None:
+            break
+    if hi is None:
+        raise SlipFallError(f"no H_G within {H0 - 40:.1f} .. {H0 + 40:.1f} kg m^2/s closes the orientation "
+                            f"of the flight at {gait.speed} m/s, {gait.touchdown_angle} rad")
+    H = brentq(miss, lo, hi, xtol=1e-12, rtol=1e-14)
+    rates = touchdown_velocity(biped, posture, v, angular_momentum=H)
+    out = RobotGait(gait, posture, rates, float(H))
+    step = simulate_running_step(biped, biped, gait.params, gait.touchdown_angle, posture, rates, 0.0, 0.0, 0,
+                                 posture, options)
+    if step.touchdown is not None:
+        out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - posture, step.touchdown.qd - rates])))
+    out.step = step.summary
+    if with_stability:
+        out.eigenvalues = step_map_eigenvalues(biped, out, options)
+    return out
+
+
+def step_map(biped: Biped, robot_gait: RobotGait, state, options: RunOptions = RunOptions()) -> np.ndarray:
+    """The robot's step-to-step map: touchdown state [q (4), qd (4)] (paper coordinates) -> the
+    next touchdown state (relabelled), with the running controller (retargeting to the gait's
+    posture)."""
+    g = robot_gait.gait
+    s = simulate_running_step(biped, biped, g.params, g.touchdown_angle, state[:4], state[4:], 0.0, 0.0, 0,
+                              robot_gait.posture, options)
+    if s.touchdown is None:
+        raise SlipFallError(f"the step from the perturbed state ended by {s.end}")
+    return np.r_[s.touchdown.q, s.touchdown.qd]
+
+
+def step_map_eigenvalues(biped: Biped, robot_gait: RobotGait, options: RunOptions = RunOptions(),
+                         step: float = 1e-6) -> np.ndarray:
+    """Eigenvalues of the step map's Jacobian at the gait (central differences, 16 steps)."""
+    x0 = np.r_[robot_gait.posture, robot_gait.rates]
+    J = np.empty((8, 8))
+    for j in range(8):
+        h = step * max(1.0, abs(x0[j]))
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (step_map(biped, robot_gait, xp, options) - step_map(biped, robot_gait, xm, options)) / (2 * h)
+    return np.linalg.eigvals(J)
+
+
+# ---------------------------------------------------------------------------- many steps
+#: The arrays of a run's trajectory file (``run.npz``).
+RUN_ARRAYS = ("t", "com", "com_velocity", "phase", "step", "q", "qd", "u", "power", "stance_foot", "slip_com")
+
+
+@dataclass
+class RunResult:
+    """A run: the robot gait it started from, one summary per completed step, why it ended, and
+    the trajectory over the whole run at the solver's samples (see :data:`RUN_ARRAYS`):
+    ``t`` [s], ``com``, ``com_velocity`` (N, 2) world frame (x from the first stance foot, y up),
+    ``phase`` (0 stance, 1 flight), ``step`` (index), ``q``, ``qd`` (paper coordinates of the
+    current stance), ``u`` (N, 3) [N m], ``power`` (N, 3) [W], ``stance_foot`` (N, 2) (in flight:
+    the trailing foot), ``slip_com`` (N, 2) the SLIP's CoM at the same times."""
+
+    variant: str
+    steps_requested: int
+    robot_gait: RobotGait
+    steps: list
+    end: str
+    arrays: dict
+    perturb_apex: float = 0.0
+    model_error: float = 0.0
+    options: dict = field(default_factory=dict)
+
+    @property
+    def steps_completed(self) -> int:
+        return len(self.steps)
+
+    def summary(self) -> dict:
+        """The JSON summary (numbers SI; a quantity that does not exist is null)."""
+        from .results import _finite_or_none
+
+        return _finite_or_none(json.loads(json.dumps({
+            "variant": self.variant, "steps_requested": self.steps_requested,
+            "steps_completed": self.steps_completed, "end": self.end,
+            "periodic_residual": self.robot_gait.residual,
+            "angular_momentum_about_com": self.robot_gait.angular_momentum,
+            "perturb_apex": self.perturb_apex, "model_error": self.model_error,
+            "gait": self.robot_gait.to_dict(), "options": self.options, "steps": self.steps,
+        }, default=_json_default)))
+
+    def save_npz(self, path) -> Path:
+        """Write the trajectory (:data:`RUN_ARRAYS`) and the summary (``meta``, JSON) to ``path``."""
+        path = Path(path)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(path, meta=json.dumps(self.summary()), **self.arrays)
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+        return path
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, complex):
+        return [o.real, o.imag]
+    raise TypeError(type(o).__name__)
+
+
+def with_hip_mass_error(biped: Biped, fraction: float) -> Biped:
+    """A copy of ``biped`` whose hip mass is off by ``fraction`` (0.05: 5 % heavier): the model a
+    controller with a model error believes in. Both the stance and the flight model change."""
+    if not (math.isfinite(fraction) and fraction > -1):
+        raise ParameterError(f"model error = {fraction!r}: the hip mass fraction must be finite and > -1")
+    mh = next(b.mass for b in biped.description.bodies if b.link == "hip_mass")
+
+    def changed(model):
+        model = pin.Model(model)
+        jid = model.getJointId("hip")  # the hip point mass sits at the hip joint, on the stance thigh
+        parent = model.parents[jid]
+        model.inertias[parent] = model.inertias[parent] + pin.Inertia(
+            fraction * mh, model.jointPlacements[jid].translation, np.zeros((3, 3)))
+        return model
+
+    stance, flight = changed(biped.model), changed(biped.flight_model)
+    return replace(biped, model=stance, data=stance.createData(), flight_model=flight,
+                   flight_data=flight.createData(), total_mass=biped.total_mass + fraction * mh)
+
+
+def perturbed_touchdown(gait: PeriodicGait, apex_rise: float) -> np.ndarray:
+    """The SLIP's touchdown [l0, alpha, l_dot, alpha_dot] after an apex ``apex_rise`` [m] higher
+    than the gait's at the same total energy (forward speed traded for height)."""
+    p = gait.params
+    h_apex = gait.apex_height + apex_rise
+    kinetic = 0.5 * gait.vx ** 2 - p.gravity * apex_rise  # per unit mass, at the new apex
+    h_td = p.leg_length * math.cos(gait.touchdown_angle)
+    if kinetic <= 0 or h_apex <= h_td:
+        raise ParameterError(f"perturb_apex = {apex_rise} m: the apex must stay above the touchdown height "
+                             f"{h_td:.3f} m with some forward speed left")
+    return touchdown_state(p, gait.touchdown_angle, math.sqrt(2 * kinetic), -math.sqrt(2 * p.gravity * (h_apex - h_td)))
+
+
+def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options: RunOptions = RunOptions(),
+        perturb_apex: float = 0.0, model_error: float = 0.0, robot_gait: RobotGait | None = None) -> RunResult:
+    """Run ``biped`` for ``steps`` steps on the SLIP gait ``gait`` (default 10 m/s, 0.33 rad).
+
+    Parameters
+    ----------
+    perturb_apex : [m] the first apex this much higher at the same energy (the SLIP's fixed-energy
+        apex map brings it back; the planner retargets each touchdown).
+    model_error : the controller's model has a hip mass off by this fraction from the simulated robot.
+    robot_gait : the periodic robot gait to start from (default: :func:`find_robot_gait`).
+
+    The run stops at the first step that does not end in a touchdown; ``end`` names the event
+    ("completed" when all steps were run).
+    """
+    if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+        raise ParameterError(f"steps = {steps!r}: it must be an integer >= 1")
+    if not math.isfinite(perturb_apex):
+        raise ParameterError(f"perturb_apex = {perturb_apex!r} m: it must be finite")
+    if biped.is_series:
+        raise ParameterError("running needs a robot whose motors act on the links (parallel or nospring); "
+                             "the series robot cannot be synchronized by the paper's law")
+    gait = gait or find_periodic_gait()
+    robot_gait = robot_gait or find_robot_gait(biped, gait, options)
+    controller = biped if model_error == 0 else with_hip_mass_error(biped, model_error)
+    slip = gait.params
+    q = robot_gait.posture
+    if perturb_apex:
+        v = polar_to_cartesian(*perturbed_touchdown(gait, perturb_apex))[2:]
+        qd = touchdown_velocity(biped, q, v, angular_momentum=robot_gait.angular_momentum)
+    else:
+        qd = robot_gait.rates
+    foot_x, t = 0.0, 0.0
+    records, pieces, end = [], [], "completed"
+    for k in range(steps):
+        s = simulate_running_step(biped, controller, slip, gait.touchdown_angle, q, qd, foot_x, t, k,
+                                  robot_gait.posture, options)
+        pieces.append(s.arrays)
+        if s.touchdown is None:
+            end = s.end
+            break
+        records.append(s.summary)
+        td = s.touchdown
+        t = float(s.arrays["t"][-1])
+        foot_x, q, qd = float(td.foot[0]), td.q, td.qd
+    arrays = {k: np.concatenate([p[k] for p in pieces]) for k in RUN_ARRAYS}
+    opts = {"feedback_frequency": options.feedback_frequency, "shape_frequency": options.shape_frequency,
+            "rtol": options.simulation.rtol, "atol": options.simulation.atol, "max_step": options.simulation.max_step}
+    return RunResult(biped.variant, steps, robot_gait, records, end, arrays, perturb_apex, model_error, opts)
