@@ -32,6 +32,8 @@ TARGETS = {
     "full_step_ms": ("<", 50.0),
     "stability_map_50x50_s": ("<", 5.0),
     "reproduce_s": ("<", 30.0),
+    "run_20_steps_s": ("<", 1.0),
+    "find_robot_gait_s": ("<", 10.0),
 }
 
 
@@ -173,6 +175,24 @@ def bench_map(quick: bool) -> dict:
     return {f"stability_map_{n}x{n}_s": t, "stability_map_peak_python_memory_MB (one process)": peak / 1e6}
 
 
+def bench_running(quick: bool) -> dict:
+    """The robot's periodic gait search and a 20-step run on it (parallel, 10 m/s, 0.33 rad)."""
+    from biped_slip.gait import find_periodic_gait
+    from biped_slip.model import build_biped
+    from biped_slip.sim.running import find_robot_gait, run
+
+    biped, gait = build_biped("parallel"), find_periodic_gait()
+    repeat = 1 if quick else 3
+    steps = 3 if quick else 20
+    robot_gait = find_robot_gait(biped, gait)
+    search = stats(timed(lambda: find_robot_gait(biped, gait), repeat))
+    result = run(biped, gait, steps=steps, robot_gait=robot_gait)
+    assert result.end == "completed", result.end
+    runs = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait), repeat))
+    return {"find_robot_gait_s": search, f"run_{steps}_steps_s": runs, "run_steps": steps,
+            "periodic_residual": robot_gait.residual}
+
+
 def bench_reproduce(quick: bool) -> dict:
     exe = Path(sys.executable).with_name("biped-slip")
     cmd = [str(exe) if exe.exists() else "biped-slip", "reproduce", "--quiet"]
@@ -194,6 +214,7 @@ def main(argv=None) -> int:
     results["rhs"] = bench_rhs(args.quick)
     results.update(bench_phases(args.quick))
     results.update(bench_map(args.quick))
+    results.update(bench_running(args.quick))
     results.update(bench_reproduce(args.quick))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
     results["process_peak_rss_MB"] = rss
@@ -209,6 +230,9 @@ def main(argv=None) -> int:
         (f"{map_key.replace('_s', '').replace('_', ' ')}, 2 processes [s]", results[map_key],
          "stability_map_50x50_s" if not args.quick else None),
         ("biped-slip reproduce [s]", results["reproduce_s"], "reproduce_s"),
+        ("find_robot_gait (periodic running gait) [s]", results["find_robot_gait_s"], "find_robot_gait_s"),
+        (f"run, {results['run_steps']} steps [s]", results[f"run_{results['run_steps']}_steps_s"],
+         "run_20_steps_s" if not args.quick else None),
     ]
 
     def verdict(key, value):

@@ -253,10 +253,19 @@ def cmd_show(args) -> int:
     import time
 
     from .sim import simulate_robot_step
-    from .viz import export_html, start_viewer, stop_viewer
+    from .viz import RunPlayback, export_html, start_viewer, stop_viewer
 
-    biped = _build_biped(args)
-    result = simulate_robot_step(biped, _gait(args))
+    if args.run is not None:  # a saved run: the robot it was run with
+        from .model import build_biped
+        from .sim.running import load_run
+
+        summary, arrays = load_run(args.run)
+        biped = build_biped(summary["variant"]) if summary["variant"] in ("parallel", "nospring") else \
+            _build_biped(args)
+        result = RunPlayback(summary, arrays)
+    else:
+        biped = _build_biped(args)
+        result = simulate_robot_step(biped, _gait(args))
     if args.html:
         path = export_html(result, biped, args.html, args.speed_factor, args.fps)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in any browser, no server needed")
@@ -272,6 +281,57 @@ def cmd_show(args) -> int:
     finally:
         stop_viewer(vis)
     return 0
+
+
+def cmd_run(args) -> int:
+    """Run the robot for many steps; write run.npz, run.json and the figures; exit 1 if it fell."""
+    from . import plots
+    from .errors import OutputError
+    from .sim.running import RunOptions, run
+
+    if args.steps < 1:
+        from .errors import ParameterError
+
+        raise ParameterError(f"--steps {args.steps}: it must be >= 1")
+    biped = _build_biped(args)
+    gait = _gait(args)
+    frequency = RunOptions().feedback_frequency if args.feedback_frequency is None else args.feedback_frequency
+    options = RunOptions(feedback_frequency=0.0 if args.no_feedback else frequency,
+                         swing_fold=args.swing_fold, replans=args.replans)
+    result = run(biped, gait, steps=args.steps, options=options, perturb_apex=args.perturb_apex,
+                 model_error=args.model_error)
+    out = Path(args.out)
+    path = result.save_npz(out / "run.npz")
+    summary = result.summary()
+    summary["trajectory"] = str(path)
+    arrays = result.arrays
+    written = []
+    if not args.no_figures and result.steps_completed:
+        try:
+            written = [plots.save(plots.run_com(summary, arrays), out / "run_com.png"),
+                       plots.save(plots.run_torques(summary, arrays), out / "run_torques.png"),
+                       plots.save(plots.run_stride(summary, arrays, biped, step=min(1, result.steps_completed - 1)),
+                                  out / "run_stride.png"),
+                       plots.save(plots.run_steps(summary), out / "run_steps.png")]
+        except OSError as exc:
+            raise OutputError(f"cannot write figures into {out}: {exc.strerror or exc}") from None
+    summary["figures"] = [str(w) for w in written]
+    try:
+        (out / "run.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    except OSError as exc:
+        raise OutputError(f"cannot write {out / 'run.json'}: {exc.strerror or exc}") from None
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"{biped.variant}: {result.steps_completed} of {args.steps} steps ({result.end}); "
+              f"H_G {summary['angular_momentum_about_com']:.3f} kg m^2/s, periodic residual "
+              f"{summary['periodic_residual']:.1e}")
+        for st in summary["steps"]:
+            print(f"  step {st['index']:2d}: sync {st['sync_error']:.1e}, landing foot {st['landing_foot_speed']:.1e} m/s, "
+                  f"impulse {st['impulse']:.2g} N s, clearance {100 * st['min_swing_clearance']:.1f} cm, "
+                  f"apex {st['apex_height']:.4f} m, peak torque {max(st['peak_torque']):.1f} N m")
+        print(f"  wrote {path} and {len(written)} figures")
+    return 0 if result.end == "completed" else 1
 
 
 def cmd_check(args) -> int:
@@ -354,12 +414,33 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("show", help="play a step in meshcat (live viewer or offline HTML)")
     _add_model_args(p)
     _add_gait_args(p)
+    p.add_argument("--run", default=None, metavar="DIR",
+                   help="play a run written by 'biped-slip run --out DIR' (its run.npz) instead of one step")
     p.add_argument("--html", default=None, help="write a self-contained HTML animation here instead of serving")
     p.add_argument("--speed-factor", type=float, default=0.1, help="playback speed: 1 = real time, 0.1 (default) = ten times slower")
     p.add_argument("--fps", type=float, default=30.0, help="animation frames per second of playback (default 30)")
     p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")
     p.add_argument("--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)")
     p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("run", help="run the robot on the SLIP for many steps (flight control, leg swap)")
+    _add_model_args(p)
+    _add_gait_args(p)
+    p.add_argument("--steps", type=int, default=20, help="steps to run (default 20)")
+    p.add_argument("--perturb-apex", type=float, default=0.0, metavar="DY",
+                   help="raise the first apex by DY [m] at the same energy (default 0)")
+    p.add_argument("--model-error", type=float, default=0.0, metavar="E",
+                   help="the controller's hip mass is off by the fraction E (default 0)")
+    p.add_argument("--feedback-frequency", type=float, default=None,
+                   help="stance synchronization feedback [rad/s] (default 60)")
+    p.add_argument("--no-feedback", action="store_true", help="the paper's law alone in stance")
+    p.add_argument("--swing-fold", type=float, default=-0.3,
+                   help="extra landing-knee flexion at mid-flight [rad] (default -0.3)")
+    p.add_argument("--replans", type=int, default=0, help="times the flight is planned again on the way (default 0)")
+    p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default results/run)")
+    p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("check", help="Pinocchio against the sympy derivation and MuJoCo, on any description")
     _add_model_args(p)

@@ -197,18 +197,33 @@ def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | N
     raise SlipFallError(f"the SLIP leg did not leave the ground within {t_max} s (solver: {sol.message})")
 
 
-def slip_stance_reference(params: SlipParams, x0, duration: float = 0.5, options: IntegrationOptions | None = None):
+def slip_stance_reference(params: SlipParams, x0, duration: float = 0.15, options: IntegrationOptions | None = None,
+                          samples: int = 1501):
     """The SLIP's stance from ``x0`` = [l, alpha, l_dot, alpha_dot] as a function of time:
     ``reference(t) -> (l, alpha, l_dot, alpha_dot)`` on [0, ``duration``] [s] (the stance equations
-    go on past the take-off, so a robot that takes off late still has a reference)."""
-    options = options or SLIP_OPTIONS
-    sol = solve_ivp(stance_rhs(params), (0.0, duration), np.asarray(x0, float), dense_output=True, **options.ivp())
+    go on past the take-off, so a robot that takes off late still has a reference).
+
+    The solution is stored at ``samples`` equally spaced times with its derivative (the stance
+    equations) and read back by cubic Hermite interpolation in Python floats, which is exact to
+    the integration tolerance (the spacing is 0.1 ms) and a few microseconds per call.
+    """
+    options = options or defaults.GAIT_OPTIONS
+    grid = np.linspace(0.0, duration, samples)
+    sol = solve_ivp(stance_rhs(params), (0.0, duration), np.asarray(x0, float), t_eval=grid, **options.ivp())
     if not sol.success:
         raise SlipFallError(f"the SLIP reference could not be integrated: {sol.message}")
-    dense = sol.sol
+    f = stance_rhs(params)
+    X = sol.y.T.tolist()
+    D = [f(0.0, x) for x in sol.y.T]
+    h = grid[1] - grid[0]
 
     def reference(t: float):
-        return dense(t).tolist()
+        k = min(max(int(t / h), 0), samples - 2)
+        s = min(max((t - k * h) / h, 0.0), 1.0) if t <= duration else (t - k * h) / h
+        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+        x0_, x1_, d0, d1 = X[k], X[k + 1], D[k], D[k + 1]
+        return [h00 * a + h10 * h * da + h01 * b + h11 * h * db for a, b, da, db in zip(x0_, x1_, d0, d1)]
 
     return reference
 

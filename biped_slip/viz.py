@@ -118,8 +118,12 @@ def _trace(points, color, depth=0.0):
 class StepPlayback:
     """Samples a :class:`~biped_slip.sim.StepResult` at any time [s] from touchdown."""
 
+    follow = False  # one step fits the view: the camera stays
+
     def __init__(self, result):
         self.r = result
+        self.robot_com = np.vstack([result.com, result.com_flight])
+        self.slip_com = result.slip[:, :2]
         self.t_stance = float(result.t[-1])
         self.t_robot_end = float(result.t_flight[-1]) if result.t_flight.size else self.t_stance
         self.t_slip_end = float(result.slip_t[-1])
@@ -153,9 +157,51 @@ class StepPlayback:
         return foot, com
 
 
+class RunPlayback:
+    """Samples a run (the summary and arrays of ``run.npz``) at any time [s] from its start.
+
+    Within a phase the samples are interpolated; across a touchdown (where the legs' labels swap)
+    the nearest sample is taken, never a blend of two labellings."""
+
+    follow = True  # a run is long: the camera follows the robot
+
+    def __init__(self, summary: dict, arrays: dict):
+        self.a = arrays
+        self.t = arrays["t"] - arrays["t"][0]
+        self.duration = float(self.t[-1])
+        self.alpha_td = float(summary["gait"]["touchdown_angle"])
+        self.l0 = float(summary["gait"]["slip"]["leg_length"])
+        self.robot_com, self.slip_com = arrays["com"], arrays["slip_com"]
+        self._segment = arrays["step"].astype(np.int64) * 2 + arrays["phase"]
+
+    def _at(self, t, name):
+        x = self.a[name]
+        i = int(np.clip(np.searchsorted(self.t, t), 1, self.t.size - 1))
+        if self._segment[i] != self._segment[i - 1] or self.t[i] == self.t[i - 1]:
+            return x[i] if t >= self.t[i] else x[i - 1]
+        w = (t - self.t[i - 1]) / (self.t[i] - self.t[i - 1])
+        return (1 - w) * x[i - 1] + w * x[i]
+
+    def robot(self, t):
+        """(foot A position, paper q, GRF) at time t."""
+        return self._at(t, "stance_foot"), self._at(t, "q"), self._at(t, "grf")
+
+    def slip(self, t):
+        """(foot position, CoM position) of the SLIP at time t."""
+        com = self._at(t, "slip_com")
+        i = int(np.clip(np.searchsorted(self.t, t), 0, self.t.size - 1))
+        if self.a["phase"][i] == 0:
+            return self._at(t, "stance_foot"), com
+        return com + self.l0 * np.array([math.sin(self.alpha_td), -math.cos(self.alpha_td)]), com
+
+    def camera_x(self, t) -> float:
+        return float(self._at(t, "com")[0])
+
+
 def build_scene(vis, biped, result, speed_factor: float = 0.1, fps: float = 30.0):
     """Draw the robot, SLIP, ground, traces and force arrow into ``vis`` and set the animation.
 
+    ``result`` is a :class:`~biped_slip.sim.StepResult` or a :class:`RunPlayback` (a run).
     ``speed_factor`` 1 plays in real time, 0.1 ten times slower; ``fps`` frames per second of
     playback. Returns the number of animation frames.
     """
@@ -168,19 +214,22 @@ def build_scene(vis, biped, result, speed_factor: float = 0.1, fps: float = 30.0
     viz = MeshcatVisualizer(model, None, visual)
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName=ROBOT)
-    vis[ROOT].set_transform(tf.rotation_matrix(math.pi / 2, [1, 0, 0]))
-    vis[f"{ROOT}/ground"].set_object(mg.Box([8.0, 0.02, 1.6]), mg.MeshLambertMaterial(color=0x9A8F80))
-    vis[f"{ROOT}/ground"].set_transform(tf.translation_matrix([1.5, -0.011, SLIP_DEPTH / 2]))
+    upright = tf.rotation_matrix(math.pi / 2, [1, 0, 0])  # our x-y plane into meshcat's x-z
+    vis[ROOT].set_transform(upright)
+    play = result if isinstance(result, RunPlayback) else StepPlayback(result)
+    com_robot = play.robot_com
+    x_lo, x_hi = float(np.min(com_robot[:, 0])) - 2.0, float(np.max(com_robot[:, 0])) + 2.0
+    vis[f"{ROOT}/ground"].set_object(mg.Box([x_hi - x_lo, 0.02, 1.6]), mg.MeshLambertMaterial(color=0x9A8F80))
+    vis[f"{ROOT}/ground"].set_transform(tf.translation_matrix([0.5 * (x_lo + x_hi), -0.011, SLIP_DEPTH / 2]))
     slip_mat = mg.MeshLambertMaterial(color=ORANGE, opacity=0.85, transparent=True)
     vis[f"{ROOT}/slip/mass"].set_object(mg.Sphere(0.07), slip_mat)
     vis[f"{ROOT}/slip/leg"].set_object(mg.Cylinder(1.0, 0.012), slip_mat)
     vis[f"{ROOT}/grf"].set_object(mg.Cylinder(1.0, 0.015), mg.MeshLambertMaterial(color=0xCC2222))
     vis[f"{ROOT}/com"].set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0x111111))
-    com_robot = np.vstack([result.com, result.com_flight])
     vis[f"{ROOT}/traces/robot_com"].set_object(_trace(com_robot, 0x111111))
-    vis[f"{ROOT}/traces/slip_com"].set_object(_trace(result.slip[:, :2], ORANGE, SLIP_DEPTH))
+    vis[f"{ROOT}/traces/slip_com"].set_object(_trace(play.slip_com, ORANGE, SLIP_DEPTH))
     # camera: from the side, looking at the middle of the step
-    mid = float(np.mean(com_robot[:, 0]))
+    mid = 0.0 if play.follow else float(np.mean(com_robot[:, 0]))
     vis["/Cameras/default"].set_transform(tf.translation_matrix([mid, 0.0, 0.45]))
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.25, 2.6])
     vis["/Grid"].set_property("visible", False)
@@ -188,7 +237,6 @@ def build_scene(vis, biped, result, speed_factor: float = 0.1, fps: float = 30.0
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
     vis["/Background"].set_property("bottom_color", [0.82, 0.84, 0.86])
 
-    play = StepPlayback(result)
     n_frames = int(math.ceil(play.duration / speed_factor * fps)) + 1
     anim = Animation(default_framerate=int(round(fps)))
     names = [viz.getViewerNodeName(g, pin.VISUAL) for g in visual.geometryObjects]
@@ -209,12 +257,15 @@ def build_scene(vis, biped, result, speed_factor: float = 0.1, fps: float = 30.0
             frame[f"{ROOT}/slip/leg"].set_transform(_leg_transform(s_foot, s_com, SLIP_DEPTH))
             tip = foot + GRF_SCALE * grf
             frame[f"{ROOT}/grf"].set_transform(_leg_transform(foot, tip if np.any(grf) else foot + 1e-6, 0.0))
+            if play.follow:  # keep the robot in view: the scene slides back under a fixed camera
+                frame[ROOT].set_transform(tf.translation_matrix([-play.camera_x(t), 0.0, 0.0]) @ upright)
     vis.set_animation(anim, play=True, repetitions=1000)
     return n_frames
 
 
 def export_html(result, biped, path, speed_factor: float = 0.1, fps: float = 30.0) -> Path:
-    """Write a self-contained HTML animation of ``result`` to ``path``; returns the path."""
+    """Write a self-contained HTML animation of ``result`` (a StepResult or a RunPlayback) to
+    ``path``; returns the path."""
     window = RecordingWindow()
     vis = meshcat.Visualizer(window=window)
     build_scene(vis, biped, result, speed_factor, fps)

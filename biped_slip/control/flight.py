@@ -13,6 +13,8 @@ give the base accelerations a_b and the motor torques u in closed form (h includ
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
@@ -28,6 +30,18 @@ def actuated_joints(biped: Biped) -> np.ndarray:
     """Indices of the flight model's velocity coordinates that carry a motor (the shape)."""
     B = actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio)
     return np.nonzero(np.any(B != 0, axis=1))[0]
+
+
+def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A x = b for a 3 x 3 A, by Cramer's rule in Python floats (several times faster than
+    numpy.linalg.solve at this size; A is a well-conditioned block of M^-1 here)."""
+    (a, b_, c), (d, e, f), (g, h, i) = A.tolist()
+    x, y, z = b.tolist()
+    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * co0 + b_ * co1 + c * co2
+    return np.array([(x * co0 + b_ * (f * z - y * i) + c * (y * h - e * z)) / det,
+                     (a * (y * i - f * z) + x * co1 + c * (d * z - y * g)) / det,
+                     (a * (e * z - y * h) + b_ * (y * g - d * z) + x * co2) / det])
 
 
 class ShapeTracking:
@@ -51,6 +65,11 @@ class ShapeTracking:
         self.s = actuated_joints(biped)
         self.b = np.array([i for i in range(self.model.nv) if i not in set(self.s)])
         self.Bs = B[self.s]  # square, invertible (gear ratio times joint sense)
+        self._Bs_inv = np.linalg.inv(self.Bs)
+        contiguous = np.array_equal(self.s, np.arange(self.s[0], self.s[0] + len(self.s)))
+        self._ss = (slice(self.s[0], self.s[-1] + 1),) * 2 if contiguous else None
+        M = pin.computeMinverse(self.model, self.data, pin.neutral(self.model))
+        self._symmetrize = not np.allclose(M, M.T)
         self.kp, self.kd = frequency ** 2, 2.0 * damping * frequency
         self.u = np.zeros(B.shape[1])
         self.qdd = np.zeros(self.model.nv)
@@ -60,12 +79,15 @@ class ShapeTracking:
         m, d, s, b = self.model, self.data, self.s, self.b
         sd, vd, ad = self.plan(t - self.t0)
         a_s = ad + self.kp * (sd - q[s]) + self.kd * (vd - v[s])
-        M = symmetric_from_upper(pin.crba(m, d, q))
-        h = pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q)
-        a_b = np.linalg.solve(M[np.ix_(b, b)], -(M[np.ix_(b, s)] @ a_s + h[b]))
-        qdd = np.empty(m.nv)
-        qdd[b], qdd[s] = a_b, a_s
-        self.u = np.linalg.solve(self.Bs, M[s] @ qdd + h[s])
+        # qdd = M^-1 (tau - h) with tau zero on the base: the actuated rows fix tau_s
+        Minv = pin.computeMinverse(m, d, q)
+        if self._symmetrize:
+            Minv = symmetric_from_upper(Minv)
+        Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q))
+        Mss = Minv[self._ss] if self._ss is not None else Minv[np.ix_(s, s)]
+        tau_s = _solve3(Mss, a_s + Minv_h[s]) if len(s) == 3 else np.linalg.solve(Mss, a_s + Minv_h[s])
+        qdd = Minv[:, s] @ tau_s - Minv_h
+        self.u = self._Bs_inv @ tau_s
         self.qdd, self._state = qdd, (q, v)
         return qdd
 
@@ -122,6 +144,11 @@ def angular_momentum_row(biped: Biped, qf) -> np.ndarray:
     return pin.computeCentroidalMap(m, m.createData(), np.asarray(qf, float))[5].copy()
 
 
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(nodes: int):
+    return np.polynomial.legendre.leggauss(nodes)
+
+
 def flight_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float,
                        nodes: int = ORIENTATION_NODES) -> float:
     """The base orientation (stance-shank angle, Pinocchio's root rotation [rad]) at the end of
@@ -129,7 +156,7 @@ def flight_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float,
     integrated by Gauss-Legendre quadrature (the integrand does not depend on theta itself)."""
     s = actuated_joints(biped)
     T = plan.duration
-    x, w = np.polynomial.legendre.leggauss(nodes)
+    x, w = _gauss_legendre(nodes)
     m = biped.flight_model
     d = m.createData()
     q = pin.neutral(m)
@@ -150,10 +177,13 @@ def close_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float, 
     Returns (plan, orientation miss [rad]); the miss is not zero where no bump within
     +-``max_bump`` [rad] closes it (the caller then lands with an impact).
     """
-    def miss(b):
-        bump = np.zeros(plan.coefficients.shape[1])
+    def with_b(b):
+        bump = np.array(plan.bump, float)  # the other coordinates' bumps stay as they are
         bump[coordinate] = b
-        return flight_orientation(biped, plan.with_bump(bump), theta0, H) - theta_target
+        return plan.with_bump(bump)
+
+    def miss(b):
+        return flight_orientation(biped, with_b(b), theta0, H) - theta_target
 
     b0, b1 = 0.0, 0.05
     f0, f1 = miss(b0), miss(b1)
@@ -165,6 +195,4 @@ def close_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float, 
         f1 = miss(b1)
     if abs(f0) < abs(f1):
         b1, f1 = b0, f0
-    bump = np.zeros(plan.coefficients.shape[1])
-    bump[coordinate] = b1
-    return plan.with_bump(bump), float(f1)
+    return with_b(b1), float(f1)

@@ -61,12 +61,26 @@ class QuinticPlan:
         return self._at(max(t, 0.0) / T)
 
     def _at(self, tau: float):
-        T, c = self.duration, self.coefficients
-        p = np.array([1.0, tau, tau ** 2, tau ** 3, tau ** 4, tau ** 5])
-        dp = np.array([0.0, 1.0, 2 * tau, 3 * tau ** 2, 4 * tau ** 3, 5 * tau ** 4])
-        ddp = np.array([0.0, 0.0, 2.0, 6 * tau, 12 * tau ** 2, 20 * tau ** 3])
-        w = 1.0 - tau  # bump 64 tau^3 w^3 and its derivatives in tau
-        b0 = 64 * tau ** 3 * w ** 3
-        b1 = 64 * (3 * tau ** 2 * w ** 3 - 3 * tau ** 3 * w ** 2)
-        b2 = 64 * (6 * tau * w ** 3 - 18 * tau ** 2 * w ** 2 + 6 * tau ** 3 * w)
-        return (p @ c + b0 * self.bump, (dp @ c + b1 * self.bump) / T, (ddp @ c + b2 * self.bump) / (T * T))
+        T = self.duration
+        w = 1.0 - tau
+        t2 = tau * tau
+        # the bump 64 tau^3 w^3 and its first two derivatives in tau
+        b0 = 64.0 * t2 * tau * w * w * w
+        b1 = 192.0 * t2 * w * w * (w - tau)
+        b2 = 384.0 * tau * w * (w * w - 3.0 * tau * w + t2)
+        s, v, a = [], [], []
+        for (c0, c1, c2, c3, c4, c5), b in self._columns:  # Horner, in Python floats
+            s.append(c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5)))) + b * b0)
+            v.append((c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5))) + b * b1) / T)
+            a.append((2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5)) + b * b2) / (T * T))
+        return np.array(s), np.array(v), np.array(a)
+
+    @property
+    def _columns(self):
+        """Per coordinate: its six coefficients and its bump (Python floats, cached)."""
+        cached = self.__dict__.get("_cols")
+        if cached is None:
+            cached = tuple(zip(map(tuple, np.asarray(self.coefficients, float).T.tolist()),
+                               np.asarray(self.bump, float).tolist()))
+            object.__setattr__(self, "_cols", cached)
+        return cached

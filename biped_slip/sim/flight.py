@@ -33,6 +33,7 @@ class FlightSystem:
         self._data = biped.flight_model.createData()
         self._foot = biped.frame_id("swing_foot", flight=True)
         self.nfev = 0
+        self.torques = {}  # (t, state bytes) -> u at every evaluation (the samples' are among them)
 
     def rhs(self, t, y):
         self.nfev += 1
@@ -41,6 +42,7 @@ class FlightSystem:
         out[:m] = y[m:2 * m]
         out[m:2 * m] = self.law(y[:m], y[m:2 * m], t)
         out[2 * m:] = (y[2 * m + 2], y[2 * m + 3], 0.0, -self.slip.gravity)
+        self.torques[(t, y.tobytes())] = np.array(self.law.u, float)
         return out
 
     def swing_foot(self, y) -> np.ndarray:
@@ -76,6 +78,12 @@ class FlightSolution:
     slip_t: np.ndarray
     slip_y: np.ndarray  # (4, K): x, y, vx, vy
     nfev: int
+    torques: dict = None  # (t, state bytes) -> u [N m] where the law was evaluated
+
+    def u(self, i: int):
+        """The motor torques [N m] at sample i if the law was evaluated there (RK45 evaluates the
+        end of every accepted step), else None."""
+        return (self.torques or {}).get((float(self.t[i]), self.y[:, i].tobytes()))
 
 
 def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, touchdown_angle: float,
@@ -120,4 +128,4 @@ def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, 
         slip_y = np.column_stack([slip_rows, y_rest[:, 1:]])
         events.append(Event("slip_touchdown", float(slip_t[-1]), "flight"))
     events.sort(key=lambda e: e.time)
-    return FlightSolution(sol.t, sol.y, events, end, sol, slip_t, slip_y, system.nfev)
+    return FlightSolution(sol.t, sol.y, events, end, sol, slip_t, slip_y, system.nfev, system.torques)

@@ -44,8 +44,10 @@ from .stance import simulate_robot_stance
 from .step import ballistic
 from .touchdown import relabel, touch_down
 
-#: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0).
-FEEDBACK_FREQUENCY = 150.0
+#: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0). An
+#: initial error falls to 40 % over one 45 ms stance; stiffer gains cost RK45 steps (the right-hand
+#: side evaluations of a stance grow about linearly with it: 188 at 0, 302 at 50, 578 at 150 rad/s).
+FEEDBACK_FREQUENCY = 60.0
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,11 @@ class RunOptions:
     contact_tolerance [m] : at the planned touchdown time a landing foot this close to the ground
         has landed; higher, the flight goes on until it touches (reported "landing_foot_late").
     orientation_coordinate : the shape coordinate whose bump closes the orientation (1: hip).
+    swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
+        negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
+        0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
+    replans : how many times the flight is planned again from the measured state, at equal
+        intervals (0: once, at take-off; more helps a controller whose model is wrong).
     simulation : integration and event options. A take-off is accepted within 1 cm of l0: with a
         model error the controller synchronizes its own estimate of the CoM, which is a few mm
         off the true one, so the true normal force vanishes where the true rho is a few mm from l0.
@@ -74,6 +81,8 @@ class RunOptions:
     impact_speed_tolerance: float = 1e-6
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
+    swing_fold: float = -0.3
+    replans: int = 0
     simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(takeoff_tolerance=1e-2))
 
     def __post_init__(self):
@@ -82,6 +91,10 @@ class RunOptions:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
+        if not math.isfinite(self.swing_fold):
+            raise ParameterError(f"swing_fold = {self.swing_fold!r} rad: it must be finite")
+        if not (isinstance(self.replans, int) and 0 <= self.replans <= 100):
+            raise ParameterError(f"replans = {self.replans!r}: an integer from 0 to 100")
         if self.orientation_coordinate not in (0, 1, 2):
             raise ParameterError(f"orientation_coordinate = {self.orientation_coordinate}: 0, 1 or 2")
 
@@ -117,11 +130,12 @@ def touchdown_accelerations(biped: Biped, slip, q, qd) -> np.ndarray:
 
 
 def plan_flight(controller: Biped, qf, vf, slip, touchdown_angle: float, target_posture,
-                accelerations_at_takeoff, coordinate: int = 1) -> FlightPlan:
+                accelerations_at_takeoff, coordinate: int = 1, swing_fold: float = 0.0) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
 
     accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the
-    plan's start acceleration.
+    plan's start acceleration. swing_fold [rad] : a bump on the landing leg's knee (negative: more
+    flexion at mid-flight), so its foot clears the ground when the flight is low.
     """
     m = controller.flight_model
     d = m.createData()
@@ -139,12 +153,75 @@ def plan_flight(controller: Biped, qf, vf, slip, touchdown_angle: float, target_
     a_old = controller.T @ relabel(controller.T_inv @ a_t)
     s1, v1, a1, theta1 = _flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
     s = actuated_joints(controller)
-    plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1))
+    plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1),
+                               bump=[0.0, 0.0, swing_fold])
     plan, miss = close_orientation(controller, plan, float(qf[2]), H, float(theta1), coordinate)
     return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land)
 
 
 # ---------------------------------------------------------------------------- one step
+class _SlipBeside:
+    """The SLIP state the stance integrates beside the robot, as a feedback reference(t)."""
+
+    def __init__(self):
+        self.state = None
+
+    def update(self, state) -> None:
+        self.state = state
+
+    def __call__(self, t: float):
+        return self.state.tolist()
+
+
+def _fly(biped: Biped, controller: Biped, slip, touchdown_angle, target_posture, plan: FlightPlan, qf, vf, slip_c,
+         t0: float, options: RunOptions):
+    """The flight, re-planned ``options.replans`` times from the measured state (so a controller
+    with a model error corrects its landing time and place on the way). Returns the pieces
+    (FlightSolution), the law of each and how the flight ended."""
+    sim = options.simulation
+    nf = biped.flight_model.nv
+    B = actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio)
+
+    def make_law(p, t):
+        law = ShapeTracking(controller, p.shape, t, options.shape_frequency, options.shape_damping)
+        return law if controller is biped else OnPlant(law, biped.flight_model, biped.flight_springs.torque, B)
+
+    t_land = t0 + plan.duration
+    replan_at = [t0 + plan.duration * (k + 1) / (options.replans + 1) for k in range(options.replans)]
+    pieces, laws = [], []
+    law, t, y = make_law(plan, t0), t0, np.concatenate([qf, vf, slip_c])
+    for t_next in replan_at + [None]:
+        stop = t_land if t_next is None else min(t_next, t_land)
+        fl = simulate_robot_flight(biped, y[:nf], y[nf:2 * nf], y[2 * nf:], slip, touchdown_angle, sim, t, law,
+                                   t_end=stop, trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance)
+        pieces.append(fl)
+        laws.append(law)
+        t, y = float(fl.t[-1]), fl.y[:, -1]
+        if fl.end != "planned_touchdown" or t_next is None or t_next >= t_land:
+            break
+        qdd = law(y[:nf], y[nf:2 * nf], t)
+        try:
+            new = plan_flight(controller, y[:nf], y[nf:2 * nf], slip, touchdown_angle, target_posture, qdd,
+                              options.orientation_coordinate, 0.0)  # the fold is in the path already
+        except SlipFallError:
+            break
+        plan, t_land, law = new, t + new.duration, make_law(new, t)
+    end = pieces[-1].end
+    if end == "planned_touchdown":
+        from .touchdown import landing_foot_state
+
+        height = landing_foot_state(biped, y[:nf], y[nf:2 * nf])[0][1]
+        if height > options.contact_tolerance:  # late: go on until the foot touches
+            more = simulate_robot_flight(biped, y[:nf], y[nf:2 * nf], y[2 * nf:], slip, touchdown_angle, sim, t, law,
+                                         trailing_foot_terminal=True)
+            pieces.append(more)
+            laws.append(law)
+            end = "landing_foot_late" if more.end == "robot_touchdown" else more.end
+        else:
+            end = "robot_touchdown"
+    return pieces, laws, end
+
+
 def _swing_clearance(biped: Biped, q_pin_samples) -> float:
     m, d = biped.model, biped.model.createData()
     fid = biped.frame_id("swing_foot")
@@ -175,17 +252,22 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     n = biped.n
     qp, vp = biped.to_pinocchio(q, qd)
     p = com_polar(biped.model, biped.model.createData(), qp, vp)
-    slip0 = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
+    true0 = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
+    # the SLIP beside the robot starts from the controller's estimate of the CoM state (its
+    # model's; the true one when the model is exact) and is the feedback's reference
+    pc = p if controller is biped else com_polar(controller.model, controller.model.createData(), qp, vp)
+    slip0 = np.array([pc.rho, pc.gamma, pc.rho_dot, pc.gamma_dot])
+    reference = _SlipBeside()
     feedback = {}
     if options.feedback_frequency > 0:
-        # the controller's reference starts from its own estimate of the CoM state (its model's)
-        pc = p if controller is biped else com_polar(controller.model, controller.model.createData(), qp, vp)
-        feedback = dict(reference=slip_stance_reference(slip, [pc.rho, pc.gamma, pc.rho_dot, pc.gamma_dot]),
-                        feedback_frequency=options.feedback_frequency, feedback_damping=options.feedback_damping)
+        feedback = dict(reference=reference, feedback_frequency=options.feedback_frequency,
+                        feedback_damping=options.feedback_damping)
     law = biped_law(controller, slip, **feedback)
     if controller is not biped:
         law = OnPlant(law, biped.model, biped.springs.torque, biped.B)
-    stance = simulate_robot_stance(biped, q, qd, slip0, slip, sim, law)
+    stance = simulate_robot_stance(biped, q, qd, slip0, slip, sim, law, on_slip_state=reference.update, record=True)
+    # the synchronization error is the true CoM's against a SLIP started from the true CoM state
+    true_slip = (None if controller is biped else slip_stance_reference(slip, true0))
     ts = stance.t
     N = ts.size
     u_st, grf, com_st, comv_st = np.empty((N, 3)), np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2))
@@ -195,11 +277,16 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     H_st = np.empty(N)
     for i in range(N):
         qi, vi = stance.y[:n, i], stance.y[n:2 * n, i]
-        law(qi, vi, float(ts[i]))
-        u_st[i], grf[i] = law.u, ground_force(biped.total_mass, law.com_acceleration)
+        known = stance.law_outputs(i)
+        if known is None:  # the start, or an event's interpolated state: evaluate the law there
+            reference.update(stance.y[2 * n:, i])
+            law(qi, vi, float(ts[i]))
+            known = (law.u, law.com_acceleration)
+        u_st[i], grf[i] = known[0], ground_force(biped.total_mass, known[1])
         pi = com_polar(biped.model, data, qi, vi)
         com_st[i], comv_st[i] = pi.com + (foot_x, 0.0), pi.com_velocity
-        rho_err[i], gamma_err[i] = pi.rho - stance.y[2 * n, i], pi.gamma - stance.y[2 * n + 1, i]
+        l_i, a_i = (stance.y[2 * n, i], stance.y[2 * n + 1, i]) if true_slip is None else true_slip(float(ts[i]))[:2]
+        rho_err[i], gamma_err[i] = pi.rho - l_i, pi.gamma - a_i
         pw_st[i] = u_st[i] * (biped.B.T @ vi)
         q_st[i], qd_st[i] = biped.to_paper(qi, vi)
         H_st[i] = pin.computeCentroidalMomentum(biped.model, data, qi, vi).angular[2]
@@ -212,7 +299,7 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     summary["sync_error"] = max(summary["sync_error_rho"], summary["sync_error_gamma"])
     arrays = dict(t=t_start + ts, com=com_st, com_velocity=comv_st, phase=np.zeros(N, np.int8),
                   step=np.full(N, index), q=q_st, qd=qd_st, u=u_st, power=pw_st,
-                  stance_foot=np.tile((foot_x, 0.0), (N, 1)), slip_com=slip_st)
+                  stance_foot=np.tile((foot_x, 0.0), (N, 1)), slip_com=slip_st, grf=grf)
     if stance.end != "takeoff":
         return RunStep(summary, arrays, stance.end)
 
@@ -222,53 +309,40 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     a_takeoff = biped.stance_to_flight(qe, law.qdd)[1]  # the stance's accelerations at take-off
     try:
         plan = plan_flight(controller, qf0, vf0, slip, touchdown_angle, target_posture, a_takeoff,
-                           options.orientation_coordinate)
+                           options.orientation_coordinate, options.swing_fold)
     except SlipFallError:
         return RunStep(summary, arrays, "no_flight")
     t0 = float(ts[-1])
-    flight_law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
-    if controller is not biped:
-        flight_law = OnPlant(flight_law, biped.flight_model, biped.flight_springs.torque,
-                             actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio))
     slip_c = ballistic(polar_to_cartesian(*stance.slip_takeoff_state), t0 - stance.slip_takeoff_time, slip.gravity)
     slip_c[0] += foot_x
-    fl = simulate_robot_flight(biped, qf0, vf0, slip_c, slip, touchdown_angle, sim, t0, flight_law,
-                               t_end=t0 + plan.duration, trailing_foot_terminal=True,
-                               touchdown_margin=options.contact_tolerance)
-    pieces, end = [fl], fl.end
+    pieces, laws, end = _fly(biped, controller, slip, touchdown_angle, target_posture, plan, qf0, vf0, slip_c, t0,
+                             options)
     nf = biped.flight_model.nv
-    if end == "planned_touchdown":
-        from .touchdown import landing_foot_state
-
-        height = landing_foot_state(biped, fl.y[:nf, -1], fl.y[nf:2 * nf, -1])[0][1]
-        if height > options.contact_tolerance:  # late: go on until the foot touches
-            more = simulate_robot_flight(biped, fl.y[:nf, -1], fl.y[nf:2 * nf, -1], fl.y[2 * nf:, -1], slip,
-                                         touchdown_angle, sim, float(fl.t[-1]), flight_law,
-                                         trailing_foot_terminal=True)
-            pieces.append(more)
-            end = "landing_foot_late" if more.end == "robot_touchdown" else more.end
-        else:
-            end = "robot_touchdown"
-    tf = np.concatenate([pieces[0].t] + [pc.t[1:] for pc in pieces[1:]])
-    yf = np.hstack([pieces[0].y] + [pc.y[:, 1:] for pc in pieces[1:]])
-    K = tf.size
     mdl, dat = biped.flight_model, biped.flight_model.createData()
     Bf = actuation_matrix(mdl, biped.motor_joints, biped.gear_ratio)
-    u_f, com_f, comv_f, q_f, qd_f, foot_f, pw_f = (np.empty((K, 3)), np.empty((K, 2)), np.empty((K, 2)),
-                                                   np.empty((K, n)), np.empty((K, n)), np.empty((K, 2)),
-                                                   np.empty((K, 3)))
-    for i in range(K):
-        qi, vi = yf[:nf, i], yf[nf:2 * nf, i]
-        flight_law(qi, vi, float(tf[i]))
-        u_f[i] = flight_law.u
-        pw_f[i] = u_f[i] * (Bf.T @ vi)
-        pin.centerOfMass(mdl, dat, qi, vi)
-        com_f[i], comv_f[i] = dat.com[0][:2], dat.vcom[0][:2]
-        foot_f[i], _, q_f[i], qd_f[i] = biped.flight_to_paper(qi, vi)
+    cols = {k: [] for k in ("t", "u", "power", "com", "com_velocity", "stance_foot", "q", "qd", "slip_com")}
+    for j, (piece, flight_law) in enumerate(zip(pieces, laws)):
+        for i in range(0 if j == 0 else 1, piece.t.size):  # a piece's first sample is the last one's end
+            qi, vi, ti = piece.y[:nf, i], piece.y[nf:2 * nf, i], float(piece.t[i])
+            u_i = piece.u(i)
+            if u_i is None:  # an event's interpolated state: evaluate the law there
+                flight_law(qi, vi, ti)
+                u_i = np.array(flight_law.u, float)
+            pin.centerOfMass(mdl, dat, qi, vi)
+            foot, _, qp_i, qdp_i = biped.flight_to_paper(qi, vi)
+            for k, val in (("t", ti), ("u", u_i), ("power", u_i * (Bf.T @ vi)),
+                           ("com", dat.com[0][:2].copy()), ("com_velocity", dat.vcom[0][:2].copy()),
+                           ("stance_foot", foot), ("q", qp_i), ("qd", qdp_i), ("slip_com", piece.y[2 * nf:2 * nf + 2, i])):
+                cols[k].append(val)
+    tf = np.array(cols["t"])
+    K = tf.size
+    u_f, pw_f, com_f, comv_f, foot_f = (np.array(cols[k]) for k in ("u", "power", "com", "com_velocity", "stance_foot"))
     for k, v in dict(t=t_start + tf, com=com_f, com_velocity=comv_f, phase=np.ones(K, np.int8), step=np.full(K, index),
-                     q=q_f, qd=qd_f, u=u_f, power=pw_f, stance_foot=foot_f,
-                     slip_com=yf[2 * nf:2 * nf + 2].T).items():
+                     q=np.array(cols["q"]), qd=np.array(cols["qd"]), u=u_f, power=pw_f, stance_foot=foot_f,
+                     slip_com=np.array(cols["slip_com"]), grf=np.zeros((K, 2))).items():
         arrays[k] = np.concatenate([arrays[k], v])
+    last = pieces[-1]
+    yf = last.y
     c0, v0 = com_f[0], comv_f[0]
     summary.update({
         "flight_end": end, "flight_time": float(tf[-1] - t0), "planned_flight_time": plan.duration,
@@ -283,6 +357,7 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     if end not in ("robot_touchdown", "landing_foot_late"):
         return RunStep(summary, arrays, end)
     td = touch_down(biped, yf[:nf, -1], yf[nf:2 * nf, -1], options.impact_speed_tolerance)
+    summary["replans"] = len(pieces) - 1
     summary.update({"landing_foot_speed": td.landing_foot_speed, "impulse": float(np.linalg.norm(td.impulse)),
                     "impulse_vector": td.impulse.tolist(), "kinetic_energy_lost": td.kinetic_energy_lost,
                     "spring_energy_change": td.spring_energy_change, "step_length": float(td.foot[0] - foot_x),
@@ -310,12 +385,14 @@ def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, option
     law = biped_law(biped, gait.params)
     a = biped.stance_to_flight(qe, law(qe, ve))[1]
     qf, vf = biped.stance_to_flight(qe, ve)
-    plan = plan_flight(biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, options.orientation_coordinate)
-    bump = plan.shape.bump
+    plan = plan_flight(biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, options.orientation_coordinate,
+                       options.swing_fold)
+    bump = np.array(plan.shape.bump)
+    bump[options.orientation_coordinate] = 0.0  # the pure plan: only the fold, if any
     from ..control.flight import flight_orientation
 
     theta1 = _flight_shape(biped, *(biped.T @ relabel(z) for z in (plan.target_q, plan.target_qd)))[3]
-    return flight_orientation(biped, plan.shape.with_bump(0.0 * bump), float(qf[2]), plan.angular_momentum) - theta1
+    return flight_orientation(biped, plan.shape.with_bump(bump), float(qf[2]), plan.angular_momentum) - theta1
 
 
 @dataclass
@@ -334,6 +411,7 @@ class RobotGait:
     def to_dict(self) -> dict:
         eig = [] if self.eigenvalues is None else sorted(self.eigenvalues, key=lambda z: -abs(z))
         return {"speed": self.gait.speed, "touchdown_angle": self.gait.touchdown_angle,
+                "slip": self.gait.to_dict()["slip"], "slip_apex_height": self.gait.apex_height,
                 "posture": self.posture.tolist(), "rates": self.rates.tolist(),
                 "angular_momentum_about_com": self.angular_momentum, "periodic_residual": self.residual,
                 "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
@@ -341,7 +419,7 @@ class RobotGait:
 
 
 #: Integration tolerance of the periodic-gait search (its residual is then <= 1e-8).
-GAIT_TOLERANCE = 1e-10
+GAIT_TOLERANCE = 1e-11
 
 
 def find_robot_gait(biped: Biped, gait: PeriodicGait | None = None, options: RunOptions = RunOptions(),
@@ -424,7 +502,7 @@ def step_map_eigenvalues(biped: Biped, robot_gait: RobotGait, options: RunOption
 
 # ---------------------------------------------------------------------------- many steps
 #: The arrays of a run's trajectory file (``run.npz``).
-RUN_ARRAYS = ("t", "com", "com_velocity", "phase", "step", "q", "qd", "u", "power", "stance_foot", "slip_com")
+RUN_ARRAYS = ("t", "com", "com_velocity", "phase", "step", "q", "qd", "u", "power", "stance_foot", "slip_com", "grf")
 
 
 @dataclass
@@ -434,7 +512,8 @@ class RunResult:
     ``t`` [s], ``com``, ``com_velocity`` (N, 2) world frame (x from the first stance foot, y up),
     ``phase`` (0 stance, 1 flight), ``step`` (index), ``q``, ``qd`` (paper coordinates of the
     current stance), ``u`` (N, 3) [N m], ``power`` (N, 3) [W], ``stance_foot`` (N, 2) (in flight:
-    the trailing foot), ``slip_com`` (N, 2) the SLIP's CoM at the same times."""
+    the trailing foot), ``slip_com`` (N, 2) the SLIP's CoM at the same times, ``grf`` (N, 2) the
+    ground force on the robot [N] (zero in flight)."""
 
     variant: str
     steps_requested: int
@@ -449,6 +528,14 @@ class RunResult:
     @property
     def steps_completed(self) -> int:
         return len(self.steps)
+
+    @property
+    def touchdown_angle(self) -> float:
+        return float(self.robot_gait.gait.touchdown_angle)
+
+    @property
+    def leg_length(self) -> float:
+        return float(self.robot_gait.gait.params.leg_length)
 
     def summary(self) -> dict:
         """The JSON summary (numbers SI; a quantity that does not exist is null)."""
@@ -538,7 +625,7 @@ def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options
     if biped.is_series:
         raise ParameterError("running needs a robot whose motors act on the links (parallel or nospring); "
                              "the series robot cannot be synchronized by the paper's law")
-    gait = gait or find_periodic_gait()
+    gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
     controller = biped if model_error == 0 else with_hip_mass_error(biped, model_error)
     slip = gait.params
@@ -565,3 +652,16 @@ def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options
     opts = {"feedback_frequency": options.feedback_frequency, "shape_frequency": options.shape_frequency,
             "rtol": options.simulation.rtol, "atol": options.simulation.atol, "max_step": options.simulation.max_step}
     return RunResult(biped.variant, steps, robot_gait, records, end, arrays, perturb_apex, model_error, opts)
+
+
+def load_run(path) -> tuple[dict, dict]:
+    """(summary, arrays) of a run saved by :meth:`RunResult.save_npz` (``run.npz``)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "run.npz"
+    if not path.is_file():
+        raise OutputError(f"no run file {path} (write one with: biped-slip run --out DIR)")
+    with np.load(path, allow_pickle=False) as z:
+        summary = json.loads(str(z["meta"]))
+        arrays = {k: z[k] for k in RUN_ARRAYS if k in z.files}
+    return summary, arrays

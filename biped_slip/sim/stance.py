@@ -30,8 +30,11 @@ class StanceSystem:
     height) or ask the law (normal force from its CoM acceleration, its condition number).
     """
 
-    def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions, law: ControlLaw | None = None):
+    def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions, law: ControlLaw | None = None,
+                 on_slip_state=None):
         self.biped, self.slip, self.options = biped, slip, options
+        self.on_slip_state = on_slip_state
+        self.record = None  # a dict to fill with (t, state bytes) -> (u, CoM acceleration), if wanted
         self.mass = biped.total_mass  # the simulated robot's (the law may run on another model)
         self.n = biped.n
         self.law = biped_law(biped, slip) if law is None else law
@@ -51,6 +54,8 @@ class StanceSystem:
         key = (t, y.tobytes())
         if key != self._key:
             n = self.n
+            if self.on_slip_state is not None:
+                self.on_slip_state(y[2 * n:])
             self._qdd = self.law(y[:n], y[n:2 * n], t)
             self._key = key
         return self._qdd
@@ -77,6 +82,8 @@ class StanceSystem:
         if not math.isfinite(sum(values)):  # NaN and inf propagate through the sum
             return np.full_like(y, np.nan)
         qdd = self.evaluate(y, t)
+        if self.record is not None:
+            self.record[(t, y.tobytes())] = (np.array(self.law.u, float), np.array(self.law.com_acceleration, float))
         l, a, ld, ad = values[2 * n:]
         out = self._out.copy()
         out[:n] = y[n:2 * n]
@@ -112,21 +119,31 @@ class StanceSolution:
     slip_takeoff_state: np.ndarray | None
     slip_takeoff_time: float | None
     nfev: int
+    record: dict | None = None  # (t, state bytes) -> (u, CoM acceleration) where the law was evaluated
+
+    def law_outputs(self, i: int):
+        """(u [N m], CoM acceleration [m/s^2]) at sample i if recorded (RK45 evaluates the end of
+        every accepted step), else None."""
+        return None if self.record is None else self.record.get((float(self.t[i]), self.y[:, i].tobytes()))
 
 
 def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
                           options: SimulationOptions = SimulationOptions(),
-                          law: ControlLaw | None = None) -> StanceSolution:
+                          law: ControlLaw | None = None, on_slip_state=None,
+                          record: bool = False) -> StanceSolution:
     """Integrate the synchronized stance from the robot state (q0, qd0) (paper coordinates)
     and the SLIP state [l, alpha, l_dot, alpha_dot].
 
     law : the control law (default the paper's, :func:`~biped_slip.control.biped_law`).
+    on_slip_state : called with the SLIP's state before each evaluation of the law (a feedback
+        law's reference can read the SLIP integrated beside the robot: smooth and exact).
 
     Raises
     ------
     SynchronizationImpossible : from the law at the initial state (series variant).
     """
-    system = StanceSystem(biped, slip, options, law)
+    system = StanceSystem(biped, slip, options, law, on_slip_state)
+    system.record = {} if record else None
     q, v = biped.to_pinocchio(q0, qd0)
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
     system.evaluate(y0, 0.0)  # raises SynchronizationImpossible before integrating
@@ -163,4 +180,4 @@ def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
         slip_state, slip_time = rest.takeoff, float(sol.t[-1] + rest.duration)
         events.append(Event("slip_takeoff", slip_time, "stance"))
     events.sort(key=lambda e: e.time)
-    return StanceSolution(sol.t, sol.y, events, end, sol, slip_state, slip_time, system.nfev)
+    return StanceSolution(sol.t, sol.y, events, end, sol, slip_state, slip_time, system.nfev, system.record)
