@@ -297,7 +297,7 @@ def cmd_run(args) -> int:
     gait = _gait(args)
     frequency = RunOptions().feedback_frequency if args.feedback_frequency is None else args.feedback_frequency
     options = RunOptions(feedback_frequency=0.0 if args.no_feedback else frequency,
-                         swing_fold=args.swing_fold, replans=args.replans)
+                         swing_fold=args.swing_fold)
     result = run(biped, gait, steps=args.steps, options=options, perturb_apex=args.perturb_apex,
                  model_error=args.model_error)
     out = Path(args.out)
@@ -436,7 +436,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-feedback", action="store_true", help="the paper's law alone in stance")
     p.add_argument("--swing-fold", type=float, default=-0.3,
                    help="extra landing-knee flexion at mid-flight [rad] (default -0.3)")
-    p.add_argument("--replans", type=int, default=0, help="times the flight is planned again on the way (default 0)")
     p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default results/run)")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--json", action="store_true")

@@ -179,8 +179,10 @@ def test_run_rejects_bad_input():
         run(b, steps=0)
     with pytest.raises(ParameterError, match="series"):
         run(build_biped("series"), steps=1)
-    with pytest.raises(ParameterError, match="replans"):
-        RunOptions(replans=-1)
+    with pytest.raises(ParameterError, match="orientation_coordinate"):
+        RunOptions(orientation_coordinate=3)
+    with pytest.raises(ParameterError, match="feedback_frequency"):
+        RunOptions(feedback_frequency=-1.0)
 
 
 def test_run_cli_writes_json_npz_figures_and_html(tmp_path, capsys):

@@ -42,7 +42,7 @@ from .flight import simulate_robot_flight
 from .options import SimulationOptions
 from .stance import simulate_robot_stance
 from .step import ballistic
-from .touchdown import relabel, touch_down
+from .touchdown import landing_foot_state, relabel, touch_down
 
 #: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0). An
 #: initial error falls to 40 % over one 45 ms stance; stiffer gains cost RK45 steps (the right-hand
@@ -66,8 +66,6 @@ class RunOptions:
     swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
         negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
         0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
-    replans : how many times the flight is planned again from the measured state, at equal
-        intervals (0: once, at take-off; more helps a controller whose model is wrong).
     simulation : integration and event options. A take-off is accepted within 1 cm of l0: with a
         model error the controller synchronizes its own estimate of the CoM, which is a few mm
         off the true one, so the true normal force vanishes where the true rho is a few mm from l0.
@@ -82,7 +80,6 @@ class RunOptions:
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
     swing_fold: float = -0.3
-    replans: int = 0
     simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(takeoff_tolerance=1e-2))
 
     def __post_init__(self):
@@ -93,8 +90,6 @@ class RunOptions:
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
         if not math.isfinite(self.swing_fold):
             raise ParameterError(f"swing_fold = {self.swing_fold!r} rad: it must be finite")
-        if not (isinstance(self.replans, int) and 0 <= self.replans <= 100):
-            raise ParameterError(f"replans = {self.replans!r}: an integer from 0 to 100")
         if self.orientation_coordinate not in (0, 1, 2):
             raise ParameterError(f"orientation_coordinate = {self.orientation_coordinate}: 0, 1 or 2")
 
@@ -173,43 +168,22 @@ class _SlipBeside:
         return self.state.tolist()
 
 
-def _fly(biped: Biped, controller: Biped, slip, touchdown_angle, target_posture, plan: FlightPlan, qf, vf, slip_c,
-         t0: float, options: RunOptions):
-    """The flight, re-planned ``options.replans`` times from the measured state (so a controller
-    with a model error corrects its landing time and place on the way). Returns the pieces
-    (FlightSolution), the law of each and how the flight ended."""
+def _fly(biped: Biped, controller: Biped, slip, touchdown_angle, plan: FlightPlan, qf, vf, slip_c, t0: float,
+         options: RunOptions):
+    """The flight along ``plan`` until the planned touchdown (or the swing foot's contact); a foot
+    still above the ground then flies on until it touches. Returns the pieces (FlightSolution),
+    the law of each and how the flight ended."""
     sim = options.simulation
     nf = biped.flight_model.nv
-    B = actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio)
-
-    def make_law(p, t):
-        law = ShapeTracking(controller, p.shape, t, options.shape_frequency, options.shape_damping)
-        return law if controller is biped else OnPlant(law, biped.flight_model, biped.flight_springs.torque, B)
-
-    t_land = t0 + plan.duration
-    replan_at = [t0 + plan.duration * (k + 1) / (options.replans + 1) for k in range(options.replans)]
-    pieces, laws = [], []
-    law, t, y = make_law(plan, t0), t0, np.concatenate([qf, vf, slip_c])
-    for t_next in replan_at + [None]:
-        stop = t_land if t_next is None else min(t_next, t_land)
-        fl = simulate_robot_flight(biped, y[:nf], y[nf:2 * nf], y[2 * nf:], slip, touchdown_angle, sim, t, law,
-                                   t_end=stop, trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance)
-        pieces.append(fl)
-        laws.append(law)
-        t, y = float(fl.t[-1]), fl.y[:, -1]
-        if fl.end != "planned_touchdown" or t_next is None or t_next >= t_land:
-            break
-        qdd = law(y[:nf], y[nf:2 * nf], t)
-        try:
-            new = plan_flight(controller, y[:nf], y[nf:2 * nf], slip, touchdown_angle, target_posture, qdd,
-                              options.orientation_coordinate, 0.0)  # the fold is in the path already
-        except SlipFallError:
-            break
-        plan, t_land, law = new, t + new.duration, make_law(new, t)
-    end = pieces[-1].end
+    law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
+    if controller is not biped:
+        law = OnPlant(law, biped.flight_model, biped.flight_springs.torque,
+                      actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio))
+    fl = simulate_robot_flight(biped, qf, vf, slip_c, slip, touchdown_angle, sim, t0, law, t_end=t0 + plan.duration,
+                               trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance)
+    pieces, laws, end = [fl], [law], fl.end
     if end == "planned_touchdown":
-        from .touchdown import landing_foot_state
-
+        y, t = fl.y[:, -1], float(fl.t[-1])
         height = landing_foot_state(biped, y[:nf], y[nf:2 * nf])[0][1]
         if height > options.contact_tolerance:  # late: go on until the foot touches
             more = simulate_robot_flight(biped, y[:nf], y[nf:2 * nf], y[2 * nf:], slip, touchdown_angle, sim, t, law,
@@ -315,8 +289,7 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     t0 = float(ts[-1])
     slip_c = ballistic(polar_to_cartesian(*stance.slip_takeoff_state), t0 - stance.slip_takeoff_time, slip.gravity)
     slip_c[0] += foot_x
-    pieces, laws, end = _fly(biped, controller, slip, touchdown_angle, target_posture, plan, qf0, vf0, slip_c, t0,
-                             options)
+    pieces, laws, end = _fly(biped, controller, slip, touchdown_angle, plan, qf0, vf0, slip_c, t0, options)
     nf = biped.flight_model.nv
     mdl, dat = biped.flight_model, biped.flight_model.createData()
     Bf = actuation_matrix(mdl, biped.motor_joints, biped.gear_ratio)
@@ -357,7 +330,6 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     if end not in ("robot_touchdown", "landing_foot_late"):
         return RunStep(summary, arrays, end)
     td = touch_down(biped, yf[:nf, -1], yf[nf:2 * nf, -1], options.impact_speed_tolerance)
-    summary["replans"] = len(pieces) - 1
     summary.update({"landing_foot_speed": td.landing_foot_speed, "impulse": float(np.linalg.norm(td.impulse)),
                     "impulse_vector": td.impulse.tolist(), "kinetic_energy_lost": td.kinetic_energy_lost,
                     "spring_energy_change": td.spring_energy_change, "step_length": float(td.foot[0] - foot_x),
