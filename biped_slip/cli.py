@@ -39,20 +39,10 @@ def _range(text: str):
     return _float_list(text, 2, "a range")
 
 
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, complex):
-        return [o.real, o.imag]
-    raise TypeError(type(o).__name__)
-
-
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, default=_json_default))
+    from .json_tools import json_default
+
+    print(json.dumps(obj, indent=2, default=json_default))
 
 
 def _add_model_args(p, own_robot: bool = True):
@@ -221,12 +211,9 @@ def cmd_simulate(args) -> int:
     result.save_csv(out, stem)
     summary = result.summary()
     summary["trajectory"] = str(path)
-    from .errors import OutputError
+    from .json_tools import write_json
 
-    try:
-        (out / f"{stem}.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    except OSError as exc:
-        raise OutputError(f"cannot write {out / (stem + '.json')}: {exc.strerror or exc}") from None
+    write_json(out / f"{stem}.json", summary)
     if args.json:
         _print_json(summary)
     else:
@@ -316,10 +303,9 @@ def cmd_run(args) -> int:
         except OSError as exc:
             raise OutputError(f"cannot write figures into {out}: {exc.strerror or exc}") from None
     summary["figures"] = [str(w) for w in written]
-    try:
-        (out / "run.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    except OSError as exc:
-        raise OutputError(f"cannot write {out / 'run.json'}: {exc.strerror or exc}") from None
+    from .json_tools import write_json
+
+    write_json(out / "run.json", summary)
     if args.json:
         _print_json(summary)
     else:

@@ -140,18 +140,23 @@ def _classify(J, neutral_tol):
     return eig, eig[i_energy], rho, classify_stability(rho, neutral_tol)
 
 
-def map_jacobian(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS, step=1e-5):
-    """Central finite-difference Jacobian of the touchdown-section map at ``section_state``."""
-    x = np.asarray(section_state, float)
-    J = np.empty((3, 3))
-    for j in range(3):
+def central_jacobian(fun, x, step: float = 1e-5) -> np.ndarray:
+    """Central finite-difference Jacobian of ``fun`` at ``x``, each step ``step`` max(1, |x_j|)
+    (the SLIP's section map here, the robot's step map in :mod:`biped_slip.sim.running`)."""
+    x = np.asarray(x, float)
+    columns = []
+    for j in range(x.size):
         h = step * max(1.0, abs(x[j]))
         xp, xm = x.copy(), x.copy()
         xp[j] += h
         xm[j] -= h
-        J[:, j] = (poincare_map(params, xp, touchdown_angle, policy, options)
-                   - poincare_map(params, xm, touchdown_angle, policy, options)) / (2 * h)
-    return J
+        columns.append((np.asarray(fun(xp)) - np.asarray(fun(xm))) / (2 * h))
+    return np.column_stack(columns)
+
+
+def map_jacobian(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS, step=1e-5):
+    """Central finite-difference Jacobian of the touchdown-section map at ``section_state``."""
+    return central_jacobian(lambda x: poincare_map(params, x, touchdown_angle, policy, options), section_state, step)
 
 
 def map_jacobian_variational(params, section_state, touchdown_angle, policy, options=GAIT_OPTIONS):

@@ -7,7 +7,11 @@ its last evaluation. The simulator never looks inside a law, nor relies on kinem
 left in a ``pinocchio.Data``: what an event needs, it computes with its own data or asks for
 through these attributes.
 
-* :mod:`biped_slip.control.pinv` - the paper's synchronization law, u = pinv(B') (C' - D^-1 C).
+* :mod:`biped_slip.control.pinv` - the paper's synchronization law, u = pinv(B') (C' - D^-1 C),
+  with an optional PD on the synchronization error;
+* :mod:`biped_slip.control.flight` - computed torque that makes the shape follow a plan in flight,
+  and the planner's orientation closure; :mod:`biped_slip.control.plans` - the quintic plans;
+* :mod:`biped_slip.control.plant` - motors off, and a law's torques applied to another model.
 """
 from __future__ import annotations
 

@@ -98,40 +98,6 @@ class ShapeTracking:
         return np.array(self.data.acom[0][:2])
 
 
-class OnPlant:
-    """Apply a law's motor torques to another model (the "true" robot): for model-error studies.
-
-    ``law`` computes u on its own (wrong) model; the accelerations are the plant's,
-    ABA(plant, q, v, springs(q) + B u). ``com_acceleration`` is the plant's, ``condition`` the law's.
-    """
-
-    def __init__(self, law, model: pin.Model, passive_torque, B: np.ndarray):
-        self.law, self.model, self.passive, self.B = law, model, passive_torque, B
-        self.data = model.createData()
-        self.qdd = np.zeros(model.nv)
-        self._state = None
-
-    @property
-    def u(self) -> np.ndarray:
-        return self.law.u
-
-    @property
-    def condition(self) -> float:
-        return self.law.condition
-
-    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
-        self.law(q, v, t)
-        self.qdd = pin.aba(self.model, self.data, q, v, self.passive(q) + self.B @ self.law.u).copy()
-        self._state = (q, v)
-        return self.qdd
-
-    @property
-    def com_acceleration(self) -> np.ndarray:
-        q, v = self._state
-        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
-        return np.array(self.data.acom[0][:2])
-
-
 # ---------------------------------------------------------------------------- planning
 #: Gauss-Legendre nodes of the orientation quadrature over the flight.
 ORIENTATION_NODES = 48

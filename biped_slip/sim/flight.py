@@ -16,7 +16,7 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from ..control import ControlLaw
-from ..control.passive import MotorsOff
+from ..control.plant import MotorsOff
 from ..model import Biped
 from ..slip import SlipParams, simulate_slip_flight
 from .events import Event, EventSpec, first_time, occurrences

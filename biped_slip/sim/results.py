@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OutputError
+from ..json_tools import finite_or_none
 from ..model import MOTOR_NAMES
 from .events import Event
 
@@ -82,7 +83,7 @@ class StepResult:
         JSON-ready: a quantity that does not exist for this step (for example the friction
         needed when the stance ended at touchdown) is None, never NaN.
         """
-        return _finite_or_none(self._summary())
+        return finite_or_none(self._summary())
 
     def _summary(self) -> dict:
         sync_rho = float(np.max(np.abs(self.rho - self.slip_state[:, 0])))
@@ -170,16 +171,6 @@ class StepResult:
         except OSError as exc:
             raise OutputError(f"cannot write CSV into {folder}: {exc.strerror or exc}") from None
         return paths
-
-
-def _finite_or_none(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite_or_none(v) for v in obj]
-    return obj
 
 
 def load_result(path) -> StepResult:

@@ -30,10 +30,12 @@ import pinocchio as pin
 from .. import defaults
 from ..com_polar import com_polar
 from ..control import biped_law
-from ..control.flight import (SHAPE_DAMPING, SHAPE_FREQUENCY, OnPlant, ShapeTracking, actuated_joints,
+from ..control.flight import (SHAPE_DAMPING, SHAPE_FREQUENCY, ShapeTracking, actuated_joints,
                               angular_momentum_row, close_orientation)
+from ..control.plant import OnPlant
 from ..control.plans import QuinticPlan
 from ..errors import OutputError, ParameterError, SlipFallError
+from ..json_tools import plain
 from ..gait import PeriodicGait, find_periodic_gait
 from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
 from ..model import Biped, actuation_matrix, ground_force
@@ -461,14 +463,10 @@ def step_map(biped: Biped, robot_gait: RobotGait, state, options: RunOptions = R
 def step_map_eigenvalues(biped: Biped, robot_gait: RobotGait, options: RunOptions = RunOptions(),
                          step: float = 1e-6) -> np.ndarray:
     """Eigenvalues of the step map's Jacobian at the gait (central differences, 16 steps)."""
-    x0 = np.r_[robot_gait.posture, robot_gait.rates]
-    J = np.empty((8, 8))
-    for j in range(8):
-        h = step * max(1.0, abs(x0[j]))
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        J[:, j] = (step_map(biped, robot_gait, xp, options) - step_map(biped, robot_gait, xm, options)) / (2 * h)
+    from ..gait import central_jacobian
+
+    J = central_jacobian(lambda x: step_map(biped, robot_gait, x, options), np.r_[robot_gait.posture, robot_gait.rates],
+                         step)
     return np.linalg.eigvals(J)
 
 
@@ -511,16 +509,14 @@ class RunResult:
 
     def summary(self) -> dict:
         """The JSON summary (numbers SI; a quantity that does not exist is null)."""
-        from .results import _finite_or_none
-
-        return _finite_or_none(json.loads(json.dumps({
+        return plain({
             "variant": self.variant, "steps_requested": self.steps_requested,
             "steps_completed": self.steps_completed, "end": self.end,
             "periodic_residual": self.robot_gait.residual,
             "angular_momentum_about_com": self.robot_gait.angular_momentum,
             "perturb_apex": self.perturb_apex, "model_error": self.model_error,
             "gait": self.robot_gait.to_dict(), "options": self.options, "steps": self.steps,
-        }, default=_json_default)))
+        })
 
     def save_npz(self, path) -> Path:
         """Write the trajectory (:data:`RUN_ARRAYS`) and the summary (``meta``, JSON) to ``path``."""
@@ -531,16 +527,6 @@ class RunResult:
         except OSError as exc:
             raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
         return path
-
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, complex):
-        return [o.real, o.imag]
-    raise TypeError(type(o).__name__)
 
 
 def with_hip_mass_error(biped: Biped, fraction: float) -> Biped:
