@@ -187,29 +187,59 @@ class _executor:
         return False
 
 
+def _series_stiffness(text: str):
+    """--series-stiffness K or K1,K2,K3 [N m/rad] (hip, stance knee, swing knee)."""
+    try:
+        values = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--series-stiffness must be K or K1,K2,K3 in N m/rad, got {text!r}") from None
+    if len(values) not in (1, 3) or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"--series-stiffness must be K or K1,K2,K3 in N m/rad, got {text!r}")
+    return values * 3 if len(values) == 1 else values
+
+
 def cmd_simulate(args) -> int:
-    from .errors import SynchronizationImpossible
+    from .errors import ParameterError, SynchronizationImpossible
     from .initial_state import InitialStateOptions
+    from .model import build_biped
     from .sim import SimulationOptions, simulate_robot_step
 
-    biped = _build_biped(args)
+    stiffness = None
+    if args.series_stiffness is not None:
+        if any(k <= 0 for k in args.series_stiffness):
+            raise ParameterError(f"--series-stiffness {args.series_stiffness} N m/rad: every stiffness must be > 0")
+        stiffness = dict(zip(("hip_spring", "stance_knee_spring", "swing_knee_spring"), args.series_stiffness))
+    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio,
+                        stiffness=stiffness, urdf_path=args.urdf, srdf_path=args.srdf)
+    if stiffness is not None and not biped.is_series:
+        raise ParameterError(f"--series-stiffness applies to springs in series; the {biped.variant} robot has none")
     gait = _gait(args)
     options = SimulationOptions(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
     initial = InitialStateOptions(zero_angular_momentum=args.zero_angular_momentum)
+    if args.motor_offset and args.law != "dynamic-extension":
+        raise ParameterError("--motor-offset applies to the dynamic-extension law (--law dynamic-extension)")
     try:
-        result = simulate_robot_step(biped, gait, q0=args.q0, options=options, initial=initial)
+        if args.law == "dynamic-extension":
+            from .sim.series import simulate_series_step
+
+            series = simulate_series_step(biped, gait, motor_offset=args.motor_offset, options=options)
+            result, summary = series.result, series.summary()
+        else:
+            result = simulate_robot_step(biped, gait, q0=args.q0, options=options, initial=initial)
+            summary = result.summary()
     except SynchronizationImpossible as exc:
         verdict = {"variant": biped.variant, "synchronizable": False, "reason": str(exc),
-                   "b_prime_norm": exc.b_prime_norm, "rotor_inertia": biped.rotor_inertia}
+                   "b_prime_norm": exc.b_prime_norm, "rotor_inertia": biped.rotor_inertia,
+                   "hint": "the dynamic extension of the law synchronizes it: --law dynamic-extension"}
         if args.json:
             _print_json(verdict)
-        sys.stderr.write(f"biped-slip: the {biped.variant} variant cannot be synchronized: ||B'|| = {exc.b_prime_norm:.3g}\n")
+        sys.stderr.write(f"biped-slip: the {biped.variant} variant cannot be synchronized by the paper's law "
+                         f"(||B'|| = {exc.b_prime_norm:.3g}); try --law dynamic-extension\n")
         return EXIT_NOT_SYNCHRONIZABLE
     out = Path(args.out)
     stem = f"step_{biped.variant}"
     path = result.save_npz(out / f"{stem}.npz")
     result.save_csv(out, stem)
-    summary = result.summary()
     summary["trajectory"] = str(path)
     from .json_tools import write_json
 
@@ -379,6 +409,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q0", type=lambda s: _float_list(s, 4, "--q0"), default=None, metavar="Q1,Q2,Q3,Q4",
                    help="touchdown posture [rad] instead of the IK")
     p.add_argument("--zero-angular-momentum", action="store_true", help="also zero angular momentum about the CoM")
+    p.add_argument("--law", default="paper", choices=("paper", "dynamic-extension"),
+                   help="the stance law: the paper's (default), or its dynamic extension for series springs")
+    p.add_argument("--series-stiffness", type=_series_stiffness, default=None, metavar="K|K1,K2,K3",
+                   help="series spring stiffness [N m/rad]: one value for all, or hip, stance knee, swing knee")
+    p.add_argument("--motor-offset", type=float, default=0.0, metavar="RAD",
+                   help="dynamic extension: start the motors this far off their target [rad] (default 0)")
     p.add_argument("--rtol", type=float, default=defaults.RTOL, help=f"(default {defaults.RTOL:g})")
     p.add_argument("--atol", type=float, default=defaults.ATOL, help=f"(default {defaults.ATOL:g})")
     p.add_argument("--max-step", type=float, default=defaults.MAX_STEP, help=f"[s] (default {defaults.MAX_STEP:g})")

@@ -322,3 +322,42 @@ def run_steps(summary: dict, title=None):
     fig.suptitle(title or f"Step by step ({summary['variant']}, {summary['gait']['speed']:g} m/s)", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
+
+
+# ---------------------------------------------------------------------------- series springs
+@_styled
+def series_torques(results: dict, title=None):
+    """Motor torques [N m] of the series robot synchronized by the dynamic extension, one panel
+    per stiffness (``results``: label -> StepResult)."""
+    fig = _figure(figsize=(11, 3.8))
+    axes = fig.subplots(1, len(results), sharey=False, squeeze=False)[0]
+    for ax, (label, r) in zip(axes, results.items()):
+        motor_series(r, "torque", label, ax=ax)
+    fig.suptitle(title or "Series springs synchronized (dynamic extension of the law): motor torques", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig
+
+
+@_styled
+def series_stiffness(rows: list, title=None):
+    """Peak motor torque, peak power and peak spring deflection against the series stiffness
+    (log scale), the paper's 200 / 500 / 1000 and an ATRIAS-like 3000 N m/rad marked."""
+    fig = _figure(figsize=(12, 3.9))
+    axes = fig.subplots(1, 3)
+    k = np.array([r["stiffness"] for r in rows])
+    series = (("peak_torque", 1.0, "peak motor torque [N m]"), ("peak_power", 1e-3, "peak motor power [kW]"),
+              ("spring_deflection_peak", 1.0, "peak spring deflection [rad]"))
+    for ax, (key, scale, label) in zip(axes, series):
+        values = np.array([r[key] for r in rows]) * scale
+        for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
+            ax.loglog(k, values[:, i], "o-", color=color, lw=1.4, ms=4, label=name)
+        for mark, text in ((200.0, "200"), (500.0, "500"), (1000.0, "1000"), (3000.0, "ATRIAS-like 3000")):
+            ax.axvline(mark, color="0.5", lw=0.8, ls=":" if mark < 3000 else "--")
+        ax.set_xlabel("series stiffness K [N m/rad]")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title or "Series springs (dynamic extension), the same K on the three springs: what soft springs "
+                          "cost the motors\n(dotted: the paper's 200, 500, 1000 N m/rad; dashed: an ATRIAS-like 3000)",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    return fig

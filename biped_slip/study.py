@@ -102,6 +102,8 @@ class Study:
     series: dict  # case name -> verdict dict
     bipeds: dict
     seconds: dict
+    beyond: dict = field(default_factory=dict)  # beyond the paper: name -> SeriesStep (dynamic extension)
+    stiffness_study: list = field(default_factory=list)  # rows of series_stiffness_study
 
     def summaries(self) -> dict:
         out = {}
@@ -187,6 +189,70 @@ def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
     return Study(config, gait, results, series, bipeds, seconds)
 
 
+#: Beyond the paper: the series robot synchronized by the dynamic extension of the law, at the
+#: paper's stiffnesses and at an ATRIAS-like 3000 N m/rad on every spring.
+BEYOND = (("series_de_paper", None, "series springs 200/1000/500 N m/rad, dynamic extension"),
+          ("series_de_3000", 3000.0, "series springs 3000 N m/rad, dynamic extension"))
+#: The stiffness study's grid [N m/rad] (the same stiffness on the three springs).
+STIFFNESS_GRID = tuple(float(k) for k in np.geomspace(100.0, 1e5, 10))
+
+
+def _series_biped(stiffness, config: StudyConfig):
+    k = None if stiffness is None else dict.fromkeys(("hip_spring", "stance_knee_spring", "swing_knee_spring"),
+                                                     float(stiffness))
+    return build_biped("series", rotor_inertia=config.rotor_inertia, gear_ratio=config.gear_ratio, stiffness=k)
+
+
+def series_stiffness_study(gait, config: StudyConfig = StudyConfig(), stiffnesses=STIFFNESS_GRID) -> list[dict]:
+    """Peak motor torque [N m], peak power [W] and peak spring deflection [rad] of the series robot
+    (dynamic extension) against the series stiffness [N m/rad], the same on the three springs."""
+    from .sim.series import simulate_series_step
+
+    rows = []
+    for k in stiffnesses:
+        if not (math.isfinite(k) and k > 0):
+            raise ParameterError(f"series stiffness {k} N m/rad: it must be > 0")
+        d = simulate_series_step(_series_biped(k, config), gait, options=config.options, with_flight=False).summary()
+        rows.append({"stiffness": float(k), "stance_end": d["stance_end"], "peak_torque": d["peak_torque"],
+                     "peak_power": d["peak_power"], "spring_deflection_peak": d["spring_deflection_peak"],
+                     "sync_error": max(d["sync_error"].values())})
+    return rows
+
+
+def run_beyond(study: Study, progress=None) -> None:
+    """Add the dynamic-extension cases and the stiffness study to ``study``."""
+    from .sim.series import simulate_series_step
+
+    for name, k, label in BEYOND:
+        t = time.perf_counter()
+        study.beyond[name] = simulate_series_step(_series_biped(k, study.config), study.gait, options=study.config.options)
+        study.seconds[name] = time.perf_counter() - t
+        d = study.beyond[name].summary()
+        if progress:
+            progress(f"{label}: sync error {max(d['sync_error'].values()):.1e}, peak torque {max(d['peak_torque']):.1f} N m, "
+                     f"peak deflection {max(d['spring_deflection_peak']):.2f} rad  [{study.seconds[name]:.2f} s]")
+    t = time.perf_counter()
+    study.stiffness_study = series_stiffness_study(study.gait, study.config)
+    study.seconds["series_stiffness_study"] = time.perf_counter() - t
+    if progress:
+        progress(f"series stiffness study: {len(study.stiffness_study)} stiffnesses  [{study.seconds['series_stiffness_study']:.1f} s]")
+
+
+def beyond_table(study: Study) -> str:
+    """One row per synchronized case, the dynamic-extension series robot beside the others."""
+    s = study.summaries()
+    lines = ["| Case | Sync error [m, rad] | Peak torque hip / st. knee / sw. knee [N m] | Peak power [kW] "
+             "| Peak spring deflection [rad] |", "|---|---|---|---|---|"]
+    rows = [(CASES[i].label, s[CASES[i].name]) for i in (0, 2)]
+    rows += [(label, study.beyond[name].summary()) for name, _, label in BEYOND if name in study.beyond]
+    for label, d in rows:
+        defl = " / ".join(f"{x:.3f}" for x in d["spring_deflection_peak"]) if "spring_deflection_peak" in d else "-"
+        lines.append(f"| {label} | {max(d['sync_error'].values()):.1e} | "
+                     f"{' / '.join(f'{x:.1f}' for x in d['peak_torque'])} | "
+                     f"{' / '.join(f'{x / 1e3:.1f}' for x in d['peak_power'])} | {defl} |")
+    return "\n".join(lines)
+
+
 def markdown_table(study: Study) -> str:
     """The comparison table (Markdown), as in results.md and the README."""
     lines = ["| Quantity | Paper | biped_slip |", "|---|---|---|"]
@@ -214,7 +280,7 @@ def cases_table(study: Study) -> str:
 
 
 OUR_FILES = ("fig3a.png", "fig3b.png", "fig4a.png", "fig4b.png", "fig4c.png", "fig5a.png", "fig5b.png",
-             "fig_sync_error.png", "results.json", "results.md")
+             "fig_sync_error.png", "fig_series.png", "fig_series_stiffness.png", "results.json", "results.md")
 
 
 def _check_writable(out: Path) -> None:
@@ -244,12 +310,19 @@ def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
         written.append(plots.save(plots.motor_series(r[case], quantity, title), out / name))
     labels = {c.name: c.label for c in CASES}
     written.append(plots.save(plots.sync_error({labels[k]: v for k, v in r.items()}), out / "fig_sync_error.png"))
+    if study.beyond:
+        written.append(plots.save(plots.series_torques({label: study.beyond[name].result for name, _, label in BEYOND}),
+                                  out / "fig_series.png"))
+    if study.stiffness_study:
+        written.append(plots.save(plots.series_stiffness(study.stiffness_study), out / "fig_series_stiffness.png"))
     for name, res in r.items():
         written.append(res.save_npz(out / f"{name}.npz"))
     doc = {"config": {**asdict(study.config), "options": asdict(study.config.options)},
            "gait": study.gait.to_dict(), "cases": study.summaries(),
            "comparison": [{k: v for k, v in row.items()} for row in study.comparison()],
-           "paper": PAPER, "assumptions": list(ASSUMPTIONS), "seconds": study.seconds}
+           "paper": PAPER, "assumptions": list(ASSUMPTIONS), "seconds": study.seconds,
+           "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
+           "series_stiffness_study": study.stiffness_study}
     (out / "results.json").write_text(json.dumps(doc, indent=2, default=float))
     written.append(out / "results.json")
     md = ["# biped_slip: the paper's study, reproduced", "",
@@ -257,6 +330,8 @@ def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
           f"{study.config.rotor_inertia:g} kg m^2, gear ratio {study.config.gear_ratio:g}.", "",
           "## Comparison with the paper", "", markdown_table(study), "",
           "## Every case", "", cases_table(study), "",
+          "## Beyond the paper: the series robot synchronized (dynamic extension of the law)", "",
+          beyond_table(study), "",
           "## Assumptions not in the paper", ""] + [f"- {a}" for a in ASSUMPTIONS] + [""]
     (out / "results.md").write_text("\n".join(md))
     written.append(out / "results.md")
@@ -276,6 +351,7 @@ def reproduce(out="results", rotor_inertia: float = defaults.ROTOR_INERTIA, gear
     t0 = time.perf_counter()
     say = None if quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     study = run_study(StudyConfig(speed, touchdown_angle, rotor_inertia, gear_ratio), say)
+    run_beyond(study, say)
     try:
         write_outputs(study, out, html=html)
     except OSError as exc:

@@ -57,15 +57,19 @@ def _ours(study):
     return json.loads(json.dumps({
         "config": {**asdict(study.config), "options": asdict(study.config.options)},
         "gait": study.gait.to_dict(), "cases": study.summaries(),
-        "comparison": study.comparison(), "paper": PAPER, "assumptions": list(ASSUMPTIONS)}, default=float))
+        "comparison": study.comparison(), "paper": PAPER, "assumptions": list(ASSUMPTIONS),
+        "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
+        "series_stiffness_study": study.stiffness_study}, default=float))
 
 
 def test_study_reproduces_results_json():
-    from biped_slip.study import StudyConfig, run_study
+    from biped_slip.study import StudyConfig, run_beyond, run_study
 
     ref = json.loads(RESULTS.read_text())
     bad = []
-    _compare(_ours(run_study(StudyConfig())), ref, "results", bad)
+    study = run_study(StudyConfig())
+    run_beyond(study)
+    _compare(_ours(study), ref, "results", bad)
     assert not bad, "\n".join(f"{p}: {a!r} vs {b!r} ({k})" for p, a, b, k in bad[:20])
 
 

@@ -110,6 +110,14 @@ def simulate_robot_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
         p = com_polar(biped.model, biped.model.createData(), *biped.to_pinocchio(q0, qd0))
         slip_td = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
     law = biped_law(biped, slip) if law is None else law
+    return step_from_state(biped, gait, q0, qd0, slip_td, law, options, with_flight)
+
+
+def step_from_state(biped: Biped, gait: PeriodicGait, q0, qd0, slip_td, law: ControlLaw,
+                    options: SimulationOptions = SimulationOptions(), with_flight: bool = True) -> StepResult:
+    """One step from a given touchdown state: the robot at (q0, qd0) (paper coordinates), the SLIP
+    at ``slip_td`` = [l, alpha, l_dot, alpha_dot], the stance driven by ``law``."""
+    slip = gait.params
     stance = simulate_robot_stance(biped, q0, qd0, slip_td, slip, options, law)
     out = stance_outputs(biped, slip, stance, law)
     n = biped.n

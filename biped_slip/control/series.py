@@ -1,0 +1,154 @@
+"""The series-elastic robot synchronized after all: a dynamic extension of the paper's law.
+
+With springs in series, B' = J M^-1 B = 0: the motor torque reaches the CoM only two derivatives
+later, through the springs (relative degree 4, the flexible-joint problem). The link side, with
+the spring torques tau_s as its inputs, is the no-spring robot without rotor inertia: the paper's
+law gives the spring torques tau_s* that synchronize it. The motor output angles must then be
+
+    theta* = link angle + free angle + K^-1 tau_s*          (each spring, its joint's sense)
+
+and the motors, with their reflected inertia Ir Kg^2, make theta follow theta* by computed torque
+with theta*'' as feed-forward and PD feedback on theta - theta*.
+
+The derivatives of theta* come from a two-pass scheme: :func:`plan_motor_angles` integrates the
+link model's synchronized stance (the paper's law, rtol = atol = 1e-12) from the link state,
+samples theta* along it every ``duration / samples`` seconds and interpolates it with a degree-7
+spline, whose first two derivatives give theta*' and theta*''. The samples are exact to the
+integration tolerance, so theta*'' is accurate to about 1e-7 of its size (the test compares it with
+central differences of theta* along the reference flow), and the simulated series robot
+reaches the same numbers as an exact law would: sync error and take-off time at the rounding
+level, the link motion equal to the no-spring robot's.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+from scipy.interpolate import make_interp_spline
+
+from ..errors import ParameterError
+from ..model import Biped, actuation_matrix, symmetric_from_upper
+from ..slip import SlipParams
+from .pinv import SynchronizationLaw
+
+#: Motor-side feedback of the series law: natural frequency [rad/s] and damping ratio.
+MOTOR_FREQUENCY = 500.0
+MOTOR_DAMPING = 1.0
+#: Link joints each spring acts on, in the order of the motors u1, u2, u3.
+LINK_JOINTS = ("hip", "stance_knee", "swing_knee")
+
+
+def link_model(biped: Biped) -> tuple[pin.Model, np.ndarray]:
+    """The series robot's link side alone: its model with the (massless) motor output shafts
+    locked, no armature on the links, and the actuation (nv, 3) of a motor on each link joint
+    with the same gear ratio and sense. Returns (model, B)."""
+    if not biped.is_series:
+        raise ParameterError(f"the dynamic-extension law needs springs in series with the motors; the "
+                             f"{biped.variant} robot has none (use the paper's law: --law paper)")
+    model = biped.model
+    motors = [model.getJointId(j) for j in biped.motor_joints]
+    links = pin.buildReducedModel(model, motors, pin.neutral(model))
+    links.gravity.linear = model.gravity.linear
+    links.armature = np.zeros(links.nv)
+    return links, actuation_matrix(links, LINK_JOINTS, biped.gear_ratio)
+
+
+@dataclass(frozen=True)
+class MotorPlan:
+    """theta*(t) of the three motor output joints (Pinocchio angles, ordered as the springs) on
+    [0, duration] [s], with the link reference it was planned on."""
+
+    duration: float
+    spline: object  # BSpline of theta* (3 columns)
+    velocity: object  # its derivative
+    acceleration: object  # its second derivative
+    reference: object  # dense solution of the link model's synchronized stance: t -> [q (4), v (4)]
+    spring_torque: object  # BSpline of tau_s* [N m] on the link joints, per spring
+
+    def __call__(self, t: float):
+        t = min(max(t, 0.0), self.duration)
+        return self.spline(t), self.velocity(t), self.acceleration(t)
+
+
+def plan_motor_angles(biped: Biped, slip: SlipParams, q_link, v_link, duration: float,
+                      samples: int = 2001) -> MotorPlan:
+    """Pass one: the link side synchronized by the paper's law from (q_link, v_link) (the link
+    model's Pinocchio coordinates), and theta* along it.
+
+    duration : [s] long enough to cover the stance (the law stays defined past the take-off).
+    """
+    links, B = link_model(biped)
+    law = SynchronizationLaw(links, links.createData(), B, None, slip)
+    n = links.nv
+
+    def rhs(t, z):
+        return np.concatenate([z[n:], law(z[:n], z[n:])])
+
+    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([q_link, v_link]), method="RK45", rtol=1e-12, atol=1e-12,
+                    dense_output=True)
+    if not sol.success:
+        raise ParameterError(f"the link plan could not be integrated: {sol.message}")
+    grid = np.linspace(0.0, duration, samples)
+    springs = biped.springs
+    # each spring's link joint in the link model (the motor shafts removed): mapped by name
+    index = {links.names[j]: links.joints[j].idx_q for j in range(1, links.njoints)}
+    spring_link = [index[biped.model.names[_joint_of_q(biped.model, lq)]] for lq in springs.link_q]
+    theta, torque = np.empty((samples, 3)), np.empty((samples, 3))
+    for i, t in enumerate(grid):
+        z = sol.sol(t)
+        law(z[:n], z[n:])
+        tau = B @ law.u  # the spring torques' generalized forces on the link joints
+        torque[i] = tau[spring_link]
+        theta[i] = z[spring_link] + springs.free + torque[i] / springs.k
+    spline = make_interp_spline(grid, theta, k=7)
+    return MotorPlan(duration, spline, spline.derivative(1), spline.derivative(2), sol.sol,
+                     make_interp_spline(grid, torque, k=7))
+
+
+def _joint_of_q(model: pin.Model, idx_q: int) -> int:
+    return next(j for j in range(1, model.njoints) if model.joints[j].idx_q == idx_q)
+
+
+class SeriesTracking:
+    """Pass two, a :class:`~biped_slip.control.ControlLaw` on the series stance model: the motor
+    output angles follow the plan theta*(t) by computed torque (the link rows carry no motor
+    torque), with PD feedback (``frequency`` [rad/s], ``damping``) on theta - theta*."""
+
+    condition = 1.0  # the motors' input map (Ir Kg^2 on each shaft) is never singular
+
+    def __init__(self, biped: Biped, plan: MotorPlan, frequency: float = MOTOR_FREQUENCY,
+                 damping: float = MOTOR_DAMPING):
+        if not (np.isfinite(frequency) and frequency >= 0 and np.isfinite(damping) and damping >= 0):
+            raise ParameterError(f"motor feedback {frequency} rad/s, damping {damping}: both must be finite and >= 0")
+        self.biped, self.plan = biped, plan
+        self.model, self.data = biped.model, biped.model.createData()
+        self.m_q, self.m_v = biped.springs.motor_q, biped.springs.motor_v
+        self.Bm_inv = np.linalg.inv(biped.B[self.m_v])
+        self.kp, self.kd = frequency ** 2, 2.0 * damping * frequency
+        self.u = np.zeros(3)
+        self.qdd = np.zeros(self.model.nv)
+        self._state = None
+        M = pin.computeMinverse(self.model, self.data, pin.neutral(self.model))
+        self._symmetrize = not np.allclose(M, M.T)
+
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
+        m, d = self.model, self.data
+        th, thd, thdd = self.plan(t)
+        a_m = thdd + self.kp * (th - q[self.m_q]) + self.kd * (thd - v[self.m_v])
+        Minv = pin.computeMinverse(m, d, q)
+        if self._symmetrize:
+            Minv = symmetric_from_upper(Minv)
+        Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.springs.torque(q))
+        tau_m = np.linalg.solve(Minv[np.ix_(self.m_v, self.m_v)], a_m + Minv_h[self.m_v])
+        self.qdd = Minv[:, self.m_v] @ tau_m - Minv_h
+        self.u = self.Bm_inv @ tau_m
+        self._state = (q, v)
+        return self.qdd
+
+    @property
+    def com_acceleration(self) -> np.ndarray:
+        q, v = self._state
+        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
+        return np.array(self.data.acom[0][:2])
