@@ -34,6 +34,8 @@ TARGETS = {
     "reproduce_s": ("<", 30.0),
     "run_20_steps_s": ("<", 1.0),
     "find_robot_gait_s": ("<", 10.0),
+    "sweep_1000_local_s": ("<", 30.0),
+    "sweep_dask_over_local": ("<", 1.25),
 }
 
 
@@ -193,6 +195,31 @@ def bench_running(quick: bool) -> dict:
             "periodic_residual": robot_gait.residual}
 
 
+def bench_sweep(quick: bool) -> dict:
+    """1000 single-step cases (gear ratio x speed x variant) on 2 local processes, then the same
+    cases on a Dask LocalCluster with 2 workers (fresh files, so nothing is skipped)."""
+    from biped_slip.sweeps import grid, run_sweep
+
+    n_gear, n_speed = (4, 5) if quick else (50, 10)
+    cases = grid({"gear_ratio": list(np.linspace(10, 120, n_gear)), "speed": list(np.linspace(8, 12, n_speed))},
+                 variants=("parallel", "nospring"))
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        local = run_sweep(cases, Path(d) / "local.parquet", workers=2, progress=False)
+        t_local = time.perf_counter() - t
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
+            t = time.perf_counter()
+            remote = run_sweep(cases, Path(d) / "dask.parquet", scheduler=cluster.scheduler_address, progress=False)
+            t_dask = time.perf_counter() - t
+    assert local.computed == remote.computed == len(cases)
+    key = "sweep_1000_local_s" if not quick else f"sweep_{len(cases)}_local_s"
+    return {key: {"median": t_local, "min": t_local, "max": t_local, "runs": 1},
+            "sweep_dask_s": {"median": t_dask, "min": t_dask, "max": t_dask, "runs": 1},
+            "sweep_dask_over_local": t_dask / t_local, "sweep_cases": len(cases), "sweep_failed": local.failed}
+
+
 def bench_reproduce(quick: bool) -> dict:
     exe = Path(sys.executable).with_name("biped-slip")
     cmd = [str(exe) if exe.exists() else "biped-slip", "reproduce", "--quiet"]
@@ -215,6 +242,7 @@ def main(argv=None) -> int:
     results.update(bench_phases(args.quick))
     results.update(bench_map(args.quick))
     results.update(bench_running(args.quick))
+    results.update(bench_sweep(args.quick))
     results.update(bench_reproduce(args.quick))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
     results["process_peak_rss_MB"] = rss
@@ -233,6 +261,9 @@ def main(argv=None) -> int:
         ("find_robot_gait (periodic running gait) [s]", results["find_robot_gait_s"], "find_robot_gait_s"),
         (f"run, {results['run_steps']} steps [s]", results[f"run_{results['run_steps']}_steps_s"],
          "run_20_steps_s" if not args.quick else None),
+        (f"sweep, {results['sweep_cases']} single-step cases, 2 local processes [s]",
+         results[f"sweep_{results['sweep_cases']}_local_s"], "sweep_1000_local_s" if not args.quick else None),
+        (f"sweep, the same cases on a Dask LocalCluster, 2 workers [s]", results["sweep_dask_s"], None),
     ]
 
     def verdict(key, value):
@@ -252,6 +283,8 @@ def main(argv=None) -> int:
     mt = results["rhs"]["model_terms"]
     print(f"| model terms only: Pinocchio {mt['pinocchio_us']:.2f} us, sympy {mt['symbolic_us']:.1f} us | "
           f"{mt['ratio']:.1f}x | | | |")
+    dr = results["sweep_dask_over_local"]
+    print(f"| sweep: Dask / local processes | {dr:.2f}x | | | {verdict('sweep_dask_over_local', dr)} |")
     over = results["rhs"]["overhead_ratio"]
     print(f"| rhs overhead: rhs / Pinocchio's calls alone | {over:.1f}x | | | {verdict('rhs_overhead_ratio', over)} |")
     print(f"rhs calls: stance {results['stance_ms']['rhs_calls']}, full step {results['full_step_ms']['rhs_calls']}; "

@@ -350,6 +350,28 @@ def cmd_run(args) -> int:
     return 0 if result.end == "completed" else 1
 
 
+def cmd_sweep(args) -> int:
+    """A grid of cases into one Parquet file, on local processes or a Dask cluster."""
+    from .errors import ParameterError
+    from .sweeps import grid, parse_param, run_sweep
+
+    if args.workers is not None and args.scheduler is not None:
+        raise ParameterError("give --workers (local processes) or --scheduler (a Dask cluster), not both")
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers {args.workers}: it must be >= 1")
+    params = dict(parse_param(p) for p in args.param)
+    variants = [v.strip() for v in args.variant.split(",") if v.strip()]
+    cases = grid(params, variants, controller=args.controller)  # every spec validated before any case runs
+    report = run_sweep(cases, args.out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+                       command=" ".join(["biped-slip", *sys.argv[1:]]) if args.command_line is None else args.command_line)
+    if args.json:
+        _print_json(report.to_dict())
+    elif not args.quiet:
+        print(f"{report.cases} cases ({report.computed} computed, {report.skipped} already in {report.out}, "
+              f"{report.failed} failed) in {report.seconds:.1f} s")
+    return 0
+
+
 def cmd_check(args) -> int:
     """Pinocchio against the sympy derivation (and MuJoCo) on a description; exit 1 above the tolerance."""
     from .crosscheck import check_description
@@ -462,6 +484,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("sweep", help="a grid of cases (one step or a run each) into a Parquet table")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                   help="a swept parameter, as start:stop:count or v1,v2,...; repeat for a grid. Names: speed, "
+                        "touchdown_angle, gear_ratio, rotor_inertia, hip_stiffness, knee_stiffness_stance, "
+                        "knee_stiffness_swing, series_stiffness, steps")
+    p.add_argument("--variant", default="parallel", help="variants, comma-separated (default parallel)")
+    p.add_argument("--controller", default="paper", choices=("paper", "dynamic-extension", "run"),
+                   help="one step with the paper's law (default), its dynamic extension, or a run of --param steps")
+    p.add_argument("--out", default="sweep.parquet", help="the Parquet file (rerun into it to resume)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a Dask scheduler to send the cases to")
+    p.add_argument("--command-line", default=None, help=argparse.SUPPRESS)
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("check", help="Pinocchio against the sympy derivation and MuJoCo, on any description")
     _add_model_args(p)

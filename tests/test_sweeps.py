@@ -1,0 +1,85 @@
+"""Sweeps: specs validated up front, rows for failures, Parquet with metadata, resume, Dask = local."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from biped_slip.errors import ParameterError
+from biped_slip.sweeps import CaseSpec, evaluate_case, grid, parse_param, run_sweep
+
+
+def test_bad_specs_fail_before_any_case_runs():
+    with pytest.raises(ParameterError, match="unknown sweep parameter 'nonsense'"):
+        parse_param("nonsense=1:2:2")
+    with pytest.raises(ParameterError, match="empty"):
+        parse_param("speed=1:2:0")
+    with pytest.raises(ParameterError, match="gear_ratio = -5.0: it must be finite and > 0"):
+        grid(dict([parse_param("gear_ratio=-5,10")]))
+    with pytest.raises(ParameterError, match="unknown variant"):
+        grid({"speed": [10.0]}, variants=("nonsense",))
+    assert parse_param("gear_ratio=10:120:12")[1][-1] == pytest.approx(120.0)
+
+
+def test_a_failing_case_is_a_row_with_its_reason():
+    row = evaluate_case(CaseSpec(speed=5.0, touchdown_angle=0.45))  # no SLIP gait there
+    assert row["end"] == "error" and "NoPeriodicGaitError" in row["reason"]
+    assert math.isnan(row["peak_torque_hip"]) and row["steps_completed"] == 0
+    row = evaluate_case(CaseSpec(variant="series"))  # the paper's law: B' = 0
+    assert row["end"] == "error" and "SynchronizationImpossible" in row["reason"]
+    ok = evaluate_case(CaseSpec())
+    assert ok["end"] == "takeoff" and ok["reason"] == "" and ok["peak_torque_stance_knee"] == pytest.approx(72.2, abs=0.1)
+    assert 0 < ok["cost_of_transport"] < 10 and ok["sync_error"] < 1e-6
+
+
+def test_sweep_writes_parquet_with_metadata_and_resumes(tmp_path):
+    cases = grid({"gear_ratio": [30.0, 50.0], "speed": [10.0]}, variants=("parallel", "nospring"))
+    out = tmp_path / "s.parquet"
+    r = run_sweep(cases, out, workers=1, progress=False, command="biped-slip sweep --test")
+    assert (r.cases, r.computed, r.skipped, r.failed) == (4, 4, 0, 0)
+    df = pd.read_parquet(out)
+    assert len(df) == 4 and df["gear_ratio"].dtype == np.float64 and df["variant"].tolist()[:2] == ["parallel"] * 2
+    meta = pq.read_schema(out).metadata
+    assert meta[b"biped_slip_command"] == b"biped-slip sweep --test" and b"biped_slip_version" in meta
+    again = run_sweep(cases + grid({"gear_ratio": [70.0]}), out, workers=1, progress=False)
+    assert (again.computed, again.skipped) == (1, 4) and len(pd.read_parquet(out)) == 5
+
+
+def test_a_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
+    out = tmp_path / "k.parquet"
+    args = [sys.executable, "-m", "biped_slip.cli", "sweep", "--param", "gear_ratio=10:120:300", "--variant",
+            "parallel", "--out", str(out), "--workers", "1", "--quiet"]
+    proc = subprocess.Popen(args, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not out.exists():
+        time.sleep(0.2)
+    assert out.exists(), "no rows were written before the kill"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    n_before = len(pd.read_parquet(out))
+    assert 0 < n_before < 300
+    done = subprocess.run(args[:-1] + ["--json"], capture_output=True, text=True, timeout=600)
+    report = json.loads(done.stdout)
+    assert report["skipped"] == n_before and report["computed"] == 300 - n_before
+    df = pd.read_parquet(out)
+    assert len(df) == 300 and df["key"].is_unique
+
+
+def test_dask_cluster_gives_the_local_rows_bit_for_bit(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    cases = grid({"gear_ratio": [20.0, 50.0, 80.0]}, variants=("parallel", "nospring"))
+    local = run_sweep(cases, tmp_path / "local.parquet", workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
+                                  dashboard_address=None) as cluster:
+        remote = run_sweep(cases, tmp_path / "dask.parquet", scheduler=cluster.scheduler_address, progress=False)
+    assert local.computed == remote.computed == 6
+    a = pd.read_parquet(tmp_path / "local.parquet").drop(columns="wall_time")
+    b = pd.read_parquet(tmp_path / "dask.parquet").drop(columns="wall_time")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
