@@ -372,6 +372,58 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+STUDIES = ("gear-ratio", "speed", "springs", "paper-posture")
+
+
+def cmd_study(args) -> int:
+    """One design study: its JSON and its figure into --out."""
+    from . import design_studies as ds
+    from . import plots
+    from .json_tools import plain, write_json
+
+    out = Path(args.out)
+    small = args.small
+    if args.name == "gear-ratio":
+        d = ds.gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=args.workers)
+        fig = plots.gear_ratio_study(d)
+        line = ", ".join(f"{v}: Kg {r['optimal_gear_ratio']:.0f} -> {r['optimal_peak_torque']:.1f} N m"
+                         for v, r in d["variants"].items())
+    elif args.name == "speed":
+        motor = ds.MotorModel(args.motor_power, args.motor_mass, args.motor_torque)
+        d = ds.speed_study(speeds=[6.0, 10.0] if small else None, motor=motor, workers=args.workers,
+                           gear_ratios={"parallel": 25.0, "nospring": 34.0} if small else None)
+        fig = plots.speed_study(d)
+        line = ", ".join(f"{v}: fastest {r['fastest_feasible_speed'] or 'none'}" for v, r in d["variants"].items())
+    elif args.name == "springs":
+        d = {"studies": [ds.springs_study(o, maxiter=10 if small else 400) for o in ("peak_torque", "positive_work")]}
+        fig = plots.springs_study(d["studies"])
+        line = "; ".join(f"min {r['objective']}: {[round(k) for k in r['optimal_stiffness']]} N m/rad" for r in d["studies"])
+    else:
+        d = ds.paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1))
+        fig = plots.paper_posture_study(d)
+        line = (f"best posture {[round(q, 3) for q in d['best_posture']]} rad: peaks {d['best_peaks'][0]:.1f} / "
+                f"{d['best_peaks'][1]:.1f} N m (paper 74 / 27)")
+    name = args.name.replace("-", "_")
+    d = plain(d)
+    d["figure"] = str(plots.save(fig, _writable(out) / f"study_{name}.png"))
+    d["json"] = str(write_json(out / f"study_{name}.json", d))
+    if args.json:
+        _print_json(d)
+    else:
+        print(f"{args.name}: {line}\n  wrote {d['figure']} and {d['json']}")
+    return 0
+
+
+def _writable(out: Path) -> Path:
+    from .errors import OutputError
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
+    return out
+
+
 def cmd_check(args) -> int:
     """Pinocchio against the sympy derivation (and MuJoCo) on a description; exit 1 above the tolerance."""
     from .crosscheck import check_description
@@ -500,6 +552,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("study", help="a design study: gear-ratio, speed, springs or paper-posture")
+    p.add_argument("name", choices=STUDIES)
+    p.add_argument("--out", default="results/studies")
+    p.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    p.add_argument("--motor-power", type=float, default=50e3, help="speed study: the motor's peak power [W] (default the paper's 50 kW)")
+    p.add_argument("--motor-mass", type=float, default=36.3, help="speed study: the motor's mass [kg] (default 36.3)")
+    p.add_argument("--motor-torque", type=float, default=float("inf"), help="speed study: its peak torque [N m] (default: no limit)")
+    p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("check", help="Pinocchio against the sympy derivation and MuJoCo, on any description")
     _add_model_args(p)

@@ -361,3 +361,117 @@ def series_stiffness(rows: list, title=None):
                  fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.9))
     return fig
+
+
+# ---------------------------------------------------------------------------- design studies
+_VARIANT_COLORS = {"parallel": "#1f77b4", "nospring": "#d62728", "series": "#2ca02c"}
+
+
+@_styled
+def gear_ratio_study(d: dict, title=None):
+    """Peak motor torque and power against the gear ratio, per variant, the optimum marked."""
+    fig = _figure(figsize=(11, 3.9))
+    ax_t, ax_p = fig.subplots(1, 2)
+    kg = np.array(d["gear_ratios"])
+    for v, r in d["variants"].items():
+        c = _VARIANT_COLORS.get(v, "k")
+        name = {"series": "series (dynamic extension, 3000 N m/rad)"}.get(v, v)
+        t = np.array(r["peak_torque"], float)
+        ax_t.loglog(kg, t, "o-", color=c, ms=3, lw=1.4, label=f"{name}: optimum Kg {r['optimal_gear_ratio']:.0f}, "
+                                                               f"{r['optimal_peak_torque']:.1f} N m")
+        ax_p.loglog(kg, np.array(r["peak_power"], float) / 1e3, "o-", color=c, ms=3, lw=1.4, label=name)
+        ax_t.plot(r["optimal_gear_ratio"], r["optimal_peak_torque"], "*", color=c, ms=12)
+    ax_t.axvline(50, color="0.5", ls="--", lw=0.8)
+    ax_p.axvline(50, color="0.5", ls="--", lw=0.8)
+    ax_t.set_xlabel("gear ratio Kg (dashed: ATRIAS's 50)")
+    ax_p.set_xlabel("gear ratio Kg (dashed: ATRIAS's 50)")
+    ax_t.set_ylabel("peak motor torque, largest motor [N m]")
+    ax_p.set_ylabel("peak motor power, largest motor [kW]")
+    ax_t.legend(fontsize=7)
+    ax_p.legend(fontsize=7)
+    fig.suptitle(title or f"Gear ratio at {d['speed']:g} m/s, rotor inertia {d['rotor_inertia']:g} kg m^2: the joint "
+                          "torque falls as 1/Kg, the reflected inertia grows as Kg^2", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return fig
+
+
+@_styled
+def speed_study(d: dict, title=None):
+    """Required peak torque and power against speed beside the motor's limits."""
+    fig = _figure(figsize=(11, 3.9))
+    ax_t, ax_p = fig.subplots(1, 2)
+    v = np.array(d["speeds"])
+    for name, r in d["variants"].items():
+        c = _VARIANT_COLORS.get(name, "k")
+        t = np.array([np.nan if x is None else x for x in r["peak_torque"]], float)
+        p = np.array([np.nan if x is None else x for x in r["peak_power"]], float)
+        fast = r["fastest_feasible_speed"]
+        label = f"{name} (Kg {d['gear_ratios'][name]:.0f}): fastest feasible {'none' if fast is None else f'{fast:g} m/s'}"
+        ax_t.plot(v, t, "o-", color=c, label=label)
+        ax_p.plot(v, p / 1e3, "o-", color=c, label=label)
+    m = d["motor"]
+    ax_p.axhline(m["peak_power"] / 1e3, color="k", ls="--", lw=1, label=f"motor: {m['peak_power'] / 1e3:g} kW, {m['mass']:g} kg")
+    if np.isfinite(m["peak_torque"]):
+        ax_t.axhline(m["peak_torque"], color="k", ls="--", lw=1, label=f"motor: {m['peak_torque']:g} N m")
+    ax_t.set_xlabel("forward speed [m/s] (touchdown angle: the most stable SLIP gait's)")
+    ax_p.set_xlabel("forward speed [m/s]")
+    ax_t.set_ylabel("peak motor torque, largest motor [N m]")
+    ax_p.set_ylabel("peak motor power, largest motor [kW]")
+    ax_t.legend(fontsize=7)
+    ax_p.legend(fontsize=7)
+    fig.suptitle(title or "How fast can it run with these motors?", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return fig
+
+
+@_styled
+def paper_posture_study(d: dict, title=None):
+    """Contours of the no-spring robot's peak torque with and without rotor inertia over the swing
+    leg's touchdown posture, the paper's 74 and 27 N m drawn thick, the best posture marked."""
+    fig = _figure(figsize=(7.5, 5.2))
+    ax = fig.subplots()
+    q3, q4 = np.array(d["q3"]), np.array(d["q4"])
+    a = np.array(d["peak_with_rotor"], float).T
+    b = np.array(d["peak_without_rotor"], float).T
+    ca = ax.contour(q3, q4, a, levels=12, colors="#d62728", linewidths=0.7)
+    cb = ax.contour(q3, q4, b, levels=12, colors="#1f77b4", linewidths=0.7, linestyles="--")
+    ax.clabel(ca, fontsize=6, fmt="%.0f")
+    ax.clabel(cb, fontsize=6, fmt="%.0f")
+    ax.contour(q3, q4, a, levels=[d["targets"][0]], colors="#d62728", linewidths=2.5)
+    ax.contour(q3, q4, b, levels=[d["targets"][1]], colors="#1f77b4", linewidths=2.5)
+    best = d["best_posture"]
+    ax.plot(best[2], best[3], "k*", ms=14, label=f"best: peaks {d['best_peaks'][0]:.1f} / {d['best_peaks'][1]:.1f} N m")
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color="#d62728", lw=2.5, label=f"with rotor inertia (thick: {d['targets'][0]:g} N m)"),
+               Line2D([], [], color="#1f77b4", lw=2.5, ls="--", label=f"without (thick: {d['targets'][1]:g} N m)"),
+               ax.get_legend_handles_labels()[0][0]]
+    ax.legend(handles=handles, fontsize=7, loc="lower left")
+    ax.set_xlabel("swing thigh q3 at touchdown [rad] (q1, q2 put the CoM at the SLIP's touchdown point)")
+    ax.set_ylabel("swing knee q4 at touchdown [rad]")
+    ax.xaxis.label.set_fontsize(8)
+    ax.set_title(title or "Which touchdown posture gives the paper's peaks? No springs, peak motor torque [N m]",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+@_styled
+def springs_study(results: list, title=None):
+    """The paper's stiffnesses against the optimized ones: peak torque and positive work."""
+    fig = _figure(figsize=(10, 3.8))
+    axes = fig.subplots(1, 2)
+    for ax, key, unit in ((axes[0], "peak_torque", "peak motor torque, largest motor [N m]"),
+                          (axes[1], "positive_work", "positive motor work per step [J]")):
+        labels = ["paper 200/1000/500"] + [f"min {r['objective'].replace('_', ' ')}\n"
+                                           + "/".join(f"{k:.0f}" for k in r["optimal_stiffness"]) for r in results]
+        values = [results[0]["paper"][key]] + [r["optimum"][key] for r in results]
+        ax.bar(range(len(values)), values, color=["0.6"] + [MOTOR_COLORS[i % 3] for i in range(len(results))])
+        ax.set_xticks(range(len(values)), labels, fontsize=7)
+        ax.set_ylabel(unit)
+        for i, val in enumerate(values):
+            ax.text(i, val, f"{val:.0f}", ha="center", va="bottom", fontsize=8)
+    fig.suptitle(title or "Parallel springs at 10 m/s: hip / stance knee / swing knee stiffness [N m/rad] chosen for "
+                          "the peak torque or for the work", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    return fig

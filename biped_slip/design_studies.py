@@ -1,0 +1,252 @@
+"""Design studies: the paper's untested claims, each a function that returns a JSON-ready dict.
+
+* :func:`gear_ratio_study` - "lowering the gear ratio reduces the rotor inertia's effect but it
+  reduces the output torque as well": peak motor torque and power against Kg, per variant;
+* :func:`speed_study` - "impossible ... to run with human running high speeds using available
+  electric motors": the required peak torque and power against speed beside a motor model;
+* :func:`springs_study` - "by optimizing springs stiffness the energy efficiency can be improved":
+  the parallel stiffnesses that minimize peak torque, and separately positive motor work;
+* :func:`paper_posture_study` - which touchdown posture reproduces both of the paper's no-spring
+  peaks (74 N m with rotor inertia, 27 N m without) at once.
+
+Every study runs its cases through :mod:`biped_slip.sweeps` (one row per case, failures as rows).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import defaults
+from .errors import ParameterError
+from .sweeps import CaseSpec, evaluate_case
+
+_MOTORS = ("hip", "stance_knee", "swing_knee")
+
+
+def _peaks(row: dict):
+    return (max(row[f"peak_torque_{m}"] for m in _MOTORS), max(row[f"peak_power_{m}"] for m in _MOTORS),
+            sum(row[f"positive_work_{m}"] for m in _MOTORS))
+
+
+def _run(specs, workers: int | None):
+    """Rows of ``specs`` in their order (local processes when there are many)."""
+    if workers in (None, 1) or len(specs) < 8:
+        return [evaluate_case(s) for s in specs]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        return list(pool.map(evaluate_case, specs, chunksize=4))
+
+
+# ---------------------------------------------------------------------------- gear ratio
+def gear_ratio_study(ratios=None, variants=("parallel", "nospring", "series"), speed: float = defaults.SPEED,
+                     touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, rotor_inertia: float = defaults.ROTOR_INERTIA,
+                     workers: int | None = 2) -> dict:
+    """Peak motor torque [N m] and power [W] against the gear ratio, per variant (the series robot
+    with the dynamic extension, 3000 N m/rad); the torque-optimal ratio per variant."""
+    ratios = np.geomspace(5, 200, 24) if ratios is None else np.asarray(ratios, float)
+    out = {"speed": speed, "touchdown_angle": touchdown_angle, "rotor_inertia": rotor_inertia,
+           "gear_ratios": ratios.tolist(), "variants": {}}
+    for variant in variants:
+        extra = dict(controller="dynamic-extension", series_stiffness=3000.0) if variant == "series" else {}
+        specs = [CaseSpec(variant=variant, gear_ratio=float(k), speed=speed, touchdown_angle=touchdown_angle,
+                          rotor_inertia=rotor_inertia, **extra) for k in ratios]
+        rows = _run(specs, workers)
+        torque = [_peaks(r)[0] for r in rows]
+        power = [_peaks(r)[1] for r in rows]
+        finite = np.isfinite(torque)
+        best = int(np.nanargmin(np.where(finite, torque, np.nan))) if finite.any() else None
+        out["variants"][variant] = {
+            "peak_torque": torque, "peak_power": power, "end": [r["end"] for r in rows],
+            "optimal_gear_ratio": None if best is None else float(ratios[best]),
+            "optimal_peak_torque": None if best is None else float(torque[best]),
+            "peak_power_at_optimum": None if best is None else float(power[best])}
+    return out
+
+
+# ---------------------------------------------------------------------------- speed and motors
+@dataclass(frozen=True)
+class MotorModel:
+    """A motor's limits: peak torque [N m] (rotor side; inf: not given), peak power [W], mass [kg].
+    Default: the paper's 50 kW, 36.3 kg motor (the paper gives no torque)."""
+
+    peak_power: float = 50e3
+    mass: float = 36.3
+    peak_torque: float = math.inf
+
+    def __post_init__(self):
+        if not (self.peak_power > 0 and self.mass > 0 and self.peak_torque > 0):
+            raise ParameterError(f"motor {asdict(self)}: every limit must be > 0")
+
+
+def most_stable_touchdown_angle(speed: float, angles=None) -> float | None:
+    """The rule of the speed study: at each speed the touchdown angle [rad] whose SLIP gait has the
+    smallest largest non-energy |eigenvalue| (most self-stable), on a grid; None if no gait."""
+    from .slip import SlipParams
+    from .slip_batch import CONVERGED, batch_periodic_gaits
+
+    angles = np.linspace(0.15, 0.5, 36) if angles is None else np.asarray(angles, float)
+    _, rho, status = batch_periodic_gaits(np.full(angles.size, float(speed)), angles, SlipParams())
+    ok = status == CONVERGED
+    return float(angles[ok][np.argmin(rho[ok])]) if ok.any() else None
+
+
+def speed_study(speeds=None, gear_ratios: dict | None = None, motor: MotorModel = MotorModel(),
+                variants=("parallel", "nospring"), workers: int | None = 2) -> dict:
+    """Required peak torque and power against speed (3 to 12 m/s), the touchdown angle chosen per
+    speed by :func:`most_stable_touchdown_angle`, at each variant's torque-optimal gear ratio
+    (``gear_ratios`` {variant: Kg}; default from :func:`gear_ratio_study`), beside ``motor``: the
+    fastest speed each variant can run with it, or None."""
+    speeds = np.linspace(3, 12, 10) if speeds is None else np.asarray(speeds, float)
+    if gear_ratios is None:
+        g = gear_ratio_study(variants=variants, workers=workers)
+        gear_ratios = {v: g["variants"][v]["optimal_gear_ratio"] for v in variants}
+    angles = [most_stable_touchdown_angle(v) for v in speeds]
+    out = {"speeds": speeds.tolist(), "touchdown_angles": angles, "motor": asdict(motor),
+           "gear_ratios": gear_ratios, "variants": {}}
+    for variant in variants:
+        specs, where = [], []
+        for i, (v, a) in enumerate(zip(speeds, angles)):
+            if a is not None:
+                specs.append(CaseSpec(variant=variant, speed=float(v), touchdown_angle=a,
+                                      gear_ratio=float(gear_ratios[variant])))
+                where.append(i)
+        rows = _run(specs, workers)
+        torque, power = [None] * speeds.size, [None] * speeds.size
+        for i, r in zip(where, rows):
+            t, p, _ = _peaks(r)
+            torque[i], power[i] = (t if math.isfinite(t) else None), (p if math.isfinite(p) else None)
+        feasible = [v for v, t, p in zip(speeds, torque, power)
+                    if t is not None and t <= motor.peak_torque and p <= motor.peak_power]
+        out["variants"][variant] = {"peak_torque": torque, "peak_power": power,
+                                    "fastest_feasible_speed": float(max(feasible)) if feasible else None}
+    return out
+
+
+# ---------------------------------------------------------------------------- springs
+def springs_study(objective: str = "peak_torque", speed: float = defaults.SPEED,
+                  touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, maxiter: int = 120) -> dict:
+    """The parallel robot's hip, stance-knee and swing-knee stiffnesses [N m/rad] (free angles as
+    in the description) that minimize ``objective``: "peak_torque" (the largest peak |u| [N m]) or
+    "positive_work" (positive motor work per step [J]); Nelder-Mead on log-stiffness from the
+    paper's 200 / 1000 / 500."""
+    from scipy.optimize import minimize
+
+    if objective not in ("peak_torque", "positive_work"):
+        raise ParameterError(f"objective {objective!r}: peak_torque or positive_work")
+    which = 0 if objective == "peak_torque" else 2
+
+    def row(log_k):
+        k = np.exp(log_k)
+        return evaluate_case(CaseSpec(variant="parallel", speed=speed, touchdown_angle=touchdown_angle,
+                                      hip_stiffness=float(k[0]), knee_stiffness_stance=float(k[1]),
+                                      knee_stiffness_swing=float(k[2])))
+
+    def cost(log_k):
+        value = _peaks(row(log_k))[which]
+        return value if math.isfinite(value) else 1e9
+
+    x0 = np.log([200.0, 1000.0, 500.0])
+    paper = _peaks(row(x0))
+    res = minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "xatol": 1e-3, "fatol": 1e-4})
+    best = _peaks(row(res.x))
+    return {"objective": objective, "speed": speed, "touchdown_angle": touchdown_angle,
+            "paper_stiffness": [200.0, 1000.0, 500.0], "optimal_stiffness": np.exp(res.x).tolist(),
+            "paper": {"peak_torque": paper[0], "peak_power": paper[1], "positive_work": paper[2]},
+            "optimum": {"peak_torque": best[0], "peak_power": best[1], "positive_work": best[2]},
+            "evaluations": int(res.nfev), "converged": bool(res.success)}
+
+
+# ---------------------------------------------------------------------------- the paper's posture
+def _posture_for_swing_leg(biped, q3, q4, rho, gamma, guess):
+    """q1, q2 [rad] putting the CoM at (rho, gamma) with the swing leg at (q3, q4) (Gauss-Newton)."""
+    from .com_polar import com_polar
+
+    x = np.array(guess, float)
+    data = biped.model.createData()
+    for _ in range(30):
+        q = biped.to_pinocchio(np.array([x[0], x[1], q3, q4]))
+        p = com_polar(biped.model, data, q, np.zeros(4))
+        r = np.array([p.rho - rho, p.gamma - gamma])
+        if np.max(np.abs(r)) < 1e-12:
+            return x
+        J = np.vstack([p.jacobian_rho @ biped.T, p.jacobian_gamma @ biped.T])[:, :2]
+        x = x - np.linalg.lstsq(J, r, rcond=None)[0]
+    return None
+
+
+def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2),
+                        targets=(74.0, 27.0)) -> dict:
+    """Over touchdown postures with the CoM at the SLIP's touchdown point, parametrized by the swing
+    leg (q3, q4) on an n x n grid (q1, q2 then solved), the no-spring robot's peak motor torque with
+    rotor inertia and without (the paper's 74 and 27 N m): both maps, the posture whose two peaks
+    are nearest the paper's (relative residuals), and how sensitive they are there [N m/rad]."""
+    from .gait import find_periodic_gait
+    from .initial_state import touchdown_velocity
+    from .model import build_biped
+    from .sim import simulate_robot_stance
+    from .sim.step import stance_outputs
+    from .control import biped_law
+
+    gait = find_periodic_gait()
+    slip = gait.params
+    x = np.array([slip.leg_length, *gait.section_state])
+    from .slip import polar_to_cartesian
+
+    v = polar_to_cartesian(*x)[2:]
+    robots = {"with": build_biped("nospring"), "without": build_biped("nospring", rotor_inertia=0.0)}
+    Q3, Q4 = np.linspace(*q3_range, n), np.linspace(*q4_range, n)
+    peaks = {k: np.full((n, n), np.nan) for k in robots}
+    postures = np.full((n, n, 4), np.nan)
+    guess = (0.85, -1.05)
+
+    def peak(b, q):
+        try:
+            qd = touchdown_velocity(b, q, v)
+            st = simulate_robot_stance(b, q, qd, x, slip, law=biped_law(b, slip))
+        except Exception:  # noqa: BLE001 - an unreachable or singular posture is a gap in the map
+            return math.nan
+        if st.end != "takeoff":
+            return math.nan
+        return float(np.max(np.abs(stance_outputs(b, slip, st, biped_law(b, slip))["u"])))
+
+    for i, q3 in enumerate(Q3):
+        for j, q4 in enumerate(Q4):
+            sol = _posture_for_swing_leg(robots["with"], q3, q4, x[0], x[1], guess)
+            if sol is None or sol[1] > 0:
+                continue
+            q = np.array([sol[0], sol[1], q3, q4])
+            postures[i, j] = q
+            for k, b in robots.items():
+                peaks[k][i, j] = peak(b, q)
+    res = np.hypot(peaks["with"] / targets[0] - 1, peaks["without"] / targets[1] - 1)
+    if not np.any(np.isfinite(res)):
+        raise ParameterError("no posture on the grid completes a stance")
+    i, j = np.unravel_index(np.nanargmin(res), res.shape)
+    # refine the best cell: Nelder-Mead on (q3, q4)
+    from scipy.optimize import minimize
+
+    def residual(z):
+        sol = _posture_for_swing_leg(robots["with"], z[0], z[1], x[0], x[1], postures[i, j, :2])
+        if sol is None or sol[1] > 0:
+            return 10.0
+        q = np.array([sol[0], sol[1], z[0], z[1]])
+        a, b = peak(robots["with"], q), peak(robots["without"], q)
+        return float(np.hypot(a / targets[0] - 1, b / targets[1] - 1)) if math.isfinite(a + b) else 10.0
+
+    fine = minimize(residual, [Q3[i], Q4[j]], method="Nelder-Mead", options={"maxiter": 60, "xatol": 1e-4})
+    sol = _posture_for_swing_leg(robots["with"], fine.x[0], fine.x[1], x[0], x[1], postures[i, j, :2])
+    best_q = np.array([sol[0], sol[1], fine.x[0], fine.x[1]])
+    best = [peak(robots["with"], best_q), peak(robots["without"], best_q)]
+    dq3, dq4 = Q3[1] - Q3[0], Q4[1] - Q4[0]
+    sens = {k: [float(np.gradient(peaks[k], dq3, axis=0)[i, j]), float(np.gradient(peaks[k], dq4, axis=1)[i, j])]
+            for k in peaks}
+    return {"targets": list(targets), "q3": Q3.tolist(), "q4": Q4.tolist(),
+            "peak_with_rotor": peaks["with"].tolist(), "peak_without_rotor": peaks["without"].tolist(),
+            "best_posture": best_q.tolist(), "best_peaks": best,
+            "best_relative_residuals": [best[0] / targets[0] - 1, best[1] / targets[1] - 1],
+            "sensitivity_N_m_per_rad": sens}

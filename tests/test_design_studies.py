@@ -1,0 +1,50 @@
+"""The design studies, shrunk: each runs, writes its figure and JSON, and says something checkable."""
+import json
+
+import numpy as np
+import pytest
+
+from biped_slip.cli import main
+
+
+@pytest.mark.parametrize("name", ["gear-ratio", "speed", "springs", "paper-posture"])
+def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
+    assert main(["study", name, "--small", "--out", str(tmp_path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert (tmp_path / f"study_{name.replace('-', '_')}.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / f"study_{name.replace('-', '_')}.json").read_text())["figure"] == d["figure"]
+    if name == "gear-ratio":
+        for v, r in d["variants"].items():
+            t = np.array(r["peak_torque"])
+            assert r["optimal_peak_torque"] == pytest.approx(np.nanmin(t))
+            assert t[0] > r["optimal_peak_torque"] and t[-1] > r["optimal_peak_torque"]  # a minimum inside
+    if name == "speed":
+        assert d["motor"]["peak_power"] == 50e3 and all(a is not None for a in d["touchdown_angles"])
+        for r in d["variants"].values():
+            p = [x for x in r["peak_power"] if x is not None]
+            assert p == sorted(p)  # faster costs more power
+    if name == "springs":
+        for r in d["studies"]:
+            assert r["optimum"][r["objective"]] <= r["paper"][r["objective"]] + 1e-9
+    if name == "paper-posture":
+        assert len(d["best_posture"]) == 4 and len(d["best_peaks"]) == 2
+
+
+def test_the_gear_ratio_trade_off_has_the_expected_limits():
+    from biped_slip.design_studies import gear_ratio_study
+
+    d = gear_ratio_study(ratios=[5.0, 200.0], variants=("nospring",), workers=1)
+    low, high = d["variants"]["nospring"]["peak_torque"]
+    power_low, power_high = d["variants"]["nospring"]["peak_power"]
+    # low Kg: the joint torque needs large motor torques; high Kg: the reflected inertia Ir Kg^2 does
+    assert low > 100 and high > 100 and power_high > 10 * power_low
+
+
+def test_motor_model_and_rule_are_checked():
+    from biped_slip.design_studies import MotorModel, most_stable_touchdown_angle
+    from biped_slip.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="must be > 0"):
+        MotorModel(peak_power=-1.0)
+    a = most_stable_touchdown_angle(10.0)
+    assert 0.3 < a < 0.4  # at 10 m/s the most self-stable SLIP gait touches down near 0.33 rad
