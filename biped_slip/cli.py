@@ -361,7 +361,8 @@ def cmd_sweep(args) -> int:
         raise ParameterError(f"--workers {args.workers}: it must be >= 1")
     params = dict(parse_param(p) for p in args.param)
     variants = [v.strip() for v in args.variant.split(",") if v.strip()]
-    cases = grid(params, variants, controller=args.controller)  # every spec validated before any case runs
+    fixed = {"urdf": str(Path(args.urdf).resolve())} if args.urdf else {}
+    cases = grid(params, variants, controller=args.controller, **fixed)  # every spec validated before any case runs
     report = run_sweep(cases, args.out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
                        command=" ".join(["biped-slip", *sys.argv[1:]]) if args.command_line is None else args.command_line)
     if args.json:
@@ -543,6 +544,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "touchdown_angle, gear_ratio, rotor_inertia, hip_stiffness, knee_stiffness_stance, "
                         "knee_stiffness_swing, series_stiffness, steps")
     p.add_argument("--variant", default="parallel", help="variants, comma-separated (default parallel)")
+    p.add_argument("--urdf", default=None, metavar="FILE", help="your own kneed-biped URDF (SRDF beside it)")
     p.add_argument("--controller", default="paper", choices=("paper", "dynamic-extension", "run"),
                    help="one step with the paper's law (default), its dynamic extension, or a run of --param steps")
     p.add_argument("--out", default="sweep.parquet", help="the Parquet file (rerun into it to resume)")

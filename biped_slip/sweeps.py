@@ -60,11 +60,17 @@ class CaseSpec:
     series_stiffness: float = math.nan
     controller: str = "paper"
     steps: int = 1
+    urdf: str = ""  # a user's kneed-biped URDF (its SRDF beside it) instead of the variant's files
 
     def __post_init__(self):
         from .assets import VARIANTS
 
-        if self.variant not in VARIANTS:
+        if self.urdf:
+            from pathlib import Path as _Path
+
+            if not _Path(self.urdf).is_file():
+                raise ParameterError(f"urdf {self.urdf!r}: no such file")
+        elif self.variant not in VARIANTS:
             raise ParameterError(f"unknown variant {self.variant!r}: valid variants are {', '.join(VARIANTS)}")
         if self.controller not in CONTROLLERS:
             raise ParameterError(f"unknown controller {self.controller!r}: valid are {', '.join(CONTROLLERS)}")
@@ -142,7 +148,7 @@ def grid(params: dict, variants=("parallel",), controller: str = "paper", **fixe
 
 # ---------------------------------------------------------------------------- one case
 @functools.lru_cache(maxsize=16)
-def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series):
+def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series, urdf=""):
     from .model import build_biped
 
     stiffness = {}
@@ -153,7 +159,8 @@ def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series):
         for name, value in (("hip_spring", hip), ("stance_knee_spring", knee_st), ("swing_knee_spring", knee_sw)):
             if not math.isnan(value):
                 stiffness[name] = value
-    return build_biped(variant, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, stiffness=stiffness or None)
+    return build_biped(variant, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, stiffness=stiffness or None,
+                       urdf_path=urdf or None)
 
 
 @functools.lru_cache(maxsize=64)
@@ -167,7 +174,7 @@ def _summarize(spec: CaseSpec):
     import numpy as np
 
     biped = _model(spec.variant, spec.gear_ratio, spec.rotor_inertia, spec.hip_stiffness, spec.knee_stiffness_stance,
-                   spec.knee_stiffness_swing, spec.series_stiffness)
+                   spec.knee_stiffness_swing, spec.series_stiffness, spec.urdf)
     gait = _gait(spec.speed, spec.touchdown_angle)
     weight = biped.total_mass * defaults.GRAVITY
     if spec.controller == "run":

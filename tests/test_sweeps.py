@@ -83,3 +83,15 @@ def test_dask_cluster_gives_the_local_rows_bit_for_bit(tmp_path):
     a = pd.read_parquet(tmp_path / "local.parquet").drop(columns="wall_time")
     b = pd.read_parquet(tmp_path / "dask.parquet").drop(columns="wall_time")
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_sweep_on_a_users_description(tmp_path):
+    from test_engine import modified_description
+
+    urdf = modified_description(tmp_path)
+    rows = [evaluate_case(c) for c in grid({"gear_ratio": [40.0]}, urdf=str(urdf))]
+    assert rows[0]["end"] == "takeoff" and rows[0]["urdf"] == str(urdf)
+    default = evaluate_case(CaseSpec(gear_ratio=40.0))
+    assert rows[0]["peak_torque_stance_knee"] != pytest.approx(default["peak_torque_stance_knee"], rel=1e-3)
+    with pytest.raises(ParameterError, match="no such file"):
+        CaseSpec(urdf=str(tmp_path / "missing.urdf"))
