@@ -195,6 +195,12 @@ def bench_running(quick: bool) -> dict:
             "periodic_residual": robot_gait.residual}
 
 
+def _import_engine():
+    import biped_slip.sim  # noqa: F401
+    import biped_slip.sim.series  # noqa: F401
+    import biped_slip.sweeps  # noqa: F401
+
+
 def bench_sweep(quick: bool) -> dict:
     """1000 single-step cases (gear ratio x speed x variant) on 2 local processes, then the same
     cases on a Dask LocalCluster with 2 workers (fresh files, so nothing is skipped)."""
@@ -210,6 +216,12 @@ def bench_sweep(quick: bool) -> dict:
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
+            # the local pool forks workers that have the libraries imported already; give the cluster's
+            # workers the same start (imports only: no model, no gait is cached)
+            from distributed import Client
+
+            with Client(cluster) as client:
+                client.run(_import_engine)
             t = time.perf_counter()
             remote = run_sweep(cases, Path(d) / "dask.parquet", scheduler=cluster.scheduler_address, progress=False)
             t_dask = time.perf_counter() - t

@@ -32,6 +32,10 @@ from pathlib import Path
 from . import defaults
 from .errors import BipedSlipError, OutputError, ParameterError
 
+
+class SweepError(BipedSlipError):
+    """A sweep could not go on (a worker died); its finished rows are kept in its file."""
+
 #: The parameters a sweep can vary (CaseSpec fields), with their units.
 PARAMETERS = {
     "speed": "m/s", "touchdown_angle": "rad", "gear_ratio": "1", "rotor_inertia": "kg m^2",
@@ -238,6 +242,11 @@ def evaluate_case(spec: CaseSpec) -> dict:
     return row
 
 
+def _evaluate_chunk(specs) -> list[dict]:
+    """The rows of several cases (one task on a cluster)."""
+    return [evaluate_case(s) for s in specs]
+
+
 # ---------------------------------------------------------------------------- storage
 def _frame(rows):
     import pandas as pd
@@ -333,8 +342,14 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
             from distributed import Client, as_completed
 
             with Client(scheduler, timeout="20s") as client:
-                for future in as_completed(client.map(evaluate_case, todo, pure=False)):
-                    collect(future.result())
+                # chunks of cases per task: a cluster's scheduling costs milliseconds per task,
+                # as much as a single-step case takes; 4 chunks per worker thread keep the load even
+                threads = max(1, sum(client.nthreads().values()))
+                size = max(1, len(todo) // (4 * threads))
+                chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+                for future in as_completed(client.map(_evaluate_chunk, chunks, pure=False)):
+                    for row in future.result():
+                        collect(row)
         else:
             workers = workers or os.cpu_count() or 1
             if workers <= 1 or len(todo) <= 1:
@@ -345,11 +360,23 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
                 from concurrent.futures import ProcessPoolExecutor, as_completed as done_first
 
                 ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+                from concurrent.futures.process import BrokenProcessPool
+
                 with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
                     # one case per task: a row is stored as soon as it is done; each worker keeps
                     # the models and gaits it built (lru caches) for the cases that follow
-                    for future in done_first([pool.submit(evaluate_case, spec) for spec in todo]):
-                        collect(future.result())
+                    futures = [pool.submit(evaluate_case, spec) for spec in todo]
+                    try:
+                        for future in done_first(futures):
+                            collect(future.result())
+                    except BrokenProcessPool:
+                        for future in futures:  # the rows finished before the death are kept
+                            if future.done() and not future.exception():
+                                row = future.result()
+                                if row not in rows:
+                                    rows.append(row)
+                        raise SweepError(f"a worker process died; the {len(rows)} finished rows are in {out}: "
+                                         "run the same sweep again to compute the rest") from None
     finally:
         bar.close()
         if rows:
