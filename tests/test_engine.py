@@ -185,3 +185,24 @@ def test_mujoco_element_is_ignored_by_the_other_parsers():
         assert yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False).validate()
         model = pin.buildModelFromUrdf(str(path))
         assert model.nq == (7 if variant == "series" else 4)
+
+
+def test_figures_leave_matplotlib_global_state_alone(default_gait):
+    import matplotlib
+
+    before_backend = matplotlib.get_backend()
+    before = dict(matplotlib.rcParams)
+    from biped_slip import plots
+    from biped_slip.gait import stability_map
+    from biped_slip.sim import simulate_robot_step
+
+    r = simulate_robot_step(build_biped("parallel"), default_gait)
+    plots.com_trajectories(r)
+    plots.motor_series(r, "torque")
+    plots.stability_map(stability_map([0.3, 0.33], speeds=[9.0, 10.0]))
+    assert matplotlib.get_backend() == before_backend
+    changed = {k for k, v in matplotlib.rcParams.items() if before.get(k) != v}
+    assert not changed, changed
+    import matplotlib.pyplot as plt
+
+    assert plt.get_fignums() == []  # no figure was registered with pyplot either

@@ -46,6 +46,8 @@ from .stance import simulate_robot_stance
 from .step import ballistic
 from .touchdown import landing_foot_state, relabel, touch_down
 
+#: Integration tolerance of a run (rtol = atol); the paper's one-step study keeps 1e-9.
+RUN_TOLERANCE = 1e-8
 #: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0). An
 #: initial error falls to 40 % over one 45 ms stance; stiffer gains cost RK45 steps (the right-hand
 #: side evaluations of a stance grow about linearly with it: 188 at 0, 302 at 50, 578 at 150 rad/s).
@@ -68,7 +70,9 @@ class RunOptions:
     swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
         negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
         0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
-    simulation : integration and event options. A take-off is accepted within 1 cm of l0: with a
+    simulation : integration and event options: rtol = atol = 1e-8 (:data:`RUN_TOLERANCE`; the sync
+        error stays near 1e-10 and the landing foot below 1e-7 m/s, four orders inside what a run
+        must show, at two thirds of the cost of 1e-9). A take-off is accepted within 1 cm of l0: with a
         model error the controller synchronizes its own estimate of the CoM, which is a few mm
         off the true one, so the true normal force vanishes where the true rho is a few mm from l0.
     """
@@ -82,7 +86,8 @@ class RunOptions:
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
     swing_fold: float = -0.3
-    simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(takeoff_tolerance=1e-2))
+    simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(
+        rtol=RUN_TOLERANCE, atol=RUN_TOLERANCE, takeoff_tolerance=1e-2))
 
     def __post_init__(self):
         for name in ("feedback_frequency", "feedback_damping", "shape_frequency", "shape_damping",
