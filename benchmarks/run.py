@@ -275,7 +275,7 @@ def main(argv=None) -> int:
          "run_20_steps_s" if not args.quick else None),
         (f"sweep, {results['sweep_cases']} single-step cases, 2 local processes [s]",
          results[f"sweep_{results['sweep_cases']}_local_s"], "sweep_1000_local_s" if not args.quick else None),
-        (f"sweep, the same cases on a Dask LocalCluster, 2 workers [s]", results["sweep_dask_s"], None),
+        ("sweep, the same cases on a Dask LocalCluster, 2 workers [s]", results["sweep_dask_s"], None),
     ]
 
     def verdict(key, value):

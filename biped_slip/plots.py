@@ -351,7 +351,7 @@ def series_stiffness(rows: list, title=None):
         values = np.array([r[key] for r in rows]) * scale
         for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
             ax.loglog(k, values[:, i], "o-", color=color, lw=1.4, ms=4, label=name)
-        for mark, text in ((200.0, "200"), (500.0, "500"), (1000.0, "1000"), (3000.0, "ATRIAS-like 3000")):
+        for mark in (200.0, 500.0, 1000.0, 3000.0):  # the paper's three, and an ATRIAS-like one (dashed)
             ax.axvline(mark, color="0.5", lw=0.8, ls=":" if mark < 3000 else "--")
         ax.set_xlabel("series stiffness K [N m/rad]")
         ax.set_ylabel(label)

@@ -172,8 +172,7 @@ def _derive(series: bool):
     A = sp.Matrix([0, 0])
     B = A - l2 * _d(q1 + q2)
     H = B - l1 * _d(q1)
-    C = H + l1 * _d(q3)
-    D = C + l2 * _d(q3 + q4)
+    C = H + l1 * _d(q3)  # (the swing foot D = C + l2 d(q3 + q4) carries no mass)
     # segment CoMs: c1 from the hip along each thigh, c2 from the knee along each shank
     bodies = [  # (mass, inertia about own CoM, CoM position, absolute angle)
         (m2, I2, B + c2 * _d(q1 + q2), q1 + q2),

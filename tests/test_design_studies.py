@@ -14,7 +14,7 @@ def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
     assert (tmp_path / f"study_{name.replace('-', '_')}.png").stat().st_size > 10_000
     assert json.loads((tmp_path / f"study_{name.replace('-', '_')}.json").read_text())["figure"] == d["figure"]
     if name == "gear-ratio":
-        for v, r in d["variants"].items():
+        for r in d["variants"].values():
             t = np.array(r["peak_torque"])
             assert r["optimal_peak_torque"] == pytest.approx(np.nanmin(t))
             assert t[0] > r["optimal_peak_torque"] and t[-1] > r["optimal_peak_torque"]  # a minimum inside

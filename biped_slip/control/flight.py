@@ -63,7 +63,6 @@ class ShapeTracking:
         self.data = self.model.createData()
         B = actuation_matrix(self.model, biped.motor_joints, biped.gear_ratio)
         self.s = actuated_joints(biped)
-        self.b = np.array([i for i in range(self.model.nv) if i not in set(self.s)])
         self.Bs = B[self.s]  # square, invertible (gear ratio times joint sense)
         self._Bs_inv = np.linalg.inv(self.Bs)
         contiguous = np.array_equal(self.s, np.arange(self.s[0], self.s[0] + len(self.s)))
@@ -76,7 +75,7 @@ class ShapeTracking:
         self._state = None
 
     def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
-        m, d, s, b = self.model, self.data, self.s, self.b
+        m, d, s = self.model, self.data, self.s
         sd, vd, ad = self.plan(t - self.t0)
         a_s = ad + self.kp * (sd - q[s]) + self.kd * (vd - v[s])
         # qdd = M^-1 (tau - h) with tau zero on the base: the actuated rows fix tau_s

@@ -21,13 +21,12 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .. import defaults
 from ..com_polar import com_polar
 from ..control import biped_law
 from ..control.flight import (SHAPE_DAMPING, SHAPE_FREQUENCY, ShapeTracking, actuated_joints,
