@@ -206,3 +206,16 @@ def test_run_cli_writes_json_npz_figures_and_html(tmp_path, capsys):
     assert html.startswith("<!DOCTYPE html>") or "<html" in html[:200]
     assert main(["run", "--steps", "0"]) == 2
     assert "--steps 0" in capsys.readouterr().err
+
+
+def test_flight_going_on_after_the_slip_landed_does_not_fail(parallel):
+    """A late landing foot makes the flight go on after the SLIP's touchdown: the SLIP part is then
+    below its touchdown height, and there is nothing left to complete (it used to raise)."""
+    from biped_slip.sim import simulate_robot_flight
+
+    b, g = parallel
+    qf, vf = b.flight_to_pinocchio([0.0, 0.0], [10.0, 0.5], g.posture, g.rates)
+    slip_state = np.array([0.0, 0.5, 10.0, -1.0])  # below l0 cos(0.33) = 0.65 m, falling
+    fl = simulate_robot_flight(b, qf, vf, slip_state, g.gait.params, 0.33, t_end=0.01)
+    assert fl.end in ("planned_touchdown", "robot_touchdown")
+    assert "slip_touchdown" not in [e.name for e in fl.events]

@@ -117,11 +117,15 @@ def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, 
         events.append(Event(end, float(sol.t[-1]), "flight"))
     m = system.m
     slip_rows = sol.y[2 * m:]
+    h_td = slip.leg_length * math.cos(touchdown_angle)
     t_td, y_td = first_time(specs, sol, "slip_touchdown")
     if t_td is not None:
         keep = sol.t < t_td
         slip_t = np.append(sol.t[keep], t_td)
         slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m:]])
+    elif slip_rows[1, -1] < h_td and slip_rows[3, -1] < 0:
+        # the SLIP is already below its touchdown height (it landed before this piece of flight)
+        slip_t, slip_y = sol.t, slip_rows
     else:
         t_rest, y_rest, _ = simulate_slip_flight(slip, slip_rows[:, -1], touchdown_angle, options)
         slip_t = np.concatenate([sol.t, sol.t[-1] + t_rest[1:]])
