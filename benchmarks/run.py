@@ -8,6 +8,7 @@ Every entry holds the median, min and max over repeated runs in this one process
 are measured under the same load. Targets are reported, never asserted: this machine is
 shared and noisy.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,9 +52,16 @@ def machine() -> dict:
     import pinocchio
     import scipy
 
-    return {"cpu": cpu, "cores": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "pinocchio": pinocchio.__version__, "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pinocchio": pinocchio.__version__,
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
 
 
 def stats(samples, scale=1.0) -> dict:
@@ -128,11 +136,22 @@ def bench_rhs(quick: bool) -> dict:
 
     pt = stats(timed(pin_terms, repeat), 1e6 / n_calls)
     stt = stats(timed(sym_terms, repeat), 1e6 / (n_calls // 10))
-    return {"pinocchio_us": p["median"], "symbolic_us": s["median"], "ratio": s["median"] / p["median"],
-            "overhead_ratio": p["median"] / pt["median"],
-            "pinocchio": p, "symbolic": s, "calls_per_run": n_calls,
-            "model_terms": {"pinocchio_us": pt["median"], "symbolic_us": stt["median"],
-                            "ratio": stt["median"] / pt["median"], "pinocchio": pt, "symbolic": stt}}
+    return {
+        "pinocchio_us": p["median"],
+        "symbolic_us": s["median"],
+        "ratio": s["median"] / p["median"],
+        "overhead_ratio": p["median"] / pt["median"],
+        "pinocchio": p,
+        "symbolic": s,
+        "calls_per_run": n_calls,
+        "model_terms": {
+            "pinocchio_us": pt["median"],
+            "symbolic_us": stt["median"],
+            "ratio": stt["median"] / pt["median"],
+            "pinocchio": pt,
+            "symbolic": stt,
+        },
+    }
 
 
 def bench_phases(quick: bool) -> dict:
@@ -155,8 +174,12 @@ def bench_phases(quick: bool) -> dict:
     simulate_robot_stance(biped, q0, qd0, td, gait.params)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return {"stance_ms": {**stance, "rhs_calls": st.nfev}, "full_step_ms": {**full, "rhs_calls": step.nfev},
-            "find_periodic_gait_ms": gait_t, "stance_peak_python_memory_MB": peak / 1e6}
+    return {
+        "stance_ms": {**stance, "rhs_calls": st.nfev},
+        "full_step_ms": {**full, "rhs_calls": step.nfev},
+        "find_periodic_gait_ms": gait_t,
+        "stance_peak_python_memory_MB": peak / 1e6,
+    }
 
 
 def bench_map(quick: bool) -> dict:
@@ -191,8 +214,12 @@ def bench_running(quick: bool) -> dict:
     result = run(biped, gait, steps=steps, robot_gait=robot_gait)
     assert result.end == "completed", result.end
     runs = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait), repeat))
-    return {"find_robot_gait_s": search, f"run_{steps}_steps_s": runs, "run_steps": steps,
-            "periodic_residual": robot_gait.residual}
+    return {
+        "find_robot_gait_s": search,
+        f"run_{steps}_steps_s": runs,
+        "run_steps": steps,
+        "periodic_residual": robot_gait.residual,
+    }
 
 
 def _import_engine():
@@ -207,8 +234,10 @@ def bench_sweep(quick: bool) -> dict:
     from biped_slip.sweeps import grid, run_sweep
 
     n_gear, n_speed = (4, 5) if quick else (50, 10)
-    cases = grid({"gear_ratio": list(np.linspace(10, 120, n_gear)), "speed": list(np.linspace(8, 12, n_speed))},
-                 variants=("parallel", "nospring"))
+    cases = grid(
+        {"gear_ratio": list(np.linspace(10, 120, n_gear)), "speed": list(np.linspace(8, 12, n_speed))},
+        variants=("parallel", "nospring"),
+    )
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         local = run_sweep(cases, Path(d) / "local.parquet", workers=2, progress=False)
@@ -227,9 +256,13 @@ def bench_sweep(quick: bool) -> dict:
             t_dask = time.perf_counter() - t
     assert local.computed == remote.computed == len(cases)
     key = "sweep_1000_local_s" if not quick else f"sweep_{len(cases)}_local_s"
-    return {key: {"median": t_local, "min": t_local, "max": t_local, "runs": 1},
-            "sweep_dask_s": {"median": t_dask, "min": t_dask, "max": t_dask, "runs": 1},
-            "sweep_dask_over_local": t_dask / t_local, "sweep_cases": len(cases), "sweep_failed": local.failed}
+    return {
+        key: {"median": t_local, "min": t_local, "max": t_local, "runs": 1},
+        "sweep_dask_s": {"median": t_dask, "min": t_dask, "max": t_dask, "runs": 1},
+        "sweep_dask_over_local": t_dask / t_local,
+        "sweep_cases": len(cases),
+        "sweep_failed": local.failed,
+    }
 
 
 def bench_reproduce(quick: bool) -> dict:
@@ -267,14 +300,23 @@ def main(argv=None) -> int:
         ("one stance phase [ms]", results["stance_ms"], None),
         ("one full step [ms]", results["full_step_ms"], "full_step_ms"),
         ("find_periodic_gait [ms]", results["find_periodic_gait_ms"], None),
-        (f"{map_key.replace('_s', '').replace('_', ' ')}, 2 processes [s]", results[map_key],
-         "stability_map_50x50_s" if not args.quick else None),
+        (
+            f"{map_key.replace('_s', '').replace('_', ' ')}, 2 processes [s]",
+            results[map_key],
+            "stability_map_50x50_s" if not args.quick else None,
+        ),
         ("biped-slip reproduce [s]", results["reproduce_s"], "reproduce_s"),
         ("find_robot_gait (periodic running gait) [s]", results["find_robot_gait_s"], "find_robot_gait_s"),
-        (f"run, {results['run_steps']} steps [s]", results[f"run_{results['run_steps']}_steps_s"],
-         "run_20_steps_s" if not args.quick else None),
-        (f"sweep, {results['sweep_cases']} single-step cases, 2 local processes [s]",
-         results[f"sweep_{results['sweep_cases']}_local_s"], "sweep_1000_local_s" if not args.quick else None),
+        (
+            f"run, {results['run_steps']} steps [s]",
+            results[f"run_{results['run_steps']}_steps_s"],
+            "run_20_steps_s" if not args.quick else None,
+        ),
+        (
+            f"sweep, {results['sweep_cases']} single-step cases, 2 local processes [s]",
+            results[f"sweep_{results['sweep_cases']}_local_s"],
+            "sweep_1000_local_s" if not args.quick else None,
+        ),
         ("sweep, the same cases on a Dask LocalCluster, 2 workers [s]", results["sweep_dask_s"], None),
     ]
 
@@ -285,23 +327,29 @@ def main(argv=None) -> int:
         ok = value < limit if op == "<" else value > limit
         return f"{op} {limit:g}: {'met' if ok else 'MISSED'}"
 
-    print(f"machine: {results['machine']['cpu']}, {results['machine']['cores']} cores, "
-          f"Python {results['machine']['python']}, pinocchio {results['machine']['pinocchio']}")
+    print(
+        f"machine: {results['machine']['cpu']}, {results['machine']['cores']} cores, "
+        f"Python {results['machine']['python']}, pinocchio {results['machine']['pinocchio']}"
+    )
     print("| benchmark | median | min | max | target |\n|---|---|---|---|---|")
     for name, st, key in rows:
         print(f"| {name} | {st['median']:.4g} | {st['min']:.4g} | {st['max']:.4g} | {verdict(key, st['median'])} |")
     ratio = results["rhs"]["ratio"]
     print(f"| rhs ratio sympy / Pinocchio | {ratio:.1f}x | | | |")
     mt = results["rhs"]["model_terms"]
-    print(f"| model terms only: Pinocchio {mt['pinocchio_us']:.2f} us, sympy {mt['symbolic_us']:.1f} us | "
-          f"{mt['ratio']:.1f}x | | | |")
+    print(
+        f"| model terms only: Pinocchio {mt['pinocchio_us']:.2f} us, sympy {mt['symbolic_us']:.1f} us | "
+        f"{mt['ratio']:.1f}x | | | |"
+    )
     dr = results["sweep_dask_over_local"]
     print(f"| sweep: Dask / local processes | {dr:.2f}x | | | {verdict('sweep_dask_over_local', dr)} |")
     over = results["rhs"]["overhead_ratio"]
     print(f"| rhs overhead: rhs / Pinocchio's calls alone | {over:.1f}x | | | {verdict('rhs_overhead_ratio', over)} |")
-    print(f"rhs calls: stance {results['stance_ms']['rhs_calls']}, full step {results['full_step_ms']['rhs_calls']}; "
-          f"peak Python memory: stance {results['stance_peak_python_memory_MB']:.2f} MB, map (one process) "
-          f"{results[[k for k in results if 'map_peak' in k][0]]:.1f} MB; process peak RSS {rss:.0f} MB")
+    print(
+        f"rhs calls: stance {results['stance_ms']['rhs_calls']}, full step {results['full_step_ms']['rhs_calls']}; "
+        f"peak Python memory: stance {results['stance_peak_python_memory_MB']:.2f} MB, map (one process) "
+        f"{results[[k for k in results if 'map_peak' in k][0]]:.1f} MB; process peak RSS {rss:.0f} MB"
+    )
     print(f"wrote {args.out}")
     return 0
 

@@ -3,6 +3,7 @@
 After ``pip install .`` the top-level ``urdf/`` folder is installed as ``biped_slip/urdf``;
 in a source checkout (or an editable install) it is the ``urdf/`` folder beside the package.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -54,6 +55,4 @@ def variant_files(variant: str) -> VariantFiles:
     try:
         return VARIANTS[variant]
     except KeyError:
-        raise UnknownVariantError(
-            f"unknown variant {variant!r}: valid variants are {', '.join(VARIANTS)}"
-        ) from None
+        raise UnknownVariantError(f"unknown variant {variant!r}: valid variants are {', '.join(VARIANTS)}") from None

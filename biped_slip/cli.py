@@ -6,6 +6,7 @@ exits with :data:`EXIT_NOT_SYNCHRONIZABLE` (3); ``simulate`` exits 1 when the st
 event than take-off (its JSON names the event). Heavy modules are imported only by the
 subcommand that needs them.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,41 +51,73 @@ def _add_model_args(p, own_robot: bool = True):
 
     p.add_argument("--variant", default="parallel", help="parallel, nospring or series (default parallel)")
     if own_robot:
-        p.add_argument("--urdf", default=None, metavar="FILE",
-                       help="your own kneed-biped URDF instead of a shipped variant (same joint names)")
-        p.add_argument("--srdf", default=None, metavar="FILE",
-                       help="its SRDF (rotors, postures; default: the URDF's path with .srdf)")
-    p.add_argument("--rotor-inertia", type=float, default=None, metavar="KGM2",
-                   help=f"rotor inertia Ir [kg m^2] (default: the SRDF's, {defaults.ROTOR_INERTIA:g} in the "
-                        "shipped ones; 0 = no rotors)")
-    p.add_argument("--gear-ratio", type=float, default=None,
-                   help=f"gear ratio Kg (default: the description's, {defaults.GEAR_RATIO:g} in the shipped ones)")
+        p.add_argument(
+            "--urdf",
+            default=None,
+            metavar="FILE",
+            help="your own kneed-biped URDF instead of a shipped variant (same joint names)",
+        )
+        p.add_argument(
+            "--srdf",
+            default=None,
+            metavar="FILE",
+            help="its SRDF (rotors, postures; default: the URDF's path with .srdf)",
+        )
+    p.add_argument(
+        "--rotor-inertia",
+        type=float,
+        default=None,
+        metavar="KGM2",
+        help=f"rotor inertia Ir [kg m^2] (default: the SRDF's, {defaults.ROTOR_INERTIA:g} in the "
+        "shipped ones; 0 = no rotors)",
+    )
+    p.add_argument(
+        "--gear-ratio",
+        type=float,
+        default=None,
+        help=f"gear ratio Kg (default: the description's, {defaults.GEAR_RATIO:g} in the shipped ones)",
+    )
 
 
 def _build_biped(args):
     from .model import build_biped
 
-    return build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio,
-                       urdf_path=getattr(args, "urdf", None), srdf_path=getattr(args, "srdf", None))
+    return build_biped(
+        args.variant,
+        rotor_inertia=args.rotor_inertia,
+        gear_ratio=args.gear_ratio,
+        urdf_path=getattr(args, "urdf", None),
+        srdf_path=getattr(args, "srdf", None),
+    )
 
 
 def _add_gait_args(p):
     from . import defaults
 
-    p.add_argument("--speed", type=float, default=defaults.SPEED,
-                   help=f"forward speed [m/s] (default {defaults.SPEED:g})")
-    p.add_argument("--touchdown-angle", type=float, default=defaults.TOUCHDOWN_ANGLE,
-                   help=f"touchdown angle [rad] (default {defaults.TOUCHDOWN_ANGLE:g})")
-    p.add_argument("--stiffness", type=float, default=defaults.SLIP_STIFFNESS,
-                   help=f"SLIP leg stiffness [N/m] (default {defaults.SLIP_STIFFNESS:g})")
+    p.add_argument(
+        "--speed", type=float, default=defaults.SPEED, help=f"forward speed [m/s] (default {defaults.SPEED:g})"
+    )
+    p.add_argument(
+        "--touchdown-angle",
+        type=float,
+        default=defaults.TOUCHDOWN_ANGLE,
+        help=f"touchdown angle [rad] (default {defaults.TOUCHDOWN_ANGLE:g})",
+    )
+    p.add_argument(
+        "--stiffness",
+        type=float,
+        default=defaults.SLIP_STIFFNESS,
+        help=f"SLIP leg stiffness [N/m] (default {defaults.SLIP_STIFFNESS:g})",
+    )
 
 
 def _gait(args):
     from .gait import find_periodic_gait
     from .slip import SlipParams
 
-    return find_periodic_gait(args.speed, touchdown_angle=args.touchdown_angle,
-                              params=SlipParams(stiffness=args.stiffness))
+    return find_periodic_gait(
+        args.speed, touchdown_angle=args.touchdown_angle, params=SlipParams(stiffness=args.stiffness)
+    )
 
 
 # ---------------------------------------------------------------------------- commands
@@ -94,13 +127,17 @@ def cmd_model(args) -> int:
     if args.json:
         _print_json(s)
     else:
-        print(f"variant {s['variant']}: {s['n_stance_coordinates']} stance coordinates, mass {s['total_mass']} kg, "
-              f"gear ratio {s['gear_ratio']:g}, rotor inertia {s['rotor_inertia']:g} kg m^2")
+        print(
+            f"variant {s['variant']}: {s['n_stance_coordinates']} stance coordinates, mass {s['total_mass']} kg, "
+            f"gear ratio {s['gear_ratio']:g}, rotor inertia {s['rotor_inertia']:g} kg m^2"
+        )
         for j, a in s["armature"].items():
             print(f"  armature {j:20s} {a:8.4f} kg m^2")
         for sp in s["springs"]:
-            print(f"  spring {sp['name']:20s} on {sp['coordinate']:10s} k = {sp['stiffness']:7.1f} N m/rad, "
-                  f"free angle {sp['free_angle']:+.4f} rad")
+            print(
+                f"  spring {sp['name']:20s} on {sp['coordinate']:10s} k = {sp['stiffness']:7.1f} N m/rad, "
+                f"free angle {sp['free_angle']:+.4f} rad"
+            )
         print(f"  URDF {s['urdf']}\n  SRDF {s['srdf']}")
     return 0
 
@@ -119,10 +156,14 @@ def cmd_gait(args) -> int:
         _print_json(d)
     else:
         td = d["touchdown"]
-        print(f"periodic SLIP gait at {d['speed']} m/s, touchdown angle {d['touchdown_angle']:.4f} rad ({d['policy']} policy)")
+        print(
+            f"periodic SLIP gait at {d['speed']} m/s, touchdown angle {d['touchdown_angle']:.4f} rad ({d['policy']} policy)"
+        )
         print(f"  touchdown: l_dot {td['l_dot']:.4f} m/s, alpha_dot {td['alpha_dot']:.4f} rad/s, vy {td['vy']:.4f} m/s")
-        print(f"  stance {d['stance_time'] * 1e3:.2f} ms, flight {d['flight_time'] * 1e3:.2f} ms, "
-              f"apex {d['apex_height']:.4f} m, peak force {d['peak_force']:.0f} N, residual {d['residual']:.1e}")
+        print(
+            f"  stance {d['stance_time'] * 1e3:.2f} ms, flight {d['flight_time'] * 1e3:.2f} ms, "
+            f"apex {d['apex_height']:.4f} m, peak force {d['peak_force']:.0f} N, residual {d['residual']:.1e}"
+        )
         print(f"  |eigenvalues| {', '.join(f'{m:.4f}' for m in d['eigenvalue_magnitudes'])}: {d['verdict']}")
     return 0
 
@@ -140,12 +181,16 @@ def cmd_gait_map(args) -> int:
     if args.processes is not None and args.processes < 1:
         raise ParameterError(f"--processes {args.processes}: it must be >= 1")
     angles = np.linspace(*args.angle_range, args.resolution)
-    axis = {"speeds": np.linspace(*args.speed_range, args.resolution)} if args.axis == "speed" else \
-        {"stiffnesses": np.linspace(*args.stiffness_range, args.resolution), "speed": args.speed}
+    axis = (
+        {"speeds": np.linspace(*args.speed_range, args.resolution)}
+        if args.axis == "speed"
+        else {"stiffnesses": np.linspace(*args.stiffness_range, args.resolution), "speed": args.speed}
+    )
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=args.resolution ** 2, desc=f"stability map ({args.axis})", unit="cell",
-               disable=args.quiet, leave=False)
+    bar = tqdm(
+        total=args.resolution**2, desc=f"stability map ({args.axis})", unit="cell", disable=args.quiet, leave=False
+    )
     with _executor(args.processes) as executor:
         smap = stability_map(angles, policy=args.policy, executor=executor, progress=bar.update, **axis)
     bar.close()
@@ -157,9 +202,11 @@ def cmd_gait_map(args) -> int:
         raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
     if not args.quiet:
         c = smap.counts()
-        print(f"wrote {out}: {int(smap.exists.sum())} of {smap.exists.size} cells have a periodic gait, "
-              f"{c['stable']} stable, {c['neutral']} neutral, {c['unstable']} unstable; "
-              f"{c['not_converged']} searches did not converge")
+        print(
+            f"wrote {out}: {int(smap.exists.sum())} of {smap.exists.size} cells have a periodic gait, "
+            f"{c['stable']} stable, {c['neutral']} neutral, {c['unstable']} unstable; "
+            f"{c['not_converged']} searches did not converge"
+        )
     return 0
 
 
@@ -209,8 +256,14 @@ def cmd_simulate(args) -> int:
         if any(k <= 0 for k in args.series_stiffness):
             raise ParameterError(f"--series-stiffness {args.series_stiffness} N m/rad: every stiffness must be > 0")
         stiffness = dict(zip(("hip_spring", "stance_knee_spring", "swing_knee_spring"), args.series_stiffness))
-    biped = build_biped(args.variant, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio,
-                        stiffness=stiffness, urdf_path=args.urdf, srdf_path=args.srdf)
+    biped = build_biped(
+        args.variant,
+        rotor_inertia=args.rotor_inertia,
+        gear_ratio=args.gear_ratio,
+        stiffness=stiffness,
+        urdf_path=args.urdf,
+        srdf_path=args.srdf,
+    )
     if stiffness is not None and not biped.is_series:
         raise ParameterError(f"--series-stiffness applies to springs in series; the {biped.variant} robot has none")
     gait = _gait(args)
@@ -228,13 +281,20 @@ def cmd_simulate(args) -> int:
             result = simulate_robot_step(biped, gait, q0=args.q0, options=options, initial=initial)
             summary = result.summary()
     except SynchronizationImpossible as exc:
-        verdict = {"variant": biped.variant, "synchronizable": False, "reason": str(exc),
-                   "b_prime_norm": exc.b_prime_norm, "rotor_inertia": biped.rotor_inertia,
-                   "hint": "the dynamic extension of the law synchronizes it: --law dynamic-extension"}
+        verdict = {
+            "variant": biped.variant,
+            "synchronizable": False,
+            "reason": str(exc),
+            "b_prime_norm": exc.b_prime_norm,
+            "rotor_inertia": biped.rotor_inertia,
+            "hint": "the dynamic extension of the law synchronizes it: --law dynamic-extension",
+        }
         if args.json:
             _print_json(verdict)
-        sys.stderr.write(f"biped-slip: the {biped.variant} variant cannot be synchronized by the paper's law "
-                         f"(||B'|| = {exc.b_prime_norm:.3g}); try --law dynamic-extension\n")
+        sys.stderr.write(
+            f"biped-slip: the {biped.variant} variant cannot be synchronized by the paper's law "
+            f"(||B'|| = {exc.b_prime_norm:.3g}); try --law dynamic-extension\n"
+        )
         return EXIT_NOT_SYNCHRONIZABLE
     out = Path(args.out)
     stem = f"step_{biped.variant}"
@@ -247,11 +307,19 @@ def cmd_simulate(args) -> int:
     if args.json:
         _print_json(summary)
     else:
-        print(f"{biped.variant}, rotor inertia {biped.rotor_inertia:g} kg m^2: stance {summary['stance_time'] * 1e3:.2f} ms "
-              f"({summary['stance_end']}), sync error rho {summary['sync_error']['rho']:.1e} m, "
-              f"gamma {summary['sync_error']['gamma']:.1e} rad")
-        print("  peak motor torque [N m]: " + ", ".join(f"{n} {v:.1f}" for n, v in zip(summary["motors"], summary["peak_torque"])))
-        print("  peak motor power [W]:    " + ", ".join(f"{n} {v:.0f}" for n, v in zip(summary["motors"], summary["peak_power"])))
+        print(
+            f"{biped.variant}, rotor inertia {biped.rotor_inertia:g} kg m^2: stance {summary['stance_time'] * 1e3:.2f} ms "
+            f"({summary['stance_end']}), sync error rho {summary['sync_error']['rho']:.1e} m, "
+            f"gamma {summary['sync_error']['gamma']:.1e} rad"
+        )
+        print(
+            "  peak motor torque [N m]: "
+            + ", ".join(f"{n} {v:.1f}" for n, v in zip(summary["motors"], summary["peak_torque"]))
+        )
+        print(
+            "  peak motor power [W]:    "
+            + ", ".join(f"{n} {v:.0f}" for n, v in zip(summary["motors"], summary["peak_power"]))
+        )
         print("  events: " + ", ".join(f"{e['name']} at {e['time'] * 1e3:.2f} ms" for e in summary["events"]))
         print(f"  wrote {path}")
     return 0 if summary["stance_end"] == "takeoff" else 1
@@ -260,8 +328,15 @@ def cmd_simulate(args) -> int:
 def cmd_reproduce(args) -> int:
     from .study import reproduce
 
-    reproduce(out=args.out, rotor_inertia=args.rotor_inertia, gear_ratio=args.gear_ratio, speed=args.speed,
-              touchdown_angle=args.touchdown_angle, quiet=args.quiet, html=not args.no_html)
+    reproduce(
+        out=args.out,
+        rotor_inertia=args.rotor_inertia,
+        gear_ratio=args.gear_ratio,
+        speed=args.speed,
+        touchdown_angle=args.touchdown_angle,
+        quiet=args.quiet,
+        html=not args.no_html,
+    )
     return 0
 
 
@@ -277,8 +352,9 @@ def cmd_show(args) -> int:
         from .sim.running import load_run
 
         summary, arrays = load_run(args.run)
-        biped = build_biped(summary["variant"]) if summary["variant"] in ("parallel", "nospring") else \
-            _build_biped(args)
+        biped = (
+            build_biped(summary["variant"]) if summary["variant"] in ("parallel", "nospring") else _build_biped(args)
+        )
         result = RunPlayback(summary, arrays)
     else:
         biped = _build_biped(args)
@@ -313,10 +389,10 @@ def cmd_run(args) -> int:
     biped = _build_biped(args)
     gait = _gait(args)
     frequency = RunOptions().feedback_frequency if args.feedback_frequency is None else args.feedback_frequency
-    options = RunOptions(feedback_frequency=0.0 if args.no_feedback else frequency,
-                         swing_fold=args.swing_fold)
-    result = run(biped, gait, steps=args.steps, options=options, perturb_apex=args.perturb_apex,
-                 model_error=args.model_error)
+    options = RunOptions(feedback_frequency=0.0 if args.no_feedback else frequency, swing_fold=args.swing_fold)
+    result = run(
+        biped, gait, steps=args.steps, options=options, perturb_apex=args.perturb_apex, model_error=args.model_error
+    )
     out = Path(args.out)
     path = result.save_npz(out / "run.npz")
     summary = result.summary()
@@ -325,11 +401,15 @@ def cmd_run(args) -> int:
     written = []
     if not args.no_figures and result.steps_completed:
         try:
-            written = [plots.save(plots.run_com(summary, arrays), out / "run_com.png"),
-                       plots.save(plots.run_torques(summary, arrays), out / "run_torques.png"),
-                       plots.save(plots.run_stride(summary, arrays, biped, step=min(1, result.steps_completed - 1)),
-                                  out / "run_stride.png"),
-                       plots.save(plots.run_steps(summary), out / "run_steps.png")]
+            written = [
+                plots.save(plots.run_com(summary, arrays), out / "run_com.png"),
+                plots.save(plots.run_torques(summary, arrays), out / "run_torques.png"),
+                plots.save(
+                    plots.run_stride(summary, arrays, biped, step=min(1, result.steps_completed - 1)),
+                    out / "run_stride.png",
+                ),
+                plots.save(plots.run_steps(summary), out / "run_steps.png"),
+            ]
         except OSError as exc:
             raise OutputError(f"cannot write figures into {out}: {exc.strerror or exc}") from None
     summary["figures"] = [str(w) for w in written]
@@ -339,13 +419,17 @@ def cmd_run(args) -> int:
     if args.json:
         _print_json(summary)
     else:
-        print(f"{biped.variant}: {result.steps_completed} of {args.steps} steps ({result.end}); "
-              f"H_G {summary['angular_momentum_about_com']:.3f} kg m^2/s, periodic residual "
-              f"{summary['periodic_residual']:.1e}")
+        print(
+            f"{biped.variant}: {result.steps_completed} of {args.steps} steps ({result.end}); "
+            f"H_G {summary['angular_momentum_about_com']:.3f} kg m^2/s, periodic residual "
+            f"{summary['periodic_residual']:.1e}"
+        )
         for st in summary["steps"]:
-            print(f"  step {st['index']:2d}: sync {st['sync_error']:.1e}, landing foot {st['landing_foot_speed']:.1e} m/s, "
-                  f"impulse {st['impulse']:.2g} N s, clearance {100 * st['min_swing_clearance']:.1f} cm, "
-                  f"apex {st['apex_height']:.4f} m, peak torque {max(st['peak_torque']):.1f} N m")
+            print(
+                f"  step {st['index']:2d}: sync {st['sync_error']:.1e}, landing foot {st['landing_foot_speed']:.1e} m/s, "
+                f"impulse {st['impulse']:.2g} N s, clearance {100 * st['min_swing_clearance']:.1f} cm, "
+                f"apex {st['apex_height']:.4f} m, peak torque {max(st['peak_torque']):.1f} N m"
+            )
         print(f"  wrote {path} and {len(written)} figures")
     return 0 if result.end == "completed" else 1
 
@@ -363,13 +447,21 @@ def cmd_sweep(args) -> int:
     variants = [v.strip() for v in args.variant.split(",") if v.strip()]
     fixed = {"urdf": str(Path(args.urdf).resolve())} if args.urdf else {}
     cases = grid(params, variants, controller=args.controller, **fixed)  # every spec validated before any case runs
-    report = run_sweep(cases, args.out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
-                       command=" ".join(["biped-slip", *sys.argv[1:]]) if args.command_line is None else args.command_line)
+    report = run_sweep(
+        cases,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+        command=" ".join(["biped-slip", *sys.argv[1:]]) if args.command_line is None else args.command_line,
+    )
     if args.json:
         _print_json(report.to_dict())
     elif not args.quiet:
-        print(f"{report.cases} cases ({report.computed} computed, {report.skipped} already in {report.out}, "
-              f"{report.failed} failed) in {report.seconds:.1f} s")
+        print(
+            f"{report.cases} cases ({report.computed} computed, {report.skipped} already in {report.out}, "
+            f"{report.failed} failed) in {report.seconds:.1f} s"
+        )
     return 0
 
 
@@ -387,23 +479,33 @@ def cmd_study(args) -> int:
     if args.name == "gear-ratio":
         d = ds.gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=args.workers)
         fig = plots.gear_ratio_study(d)
-        line = ", ".join(f"{v}: Kg {r['optimal_gear_ratio']:.0f} -> {r['optimal_peak_torque']:.1f} N m"
-                         for v, r in d["variants"].items())
+        line = ", ".join(
+            f"{v}: Kg {r['optimal_gear_ratio']:.0f} -> {r['optimal_peak_torque']:.1f} N m"
+            for v, r in d["variants"].items()
+        )
     elif args.name == "speed":
         motor = ds.MotorModel(args.motor_power, args.motor_mass, args.motor_torque)
-        d = ds.speed_study(speeds=[6.0, 10.0] if small else None, motor=motor, workers=args.workers,
-                           gear_ratios={"parallel": 25.0, "nospring": 34.0} if small else None)
+        d = ds.speed_study(
+            speeds=[6.0, 10.0] if small else None,
+            motor=motor,
+            workers=args.workers,
+            gear_ratios={"parallel": 25.0, "nospring": 34.0} if small else None,
+        )
         fig = plots.speed_study(d)
         line = ", ".join(f"{v}: fastest {r['fastest_feasible_speed'] or 'none'}" for v, r in d["variants"].items())
     elif args.name == "springs":
         d = {"studies": [ds.springs_study(o, maxiter=10 if small else 400) for o in ("peak_torque", "positive_work")]}
         fig = plots.springs_study(d["studies"])
-        line = "; ".join(f"min {r['objective']}: {[round(k) for k in r['optimal_stiffness']]} N m/rad" for r in d["studies"])
+        line = "; ".join(
+            f"min {r['objective']}: {[round(k) for k in r['optimal_stiffness']]} N m/rad" for r in d["studies"]
+        )
     else:
         d = ds.paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1))
         fig = plots.paper_posture_study(d)
-        line = (f"best posture {[round(q, 3) for q in d['best_posture']]} rad: peaks {d['best_peaks'][0]:.1f} / "
-                f"{d['best_peaks'][1]:.1f} N m (paper 74 / 27)")
+        line = (
+            f"best posture {[round(q, 3) for q in d['best_posture']]} rad: peaks {d['best_peaks'][0]:.1f} / "
+            f"{d['best_peaks'][1]:.1f} N m (paper 74 / 27)"
+        )
     name = args.name.replace("-", "_")
     d = plain(d)
     d["figure"] = str(plots.save(fig, _writable(out) / f"study_{name}.png"))
@@ -430,17 +532,22 @@ def cmd_check(args) -> int:
     from .crosscheck import check_description
 
     biped = _build_biped(args)
-    report = check_description(biped, states=args.states, seed=args.seed, tolerance=args.tolerance,
-                               mujoco=not args.no_mujoco)
+    report = check_description(
+        biped, states=args.states, seed=args.seed, tolerance=args.tolerance, mujoco=not args.no_mujoco
+    )
     if args.json:
         _print_json(report)
     else:
-        print(f"{report['robot']}: largest relative error over {report['states']} random states "
-              f"(tolerance {report['tolerance']:g})")
+        print(
+            f"{report['robot']}: largest relative error over {report['states']} random states "
+            f"(tolerance {report['tolerance']:g})"
+        )
         print(f"| {'quantity':34s} | {'reference':9s} | {'max rel. error':>14s} | verdict |")
         for row in report["rows"]:
-            print(f"| {row['quantity']:34s} | {row['reference']:9s} | {row['max_relative_error']:14.2e} | "
-                  f"{'ok' if row['ok'] else 'FAIL'} |")
+            print(
+                f"| {row['quantity']:34s} | {row['reference']:9s} | {row['max_relative_error']:14.2e} | "
+                f"{'ok' if row['ok'] else 'FAIL'} |"
+            )
         for note in report["notes"]:
             print(f"  note: {note}")
     return 0 if report["ok"] else 1
@@ -451,6 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
     from . import defaults
 
     parser = _Parser(prog="biped-slip", description="Synchronize kneed biped robots with the SLIP template.")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"biped-slip {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     p = sub.add_parser("model", help="describe a robot variant")
@@ -481,15 +591,34 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="simulate one synchronized running step")
     _add_model_args(p)
     _add_gait_args(p)
-    p.add_argument("--q0", type=lambda s: _float_list(s, 4, "--q0"), default=None, metavar="Q1,Q2,Q3,Q4",
-                   help="touchdown posture [rad] instead of the IK")
+    p.add_argument(
+        "--q0",
+        type=lambda s: _float_list(s, 4, "--q0"),
+        default=None,
+        metavar="Q1,Q2,Q3,Q4",
+        help="touchdown posture [rad] instead of the IK",
+    )
     p.add_argument("--zero-angular-momentum", action="store_true", help="also zero angular momentum about the CoM")
-    p.add_argument("--law", default="paper", choices=("paper", "dynamic-extension"),
-                   help="the stance law: the paper's (default), or its dynamic extension for series springs")
-    p.add_argument("--series-stiffness", type=_series_stiffness, default=None, metavar="K|K1,K2,K3",
-                   help="series spring stiffness [N m/rad]: one value for all, or hip, stance knee, swing knee")
-    p.add_argument("--motor-offset", type=float, default=0.0, metavar="RAD",
-                   help="dynamic extension: start the motors this far off their target [rad] (default 0)")
+    p.add_argument(
+        "--law",
+        default="paper",
+        choices=("paper", "dynamic-extension"),
+        help="the stance law: the paper's (default), or its dynamic extension for series springs",
+    )
+    p.add_argument(
+        "--series-stiffness",
+        type=_series_stiffness,
+        default=None,
+        metavar="K|K1,K2,K3",
+        help="series spring stiffness [N m/rad]: one value for all, or hip, stance knee, swing knee",
+    )
+    p.add_argument(
+        "--motor-offset",
+        type=float,
+        default=0.0,
+        metavar="RAD",
+        help="dynamic extension: start the motors this far off their target [rad] (default 0)",
+    )
     p.add_argument("--rtol", type=float, default=defaults.RTOL, help=f"(default {defaults.RTOL:g})")
     p.add_argument("--atol", type=float, default=defaults.ATOL, help=f"(default {defaults.ATOL:g})")
     p.add_argument("--max-step", type=float, default=defaults.MAX_STEP, help=f"[s] (default {defaults.MAX_STEP:g})")
@@ -499,8 +628,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's study: figures, table, trajectories")
     p.add_argument("--out", default="results")
-    p.add_argument("--rotor-inertia", type=float, default=defaults.ROTOR_INERTIA,
-                   help=f"rotor inertia of the 'with' cases [kg m^2] (default {defaults.ROTOR_INERTIA:g})")
+    p.add_argument(
+        "--rotor-inertia",
+        type=float,
+        default=defaults.ROTOR_INERTIA,
+        help=f"rotor inertia of the 'with' cases [kg m^2] (default {defaults.ROTOR_INERTIA:g})",
+    )
     p.add_argument("--gear-ratio", type=float, default=defaults.GEAR_RATIO)
     p.add_argument("--speed", type=float, default=defaults.SPEED, help="[m/s]")
     p.add_argument("--touchdown-angle", type=float, default=defaults.TOUCHDOWN_ANGLE, help="[rad]")
@@ -511,42 +644,74 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("show", help="play a step in meshcat (live viewer or offline HTML)")
     _add_model_args(p)
     _add_gait_args(p)
-    p.add_argument("--run", default=None, metavar="DIR",
-                   help="play a run written by 'biped-slip run --out DIR' (its run.npz) instead of one step")
+    p.add_argument(
+        "--run",
+        default=None,
+        metavar="DIR",
+        help="play a run written by 'biped-slip run --out DIR' (its run.npz) instead of one step",
+    )
     p.add_argument("--html", default=None, help="write a self-contained HTML animation here instead of serving")
-    p.add_argument("--speed-factor", type=float, default=0.1, help="playback speed: 1 = real time, 0.1 (default) = ten times slower")
+    p.add_argument(
+        "--speed-factor",
+        type=float,
+        default=0.1,
+        help="playback speed: 1 = real time, 0.1 (default) = ten times slower",
+    )
     p.add_argument("--fps", type=float, default=30.0, help="animation frames per second of playback (default 30)")
     p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")
-    p.add_argument("--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)")
+    p.add_argument(
+        "--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)"
+    )
     p.set_defaults(func=cmd_show)
 
     p = sub.add_parser("run", help="run the robot on the SLIP for many steps (flight control, leg swap)")
     _add_model_args(p)
     _add_gait_args(p)
     p.add_argument("--steps", type=int, default=20, help="steps to run (default 20)")
-    p.add_argument("--perturb-apex", type=float, default=0.0, metavar="DY",
-                   help="raise the first apex by DY [m] at the same energy (default 0)")
-    p.add_argument("--model-error", type=float, default=0.0, metavar="E",
-                   help="the controller's hip mass is off by the fraction E (default 0)")
-    p.add_argument("--feedback-frequency", type=float, default=None,
-                   help="stance synchronization feedback [rad/s] (default 60)")
+    p.add_argument(
+        "--perturb-apex",
+        type=float,
+        default=0.0,
+        metavar="DY",
+        help="raise the first apex by DY [m] at the same energy (default 0)",
+    )
+    p.add_argument(
+        "--model-error",
+        type=float,
+        default=0.0,
+        metavar="E",
+        help="the controller's hip mass is off by the fraction E (default 0)",
+    )
+    p.add_argument(
+        "--feedback-frequency", type=float, default=None, help="stance synchronization feedback [rad/s] (default 60)"
+    )
     p.add_argument("--no-feedback", action="store_true", help="the paper's law alone in stance")
-    p.add_argument("--swing-fold", type=float, default=-0.3,
-                   help="extra landing-knee flexion at mid-flight [rad] (default -0.3)")
+    p.add_argument(
+        "--swing-fold", type=float, default=-0.3, help="extra landing-knee flexion at mid-flight [rad] (default -0.3)"
+    )
     p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default results/run)")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("sweep", help="a grid of cases (one step or a run each) into a Parquet table")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:COUNT",
-                   help="a swept parameter, as start:stop:count or v1,v2,...; repeat for a grid. Names: speed, "
-                        "touchdown_angle, gear_ratio, rotor_inertia, hip_stiffness, knee_stiffness_stance, "
-                        "knee_stiffness_swing, series_stiffness, steps")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=START:STOP:COUNT",
+        help="a swept parameter, as start:stop:count or v1,v2,...; repeat for a grid. Names: speed, "
+        "touchdown_angle, gear_ratio, rotor_inertia, hip_stiffness, knee_stiffness_stance, "
+        "knee_stiffness_swing, series_stiffness, steps",
+    )
     p.add_argument("--variant", default="parallel", help="variants, comma-separated (default parallel)")
     p.add_argument("--urdf", default=None, metavar="FILE", help="your own kneed-biped URDF (SRDF beside it)")
-    p.add_argument("--controller", default="paper", choices=("paper", "dynamic-extension", "run"),
-                   help="one step with the paper's law (default), its dynamic extension, or a run of --param steps")
+    p.add_argument(
+        "--controller",
+        default="paper",
+        choices=("paper", "dynamic-extension", "run"),
+        help="one step with the paper's law (default), its dynamic extension, or a run of --param steps",
+    )
     p.add_argument("--out", default="sweep.parquet", help="the Parquet file (rerun into it to resume)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a Dask scheduler to send the cases to")
@@ -559,9 +724,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=STUDIES)
     p.add_argument("--out", default="results/studies")
     p.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
-    p.add_argument("--motor-power", type=float, default=50e3, help="speed study: the motor's peak power [W] (default the paper's 50 kW)")
+    p.add_argument(
+        "--motor-power",
+        type=float,
+        default=50e3,
+        help="speed study: the motor's peak power [W] (default the paper's 50 kW)",
+    )
     p.add_argument("--motor-mass", type=float, default=36.3, help="speed study: the motor's mass [kg] (default 36.3)")
-    p.add_argument("--motor-torque", type=float, default=float("inf"), help="speed study: its peak torque [N m] (default: no limit)")
+    p.add_argument(
+        "--motor-torque",
+        type=float,
+        default=float("inf"),
+        help="speed study: its peak torque [N m] (default: no limit)",
+    )
     p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_study)

@@ -7,6 +7,7 @@ From Pinocchio's CoM, CoM Jacobian and CoM drift (the CoM acceleration at zero j
 acceleration) this gives their Jacobians and the drift terms qd^T (d^2 rho / dq^2) qd and
 qd^T (d^2 gamma / dq^2) qd, i.e. rho_ddot = drift_rho + J_rho qdd.
 """
+
 from __future__ import annotations
 
 import math
@@ -90,10 +91,17 @@ def polar_from_cartesian(p, v, a0, J) -> ComPolar:
     rho, gamma, rho_dot, gamma_dot, drift_rho, drift_gamma = polar_scalars(x, y, vx, vy, ax, ay)
     r2 = x * x + y * y
     return ComPolar(
-        rho=rho, gamma=gamma, rho_dot=rho_dot, gamma_dot=gamma_dot,
-        jacobian_rho=(x * J[0] + y * J[1]) / rho, jacobian_gamma=(-y * J[0] + x * J[1]) / r2,
-        drift_rho=float(drift_rho), drift_gamma=float(drift_gamma),
-        com=np.array([x, y]), com_velocity=np.array([vx, vy]), com_drift=np.array([ax, ay]),
+        rho=rho,
+        gamma=gamma,
+        rho_dot=rho_dot,
+        gamma_dot=gamma_dot,
+        jacobian_rho=(x * J[0] + y * J[1]) / rho,
+        jacobian_gamma=(-y * J[0] + x * J[1]) / r2,
+        drift_rho=float(drift_rho),
+        drift_gamma=float(drift_gamma),
+        com=np.array([x, y]),
+        com_velocity=np.array([vx, vy]),
+        com_drift=np.array([ax, ay]),
         com_jacobian=J,
     )
 
@@ -120,6 +128,8 @@ def com_polar(model: pin.Model, data: pin.Data, q, v, origin=None, plane=(0, 1))
     o = np.zeros(3) if origin is None else np.asarray(origin, float)
     com, vcom, acom = data.com[0], data.vcom[0], data.acom[0]
     return polar_from_cartesian(
-        (com[h] - o[h], com[vert] - o[vert]), (vcom[h], vcom[vert]), (acom[h], acom[vert]),
+        (com[h] - o[h], com[vert] - o[vert]),
+        (vcom[h], vcom[vert]),
+        (acom[h], acom[vert]),
         Jc[[h, vert], :],
     )

@@ -17,6 +17,7 @@ inertia about z acts, and the 1e-12 kg m^2 a shaft gains is 3e-13 of its reflect
 (3.75 kg m^2): the planar dynamics are unchanged at the 1e-9 level the check asserts. A user's URDF
 without that element gets it added in memory (:func:`mujoco_urdf_text`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,8 +26,13 @@ from lxml import etree
 from .errors import BipedSlipError, DescriptionError
 
 #: The compiler settings MuJoCo needs for a kneed-biped URDF (see the module docstring).
-MUJOCO_COMPILER = {"angle": "radian", "discardvisual": "true", "fusestatic": "true",
-                   "boundmass": "1e-12", "boundinertia": "1e-12"}
+MUJOCO_COMPILER = {
+    "angle": "radian",
+    "discardvisual": "true",
+    "fusestatic": "true",
+    "boundmass": "1e-12",
+    "boundinertia": "1e-12",
+}
 #: Largest relative error accepted by default.
 TOLERANCE = 1e-9
 
@@ -136,16 +142,17 @@ def compare_mujoco(biped, states: int = 50, seed: int = 0) -> dict[str, float]:
         data.qvel[dof] = v
         mujoco.mj_forward(model, data)
         mujoco.mj_fullM(model, data, M)
-        err["mass matrix"] = max(err["mass matrix"], _relative(pin.crba(biped.model, pdata, q),
-                                                               M[np.ix_(dof, dof)]))
-        err["bias forces"] = max(err["bias forces"], _relative(pin.nonLinearEffects(biped.model, pdata, q, v),
-                                                               data.qfrc_bias[dof]))
+        err["mass matrix"] = max(err["mass matrix"], _relative(pin.crba(biped.model, pdata, q), M[np.ix_(dof, dof)]))
+        err["bias forces"] = max(
+            err["bias forces"], _relative(pin.nonLinearEffects(biped.model, pdata, q, v), data.qfrc_bias[dof])
+        )
         err["CoM"] = max(err["CoM"], _relative(pin.centerOfMass(biped.model, pdata, q), data.subtree_com[0]))
     return err
 
 
-def check_description(biped, states: int = 50, seed: int = 0, tolerance: float = TOLERANCE,
-                      mujoco: bool = True) -> dict:
+def check_description(
+    biped, states: int = 50, seed: int = 0, tolerance: float = TOLERANCE, mujoco: bool = True
+) -> dict:
     """Both comparisons as one JSON-ready report: rows (quantity, reference, max_relative_error,
     ok), ``ok`` overall, and notes."""
     from .errors import ParameterError
@@ -154,15 +161,27 @@ def check_description(biped, states: int = 50, seed: int = 0, tolerance: float =
         raise ParameterError(f"states = {states}: it must be >= 1")
     if not tolerance > 0:
         raise ParameterError(f"tolerance = {tolerance}: it must be > 0")
-    rows = [{"quantity": k, "reference": "sympy", "max_relative_error": v}
-            for k, v in compare_symbolic(biped, states, seed).items()]
+    rows = [
+        {"quantity": k, "reference": "sympy", "max_relative_error": v}
+        for k, v in compare_symbolic(biped, states, seed).items()
+    ]
     notes = []
     if mujoco:
-        rows += [{"quantity": k, "reference": "mujoco", "max_relative_error": v}
-                 for k, v in compare_mujoco(biped, states, seed).items()]
+        rows += [
+            {"quantity": k, "reference": "mujoco", "max_relative_error": v}
+            for k, v in compare_mujoco(biped, states, seed).items()
+        ]
     else:
         notes.append("MuJoCo comparison skipped (--no-mujoco)")
     for row in rows:
         row["ok"] = bool(row["max_relative_error"] <= tolerance)
-    return {"robot": biped.variant, "urdf": str(biped.description.urdf_path), "states": states, "seed": seed,
-            "tolerance": tolerance, "rows": rows, "ok": all(r["ok"] for r in rows), "notes": notes}
+    return {
+        "robot": biped.variant,
+        "urdf": str(biped.description.urdf_path),
+        "states": states,
+        "seed": seed,
+        "tolerance": tolerance,
+        "rows": rows,
+        "ok": all(r["ok"] for r in rows),
+        "notes": notes,
+    }

@@ -3,6 +3,7 @@
 The command line, :class:`~biped_slip.study.StudyConfig` and the functions all read these
 constants; none retypes a number. Units are SI, angles in [rad].
 """
+
 from __future__ import annotations
 
 import math
@@ -51,8 +52,9 @@ class IntegrationOptions:
 
     def __post_init__(self):
         for name, value in asdict(self).items():
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
-                    and not math.isnan(value)):
+            if not (
+                isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0 and not math.isnan(value)
+            ):
                 raise ParameterError(f"option {name} = {value!r}: it must be a number > 0")
             if name != "max_step" and not math.isfinite(value):
                 raise ParameterError(f"option {name} = {value!r}: it must be finite")

@@ -7,6 +7,7 @@ other URDF parsers ignore, the ``<spring>`` elements. The SRDF carries the rotor
 Everything is validated here, so that Pinocchio only ever sees files known to be good and
 no raw parser traceback reaches the user.
 """
+
 from __future__ import annotations
 
 import math
@@ -154,9 +155,7 @@ def _float(el: etree._Element, attr: str, path: Path, default: float | None = No
     try:
         value = float(raw)
     except ValueError:
-        raise DescriptionError(
-            f"{path}: <{el.tag} name={el.get('name')!r}> {attr}={raw!r} is not a number"
-        ) from None
+        raise DescriptionError(f"{path}: <{el.tag} name={el.get('name')!r}> {attr}={raw!r} is not a number") from None
     if not math.isfinite(value):
         raise DescriptionError(f"{path}: <{el.tag} name={el.get('name')!r}> {attr}={raw!r} is not finite")
     return value
@@ -169,8 +168,12 @@ def _parse_urdf(path: Path):
     if root.tag != "robot":
         raise DescriptionError(f"{path}: root element is <{root.tag}>, expected <robot>")
     try:
-        urdf = yourdfpy.URDF(robot=yourdfpy.URDF._parse_robot(root), build_scene_graph=False,
-                             load_meshes=False, filename_handler=lambda fname: fname)
+        urdf = yourdfpy.URDF(
+            robot=yourdfpy.URDF._parse_robot(root),
+            build_scene_graph=False,
+            load_meshes=False,
+            filename_handler=lambda fname: fname,
+        )
         valid = urdf.validate()
     except Exception as exc:  # yourdfpy raises bare exceptions on structural problems
         raise DescriptionError(f"{path}: invalid URDF ({type(exc).__name__}: {exc})") from None
@@ -238,9 +241,7 @@ def _parse_springs(root, joints: set, path: Path) -> tuple[Spring, ...]:
             k_sw = _float(el, "stiffness_swing", path)
         for value, what in ((k_st, "stiffness_stance"), (k_sw, "stiffness_swing")):
             if value < 0:
-                raise DescriptionError(
-                    f"{path}: spring {name!r} has {what} = {value} N m/rad; stiffness must be >= 0"
-                )
+                raise DescriptionError(f"{path}: spring {name!r} has {what} = {value} N m/rad; stiffness must be >= 0")
         role = el.get("role", "both")
         if role not in ("stance", "swing", "both"):
             raise DescriptionError(f"{path}: spring {name!r} role={role!r}; valid roles: stance, swing, both")
@@ -297,9 +298,7 @@ def _parse_srdf(path: Path, joints: set):
         inertia = _float(el, "mass", path)
         ratio = _float(el, "gear_ratio", path)
         if inertia < 0:
-            raise DescriptionError(
-                f"{path}: rotor inertia of {joint!r} is {inertia} kg m^2; it must be >= 0"
-            )
+            raise DescriptionError(f"{path}: rotor inertia of {joint!r} is {inertia} kg m^2; it must be >= 0")
         if not ratio > 0:
             raise DescriptionError(f"{path}: gear_ratio of {joint!r} is {ratio}; it must be > 0")
         rotors.append(Rotor(joint, inertia, ratio))
@@ -308,9 +307,7 @@ def _parse_srdf(path: Path, joints: set):
         values = {}
         for el in gs.findall("joint"):
             if el.get("name") not in joints:
-                raise DescriptionError(
-                    f"{path}: posture {gs.get('name')!r} names unknown joint {el.get('name')!r}"
-                )
+                raise DescriptionError(f"{path}: posture {gs.get('name')!r} names unknown joint {el.get('name')!r}")
             values[el.get("name")] = _float(el, "value", path)
         postures[gs.get("name")] = types.MappingProxyType(values)
     return tuple(rotors), types.MappingProxyType(postures)
@@ -377,8 +374,15 @@ def _load_description(urdf_path: Path, srdf_path: Path, urdf_state, srdf_state) 
     if len(ratios) != 1:
         raise DescriptionError(f"{urdf_path}: transmissions use different gear ratios {sorted(ratios)}")
     return Description(
-        name=root.get("name"), urdf_path=urdf_path, srdf_path=srdf_path,
-        joints=tuple(j.name for j in urdf.robot.joints if j.name in movable), links=links,
-        bodies=bodies, joint_origins=origins, springs=springs,
-        transmissions=transmissions, rotors=rotors, postures=postures,
+        name=root.get("name"),
+        urdf_path=urdf_path,
+        srdf_path=srdf_path,
+        joints=tuple(j.name for j in urdf.robot.joints if j.name in movable),
+        links=links,
+        bodies=bodies,
+        joint_origins=origins,
+        springs=springs,
+        transmissions=transmissions,
+        rotors=rotors,
+        postures=postures,
     )

@@ -11,6 +11,7 @@
 
 Every study runs its cases through :mod:`biped_slip.sweeps` (one row per case, failures as rows).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,11 @@ _MOTORS = ("hip", "stance_knee", "swing_knee")
 
 
 def _peaks(row: dict):
-    return (max(row[f"peak_torque_{m}"] for m in _MOTORS), max(row[f"peak_power_{m}"] for m in _MOTORS),
-            sum(row[f"positive_work_{m}"] for m in _MOTORS))
+    return (
+        max(row[f"peak_torque_{m}"] for m in _MOTORS),
+        max(row[f"peak_power_{m}"] for m in _MOTORS),
+        sum(row[f"positive_work_{m}"] for m in _MOTORS),
+    )
 
 
 def _run(specs, workers: int | None):
@@ -43,28 +47,50 @@ def _run(specs, workers: int | None):
 
 
 # ---------------------------------------------------------------------------- gear ratio
-def gear_ratio_study(ratios=None, variants=("parallel", "nospring", "series"), speed: float = defaults.SPEED,
-                     touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, rotor_inertia: float = defaults.ROTOR_INERTIA,
-                     workers: int | None = 2) -> dict:
+def gear_ratio_study(
+    ratios=None,
+    variants=("parallel", "nospring", "series"),
+    speed: float = defaults.SPEED,
+    touchdown_angle: float = defaults.TOUCHDOWN_ANGLE,
+    rotor_inertia: float = defaults.ROTOR_INERTIA,
+    workers: int | None = 2,
+) -> dict:
     """Peak motor torque [N m] and power [W] against the gear ratio, per variant (the series robot
     with the dynamic extension, 3000 N m/rad); the torque-optimal ratio per variant."""
     ratios = np.geomspace(5, 200, 24) if ratios is None else np.asarray(ratios, float)
-    out = {"speed": speed, "touchdown_angle": touchdown_angle, "rotor_inertia": rotor_inertia,
-           "gear_ratios": ratios.tolist(), "variants": {}}
+    out = {
+        "speed": speed,
+        "touchdown_angle": touchdown_angle,
+        "rotor_inertia": rotor_inertia,
+        "gear_ratios": ratios.tolist(),
+        "variants": {},
+    }
     for variant in variants:
         extra = dict(controller="dynamic-extension", series_stiffness=3000.0) if variant == "series" else {}
-        specs = [CaseSpec(variant=variant, gear_ratio=float(k), speed=speed, touchdown_angle=touchdown_angle,
-                          rotor_inertia=rotor_inertia, **extra) for k in ratios]
+        specs = [
+            CaseSpec(
+                variant=variant,
+                gear_ratio=float(k),
+                speed=speed,
+                touchdown_angle=touchdown_angle,
+                rotor_inertia=rotor_inertia,
+                **extra,
+            )
+            for k in ratios
+        ]
         rows = _run(specs, workers)
         torque = [_peaks(r)[0] for r in rows]
         power = [_peaks(r)[1] for r in rows]
         finite = np.isfinite(torque)
         best = int(np.nanargmin(np.where(finite, torque, np.nan))) if finite.any() else None
         out["variants"][variant] = {
-            "peak_torque": torque, "peak_power": power, "end": [r["end"] for r in rows],
+            "peak_torque": torque,
+            "peak_power": power,
+            "end": [r["end"] for r in rows],
             "optimal_gear_ratio": None if best is None else float(ratios[best]),
             "optimal_peak_torque": None if best is None else float(torque[best]),
-            "peak_power_at_optimum": None if best is None else float(power[best])}
+            "peak_power_at_optimum": None if best is None else float(power[best]),
+        }
     return out
 
 
@@ -95,8 +121,13 @@ def most_stable_touchdown_angle(speed: float, angles=None) -> float | None:
     return float(angles[ok][np.argmin(rho[ok])]) if ok.any() else None
 
 
-def speed_study(speeds=None, gear_ratios: dict | None = None, motor: MotorModel = MotorModel(),
-                variants=("parallel", "nospring"), workers: int | None = 2) -> dict:
+def speed_study(
+    speeds=None,
+    gear_ratios: dict | None = None,
+    motor: MotorModel = MotorModel(),
+    variants=("parallel", "nospring"),
+    workers: int | None = 2,
+) -> dict:
     """Required peak torque and power against speed (3 to 12 m/s), the touchdown angle chosen per
     speed by :func:`most_stable_touchdown_angle`, at each variant's torque-optimal gear ratio
     (``gear_ratios`` {variant: Kg}; default from :func:`gear_ratio_study`), beside ``motor``: the
@@ -106,30 +137,46 @@ def speed_study(speeds=None, gear_ratios: dict | None = None, motor: MotorModel 
         g = gear_ratio_study(variants=variants, workers=workers)
         gear_ratios = {v: g["variants"][v]["optimal_gear_ratio"] for v in variants}
     angles = [most_stable_touchdown_angle(v) for v in speeds]
-    out = {"speeds": speeds.tolist(), "touchdown_angles": angles, "motor": asdict(motor),
-           "gear_ratios": gear_ratios, "variants": {}}
+    out = {
+        "speeds": speeds.tolist(),
+        "touchdown_angles": angles,
+        "motor": asdict(motor),
+        "gear_ratios": gear_ratios,
+        "variants": {},
+    }
     for variant in variants:
         specs, where = [], []
         for i, (v, a) in enumerate(zip(speeds, angles)):
             if a is not None:
-                specs.append(CaseSpec(variant=variant, speed=float(v), touchdown_angle=a,
-                                      gear_ratio=float(gear_ratios[variant])))
+                specs.append(
+                    CaseSpec(variant=variant, speed=float(v), touchdown_angle=a, gear_ratio=float(gear_ratios[variant]))
+                )
                 where.append(i)
         rows = _run(specs, workers)
         torque, power = [None] * speeds.size, [None] * speeds.size
         for i, r in zip(where, rows):
             t, p, _ = _peaks(r)
             torque[i], power[i] = (t if math.isfinite(t) else None), (p if math.isfinite(p) else None)
-        feasible = [v for v, t, p in zip(speeds, torque, power)
-                    if t is not None and t <= motor.peak_torque and p <= motor.peak_power]
-        out["variants"][variant] = {"peak_torque": torque, "peak_power": power,
-                                    "fastest_feasible_speed": float(max(feasible)) if feasible else None}
+        feasible = [
+            v
+            for v, t, p in zip(speeds, torque, power)
+            if t is not None and t <= motor.peak_torque and p <= motor.peak_power
+        ]
+        out["variants"][variant] = {
+            "peak_torque": torque,
+            "peak_power": power,
+            "fastest_feasible_speed": float(max(feasible)) if feasible else None,
+        }
     return out
 
 
 # ---------------------------------------------------------------------------- springs
-def springs_study(objective: str = "peak_torque", speed: float = defaults.SPEED,
-                  touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, maxiter: int = 120) -> dict:
+def springs_study(
+    objective: str = "peak_torque",
+    speed: float = defaults.SPEED,
+    touchdown_angle: float = defaults.TOUCHDOWN_ANGLE,
+    maxiter: int = 120,
+) -> dict:
     """The parallel robot's hip, stance-knee and swing-knee stiffnesses [N m/rad] (free angles as
     in the description) that minimize ``objective``: "peak_torque" (the largest peak |u| [N m]) or
     "positive_work" (positive motor work per step [J]); Nelder-Mead on log-stiffness from the
@@ -142,9 +189,16 @@ def springs_study(objective: str = "peak_torque", speed: float = defaults.SPEED,
 
     def row(log_k):
         k = np.exp(log_k)
-        return evaluate_case(CaseSpec(variant="parallel", speed=speed, touchdown_angle=touchdown_angle,
-                                      hip_stiffness=float(k[0]), knee_stiffness_stance=float(k[1]),
-                                      knee_stiffness_swing=float(k[2])))
+        return evaluate_case(
+            CaseSpec(
+                variant="parallel",
+                speed=speed,
+                touchdown_angle=touchdown_angle,
+                hip_stiffness=float(k[0]),
+                knee_stiffness_stance=float(k[1]),
+                knee_stiffness_swing=float(k[2]),
+            )
+        )
 
     def cost(log_k):
         value = _peaks(row(log_k))[which]
@@ -154,11 +208,17 @@ def springs_study(objective: str = "peak_torque", speed: float = defaults.SPEED,
     paper = _peaks(row(x0))
     res = minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "xatol": 1e-3, "fatol": 1e-4})
     best = _peaks(row(res.x))
-    return {"objective": objective, "speed": speed, "touchdown_angle": touchdown_angle,
-            "paper_stiffness": [200.0, 1000.0, 500.0], "optimal_stiffness": np.exp(res.x).tolist(),
-            "paper": {"peak_torque": paper[0], "peak_power": paper[1], "positive_work": paper[2]},
-            "optimum": {"peak_torque": best[0], "peak_power": best[1], "positive_work": best[2]},
-            "evaluations": int(res.nfev), "converged": bool(res.success)}
+    return {
+        "objective": objective,
+        "speed": speed,
+        "touchdown_angle": touchdown_angle,
+        "paper_stiffness": [200.0, 1000.0, 500.0],
+        "optimal_stiffness": np.exp(res.x).tolist(),
+        "paper": {"peak_torque": paper[0], "peak_power": paper[1], "positive_work": paper[2]},
+        "optimum": {"peak_torque": best[0], "peak_power": best[1], "positive_work": best[2]},
+        "evaluations": int(res.nfev),
+        "converged": bool(res.success),
+    }
 
 
 # ---------------------------------------------------------------------------- the paper's posture
@@ -179,18 +239,17 @@ def _posture_for_swing_leg(biped, q3, q4, rho, gamma, guess):
     return None
 
 
-def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2),
-                        targets=(74.0, 27.0)) -> dict:
+def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2), targets=(74.0, 27.0)) -> dict:
     """Over touchdown postures with the CoM at the SLIP's touchdown point, parametrized by the swing
     leg (q3, q4) on an n x n grid (q1, q2 then solved), the no-spring robot's peak motor torque with
     rotor inertia and without (the paper's 74 and 27 N m): both maps, the posture whose two peaks
     are nearest the paper's (relative residuals), and how sensitive they are there [N m/rad]."""
+    from .control import biped_law
     from .gait import find_periodic_gait
     from .initial_state import touchdown_velocity
     from .model import build_biped
     from .sim import simulate_robot_stance
     from .sim.step import stance_outputs
-    from .control import biped_law
 
     gait = find_periodic_gait()
     slip = gait.params
@@ -243,10 +302,18 @@ def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2)
     best_q = np.array([sol[0], sol[1], fine.x[0], fine.x[1]])
     best = [peak(robots["with"], best_q), peak(robots["without"], best_q)]
     dq3, dq4 = Q3[1] - Q3[0], Q4[1] - Q4[0]
-    sens = {k: [float(np.gradient(peaks[k], dq3, axis=0)[i, j]), float(np.gradient(peaks[k], dq4, axis=1)[i, j])]
-            for k in peaks}
-    return {"targets": list(targets), "q3": Q3.tolist(), "q4": Q4.tolist(),
-            "peak_with_rotor": peaks["with"].tolist(), "peak_without_rotor": peaks["without"].tolist(),
-            "best_posture": best_q.tolist(), "best_peaks": best,
-            "best_relative_residuals": [best[0] / targets[0] - 1, best[1] / targets[1] - 1],
-            "sensitivity_N_m_per_rad": sens}
+    sens = {
+        k: [float(np.gradient(peaks[k], dq3, axis=0)[i, j]), float(np.gradient(peaks[k], dq4, axis=1)[i, j])]
+        for k in peaks
+    }
+    return {
+        "targets": list(targets),
+        "q3": Q3.tolist(),
+        "q4": Q4.tolist(),
+        "peak_with_rotor": peaks["with"].tolist(),
+        "peak_without_rotor": peaks["without"].tolist(),
+        "best_posture": best_q.tolist(),
+        "best_peaks": best,
+        "best_relative_residuals": [best[0] / targets[0] - 1, best[1] / targets[1] - 1],
+        "sensitivity_N_m_per_rad": sens,
+    }

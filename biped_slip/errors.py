@@ -4,6 +4,7 @@ Every error the library raises on purpose derives from :class:`BipedSlipError`, 
 (and the command line) can catch them all in one place. Messages name the file or parameter
 and what is wrong, and where there is one, the valid range.
 """
+
 from __future__ import annotations
 
 

@@ -13,6 +13,7 @@ Energy is conserved, so one eigenvalue of the 3-D map is always 1 (the neighbour
 another energy); the verdict stable / unstable / neutral is taken on the other eigenvalues,
 which equal the return map restricted to the energy level (the apex-height map).
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,17 @@ from scipy.optimize import brentq
 from . import defaults
 from .defaults import GAIT_OPTIONS, IntegrationOptions
 from .errors import NoPeriodicGaitError, ParameterError, SlipFallError
-from .slip import (POLICIES, SlipParams, poincare_map, polar_to_cartesian, polar_to_cartesian_jacobian,
-                   simulate_slip_stance, simulate_slip_step, slip_accelerations, touchdown_state)
+from .slip import (
+    POLICIES,
+    SlipParams,
+    poincare_map,
+    polar_to_cartesian,
+    polar_to_cartesian_jacobian,
+    simulate_slip_stance,
+    simulate_slip_step,
+    slip_accelerations,
+    touchdown_state,
+)
 from .slip_batch import CONVERGED, NOT_CONVERGED, batch_periodic_gaits
 
 #: The verdicts a gait (or a map cell) can get; "unknown" when its stability was not computed,
@@ -82,18 +92,27 @@ class PeriodicGait:
     def to_dict(self) -> dict:
         eig = sorted(self.eigenvalues, key=lambda z: -abs(z))
         return {
-            "speed": self.speed, "touchdown_angle": self.touchdown_angle, "policy": self.policy,
-            "slip": {"mass": self.params.mass, "leg_length": self.params.leg_length,
-                     "stiffness": self.params.stiffness, "gravity": self.params.gravity},
+            "speed": self.speed,
+            "touchdown_angle": self.touchdown_angle,
+            "policy": self.policy,
+            "slip": {
+                "mass": self.params.mass,
+                "leg_length": self.params.leg_length,
+                "stiffness": self.params.stiffness,
+                "gravity": self.params.gravity,
+            },
             "touchdown": self.touchdown,
-            "stance_time": self.stance_time, "flight_time": self.flight_time,
-            "apex_height": self.apex_height, "peak_force": self.peak_force,
+            "stance_time": self.stance_time,
+            "flight_time": self.flight_time,
+            "apex_height": self.apex_height,
+            "peak_force": self.peak_force,
             "residual": self.residual,
             "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
             "eigenvalue_magnitudes": [float(abs(z)) for z in eig],
             "energy_eigenvalue": float(abs(self.energy_eigenvalue)),
             "max_abs_eigenvalue": self.max_abs_eigenvalue,
-            "stable": self.stable, "verdict": self.verdict,
+            "stable": self.stable,
+            "verdict": self.verdict,
         }
 
 
@@ -175,9 +194,14 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
     def rhs(t, z):
         l, a, ld, ad = z[:4]
         f3, f4 = slip_accelerations(l, a, ld, ad, kom, l0, g)
-        A = np.array([[0, 0, 1, 0], [0, 0, 0, 1],
-                      [ad * ad - kom, g * math.sin(a), 0.0, 2 * l * ad],
-                      [-(g * math.sin(a) - 2 * ld * ad) / l**2, g * math.cos(a) / l, -2 * ad / l, -2 * ld / l]])
+        A = np.array(
+            [
+                [0, 0, 1, 0],
+                [0, 0, 0, 1],
+                [ad * ad - kom, g * math.sin(a), 0.0, 2 * l * ad],
+                [-(g * math.sin(a) - 2 * ld * ad) / l**2, g * math.cos(a) / l, -2 * ad / l, -2 * ld / l],
+            ]
+        )
         Phi = z[4:].reshape(4, 4)
         return np.concatenate([[ld, ad, f3, f4], (A @ Phi).ravel()])
 
@@ -214,11 +238,17 @@ def map_jacobian_variational(params, section_state, touchdown_angle, policy, opt
     return J_to @ dxe[:, 1:]
 
 
-def find_periodic_gait(speed: float = defaults.SPEED, touchdown_angle: float | None = None,
-                       apex_height: float | None = None, params: SlipParams | None = None,
-                       policy: str = "fixed", options: IntegrationOptions = GAIT_OPTIONS,
-                       scan_points: int = 24, neutral_tol: float = defaults.NEUTRAL_TOLERANCE,
-                       with_stability: bool = True) -> PeriodicGait:
+def find_periodic_gait(
+    speed: float = defaults.SPEED,
+    touchdown_angle: float | None = None,
+    apex_height: float | None = None,
+    params: SlipParams | None = None,
+    policy: str = "fixed",
+    options: IntegrationOptions = GAIT_OPTIONS,
+    scan_points: int = 24,
+    neutral_tol: float = defaults.NEUTRAL_TOLERANCE,
+    with_stability: bool = True,
+) -> PeriodicGait:
     """The periodic SLIP gait at forward speed ``speed`` [m/s].
 
     Give either ``touchdown_angle`` [rad] (default 0.33) or ``apex_height`` [m]. Where several
@@ -248,8 +278,14 @@ def find_periodic_gait(speed: float = defaults.SPEED, touchdown_angle: float | N
                 f"vertical speeds from {-vy_max:.3g} to -1e-4 m/s"
             )
         a, b = brackets[-1]  # smallest |vy|: lowest apex
-        vy = brentq(lambda v: _symmetry_residual(params, touchdown_angle, speed, v, options), a, b,
-                    xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
+        vy = brentq(
+            lambda v: _symmetry_residual(params, touchdown_angle, speed, v, options),
+            a,
+            b,
+            xtol=1e-15,
+            rtol=4 * np.finfo(float).eps,
+            maxiter=200,
+        )
         alpha = touchdown_angle
     else:
         if not (math.isfinite(apex_height) and apex_height > 0):
@@ -282,11 +318,23 @@ def find_periodic_gait(speed: float = defaults.SPEED, touchdown_angle: float | N
     else:
         J, eig, e_energy, rho, verdict = np.full((3, 3), np.nan), np.zeros(3, complex), 1.0, float("nan"), "unknown"
     return PeriodicGait(
-        params=params, policy=policy, speed=float(speed), touchdown_angle=float(touchdown_angle),
-        section_state=section, vx=float(speed), vy=float(vy), stance_time=step.stance.duration,
-        flight_time=float(step.flight_time), apex_height=float(step.apex_height), peak_force=step.stance.peak_force,
-        residual=residual, jacobian=J, eigenvalues=eig, energy_eigenvalue=e_energy,
-        max_abs_eigenvalue=rho, verdict=verdict,
+        params=params,
+        policy=policy,
+        speed=float(speed),
+        touchdown_angle=float(touchdown_angle),
+        section_state=section,
+        vx=float(speed),
+        vy=float(vy),
+        stance_time=step.stance.duration,
+        flight_time=float(step.flight_time),
+        apex_height=float(step.apex_height),
+        peak_force=step.stance.peak_force,
+        residual=residual,
+        jacobian=J,
+        eigenvalues=eig,
+        energy_eigenvalue=e_energy,
+        max_abs_eigenvalue=rho,
+        verdict=verdict,
     )
 
 
@@ -345,16 +393,23 @@ def map_cells(job) -> tuple[np.ndarray, np.ndarray]:
     axis, values, angles, params, policy, speed = job
     V, A = np.meshgrid(values, angles, indexing="ij")
     if axis == "stiffness":
-        _, rho, status = batch_periodic_gaits(np.full(V.size, speed), A.ravel(), params, policy,
-                                              stiffnesses=V.ravel())
+        _, rho, status = batch_periodic_gaits(np.full(V.size, speed), A.ravel(), params, policy, stiffnesses=V.ravel())
     else:
         _, rho, status = batch_periodic_gaits(V.ravel(), A.ravel(), params, policy)
     return rho.reshape(V.shape), status.reshape(V.shape)
 
 
-def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float = defaults.SPEED,
-                  params: SlipParams | None = None, policy: str = "fixed", executor=None, chunks: int | None = None,
-                  progress: Callable[[int], None] | None = None) -> StabilityMap:
+def stability_map(
+    touchdown_angles,
+    speeds=None,
+    stiffnesses=None,
+    speed: float = defaults.SPEED,
+    params: SlipParams | None = None,
+    policy: str = "fixed",
+    executor=None,
+    chunks: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> StabilityMap:
     """Self-stability map over touchdown angle x speed (or x stiffness, at ``speed`` [m/s]).
 
     Parameters
@@ -381,12 +436,15 @@ def stability_map(touchdown_angles, speeds=None, stiffnesses=None, speed: float 
         workers = getattr(executor, "_max_workers", None) or (2 if executor is not None else 1)
         chunks = 1 if executor is None else 4 * workers
     # rows of the grid in chunks, each chunk one vectorized batch
-    jobs = [(axis, c, angles, params, policy, speed) for c in np.array_split(values, min(values.size, chunks)) if c.size]
+    jobs = [
+        (axis, c, angles, params, policy, speed) for c in np.array_split(values, min(values.size, chunks)) if c.size
+    ]
     rho, status = [], []
-    for r, st in (map(map_cells, jobs) if executor is None else executor.map(map_cells, jobs)):
+    for r, st in map(map_cells, jobs) if executor is None else executor.map(map_cells, jobs):
         rho.append(r)
         status.append(st)
         if progress is not None:
             progress(r.size)
-    return StabilityMap(axis, values, angles, np.vstack(rho), np.vstack(status), policy, params,
-                        speed if axis == "stiffness" else None)
+    return StabilityMap(
+        axis, values, angles, np.vstack(rho), np.vstack(status), policy, params, speed if axis == "stiffness" else None
+    )

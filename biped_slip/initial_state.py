@@ -6,6 +6,7 @@
 * qd0: the minimum-kinetic-energy rates (mass-matrix-weighted least norm, rotors included)
   with J_com qd = v_com; optionally zero angular momentum about the CoM as well.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -43,7 +44,9 @@ def reference_posture(biped, name: str = "touchdown") -> np.ndarray:
     """A named SRDF posture, in paper coordinates."""
     postures = biped.description.postures
     if name not in postures:
-        raise ParameterError(f"no posture {name!r} in {biped.description.srdf_path.name}; postures: {', '.join(postures)}")
+        raise ParameterError(
+            f"no posture {name!r} in {biped.description.srdf_path.name}; postures: {', '.join(postures)}"
+        )
     q = np.zeros(biped.n)
     for joint, value in postures[name].items():
         jid = biped.model.getJointId(joint)
@@ -68,8 +71,9 @@ def swing_foot_height(biped, q_pin) -> tuple[float, np.ndarray]:
     return float(biped.data.oMf[fid].translation[1]), J[1]
 
 
-def solve_touchdown_posture(biped, rho: float, gamma: float,
-                            options: InitialStateOptions = InitialStateOptions()) -> np.ndarray:
+def solve_touchdown_posture(
+    biped, rho: float, gamma: float, options: InitialStateOptions = InitialStateOptions()
+) -> np.ndarray:
     """q0 (paper coordinates) with the CoM at (rho [m], gamma [rad]) about the stance foot.
 
     Raises
@@ -114,8 +118,14 @@ def solve_touchdown_posture(biped, rho: float, gamma: float,
         return np.vstack([grad_paper(g), [0, -1, 0, 0], [0, 0, 0, -1]])
 
     constraints = [{"type": "eq", "fun": eq, "jac": eq_jac}, {"type": "ineq", "fun": ineq, "jac": ineq_jac}]
-    res = minimize(lambda x: 0.5 * np.sum((x - q_ref) ** 2), q_ref, jac=lambda x: x - q_ref,
-                   constraints=constraints, method="SLSQP", options={"ftol": 1e-14, "maxiter": 300})
+    res = minimize(
+        lambda x: 0.5 * np.sum((x - q_ref) ** 2),
+        q_ref,
+        jac=lambda x: x - q_ref,
+        constraints=constraints,
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 300},
+    )
     x = res.x
     # polish the two equality constraints with minimum-norm Gauss-Newton steps
     for _ in range(10):
@@ -123,8 +133,9 @@ def solve_touchdown_posture(biped, rho: float, gamma: float,
         if np.max(np.abs(r)) <= options.tolerance:
             break
         x = x - np.linalg.pinv(eq_jac(x)) @ r
-    if not (np.all(np.isfinite(x)) and np.max(np.abs(eq(x))) <= max(options.tolerance, 1e-10)
-            and np.all(ineq(x) >= -1e-9)):
+    if not (
+        np.all(np.isfinite(x)) and np.max(np.abs(eq(x))) <= max(options.tolerance, 1e-10) and np.all(ineq(x) >= -1e-9)
+    ):
         lo, hi = reachable_rho(biped, gamma, options)
         raise UnreachableError(
             f"no admissible posture puts the CoM at rho = {rho:.4g} m, gamma = {gamma:.4g} rad "
@@ -140,6 +151,7 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
     for sign in (1.0, -1.0):
         best = None
         for start in (reference_posture(biped, options.posture)[:4], np.array([gamma, -0.05, gamma, -0.5])):
+
             def fun(x, sign=sign):
                 q = np.zeros(biped.n)
                 q[:4] = x
@@ -156,8 +168,12 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
                 h, _ = swing_foot_height(biped, biped.to_pinocchio(_link_part(biped, q)))
                 return np.array([h - options.swing_foot_clearance, -x[1], -x[3]])
 
-            r = minimize(lambda x: fun(x)[0], start, method="SLSQP",
-                         constraints=[{"type": "eq", "fun": gamma_c}, {"type": "ineq", "fun": ineq}])
+            r = minimize(
+                lambda x: fun(x)[0],
+                start,
+                method="SLSQP",
+                constraints=[{"type": "eq", "fun": gamma_c}, {"type": "ineq", "fun": ineq}],
+            )
             if r.success and (best is None or r.fun < best):
                 best = r.fun
         out.append(sign * -best if best is not None else float("nan"))
@@ -169,8 +185,9 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
 SINGULAR_CONDITION = 1e10
 
 
-def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool = False,
-                       angular_momentum: float | None = None) -> np.ndarray:
+def touchdown_velocity(
+    biped, q_paper, com_velocity, zero_angular_momentum: bool = False, angular_momentum: float | None = None
+) -> np.ndarray:
     """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s], and
     the angular momentum about the CoM H_G = ``angular_momentum`` [kg m^2/s] when given (0 with
     ``zero_angular_momentum``).
@@ -203,8 +220,9 @@ def touchdown_velocity(biped, q_paper, com_velocity, zero_angular_momentum: bool
     return biped.to_paper(q, v)[1]
 
 
-def initial_state(biped, slip_touchdown, slip: SlipParams, q0=None,
-                  options: InitialStateOptions = InitialStateOptions()):
+def initial_state(
+    biped, slip_touchdown, slip: SlipParams, q0=None, options: InitialStateOptions = InitialStateOptions()
+):
     """Robot touchdown state (q0, qd0), paper coordinates, whose CoM matches the SLIP's.
 
     ``slip_touchdown`` = [l, alpha, l_dot, alpha_dot]; ``q0`` (paper coordinates) replaces the IK.

@@ -1,4 +1,5 @@
 """JSON for results: numpy values made plain, and no NaN ever written (a missing quantity is null)."""
+
 from __future__ import annotations
 
 import json

@@ -15,6 +15,7 @@ output angles of the series variant.
 Rotor inertia is Pinocchio's ``armature`` = Ir Kg^2 on each actuated coordinate, loaded from the
 SRDF with :func:`pinocchio.loadRotorParameters` and overridable. Gravity is (0, -9.81, 0).
 """
+
 from __future__ import annotations
 
 import math
@@ -40,6 +41,7 @@ def symmetric_from_upper(M: np.ndarray) -> np.ndarray:
 def ground_force(total_mass: float, com_acceleration) -> np.ndarray:
     """Ground reaction force [N] on a robot in single support: m (a_c + g), g = (0, 9.81)."""
     return total_mass * (np.asarray(com_acceleration, float) + np.array([0.0, GRAVITY]))
+
 
 #: Each URDF joint's angle as a combination of the paper coordinates (0-based indices):
 #: stance_ankle = q1 + q2, stance_knee = -q2, hip = q3 - q1, swing_knee = q4,
@@ -109,7 +111,10 @@ class _SpringSet:
         for s in springs:
             lq, lv = idx(s.joint)
             mq, mv = idx(s.motor_joint) if s.motor_joint else (-1, -1)
-            self.link_q.append(lq), self.link_v.append(lv), self.motor_q.append(mq), self.motor_v.append(mv)
+            self.link_q.append(lq)
+            self.link_v.append(lv)
+            self.motor_q.append(mq)
+            self.motor_v.append(mv)
             self.k.append(stiffness.get(s.name, s.stiffness))
             self.free.append(s.free_angle)
             self.names.append(s.name)
@@ -302,8 +307,7 @@ class Biped:
         """Total energy of the flight model [J]."""
         M = symmetric_from_upper(pin.crba(self.flight_model, self.flight_data, q))
         pin.computePotentialEnergy(self.flight_model, self.flight_data, q)
-        return (0.5 * float(v @ M @ v) + float(self.flight_data.potential_energy)
-                + self.flight_springs.energy(q))
+        return 0.5 * float(v @ M @ v) + float(self.flight_data.potential_energy) + self.flight_springs.energy(q)
 
     def paper_dynamics(self, q_paper, qd_paper):
         """D_s, C_s, B_s of eq. 2/6 in paper coordinates, from Pinocchio.
@@ -336,15 +340,25 @@ class Biped:
         springs = []
         for s, k in zip(self.description.springs, self.springs.k):
             link = _paper_name(s.joint)
-            coord = f"{_paper_name(s.motor_joint)} - ({link})" if s.motor_joint and " " in link else (
-                f"{_paper_name(s.motor_joint)} - {link}" if s.motor_joint else link)
+            coord = (
+                f"{_paper_name(s.motor_joint)} - ({link})"
+                if s.motor_joint and " " in link
+                else (f"{_paper_name(s.motor_joint)} - {link}" if s.motor_joint else link)
+            )
             sign = joint_sense(s.joint)
-            springs.append({
-                "name": s.name, "joint": s.joint, "motor_joint": s.motor_joint, "coordinate": coord,
-                "stiffness": float(k), "stiffness_stance": s.stiffness_stance, "stiffness_swing": s.stiffness_swing,
-                "free_angle": float(sign * s.free_angle) if not s.motor_joint else float(s.free_angle),
-                "free_angle_urdf": s.free_angle,
-            })
+            springs.append(
+                {
+                    "name": s.name,
+                    "joint": s.joint,
+                    "motor_joint": s.motor_joint,
+                    "coordinate": coord,
+                    "stiffness": float(k),
+                    "stiffness_stance": s.stiffness_stance,
+                    "stiffness_swing": s.stiffness_swing,
+                    "free_angle": float(sign * s.free_angle) if not s.motor_joint else float(s.free_angle),
+                    "free_angle_urdf": s.free_angle,
+                }
+            )
         return {
             "variant": self.variant,
             "n_stance_coordinates": self.n,
@@ -398,9 +412,14 @@ def actuation_matrix(model: pin.Model, motor_joints, gear_ratio: float) -> np.nd
     return B
 
 
-def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
-                gear_ratio: float | None = None, stiffness: Mapping[str, float] | None = None,
-                urdf_path=None, srdf_path=None) -> Biped:
+def build_biped(
+    variant: str = "parallel",
+    rotor_inertia: float | None = None,
+    gear_ratio: float | None = None,
+    stiffness: Mapping[str, float] | None = None,
+    urdf_path=None,
+    srdf_path=None,
+) -> Biped:
     """Build the stance and flight models of a variant.
 
     Parameters
@@ -462,8 +481,9 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
 
     B = actuation_matrix(model, motor_joints, kg)
     ir = float(max(model.rotorInertia)) if rotor_inertia is None else float(rotor_inertia)
-    if description.is_series and not np.all(model.armature[[model.joints[model.getJointId(j)].idx_v
-                                                            for j in motor_joints]] > 0):
+    if description.is_series and not np.all(
+        model.armature[[model.joints[model.getJointId(j)].idx_v for j in motor_joints]] > 0
+    ):
         raise ParameterError(
             "the series variant needs rotor_inertia > 0 kg m^2: its motor output shafts are "
             "massless, so without rotor inertia the mass matrix is singular"
@@ -476,13 +496,26 @@ def build_biped(variant: str = "parallel", rotor_inertia: float | None = None,
     stance_of_flight = np.array([model.joints[model.getJointId(flight.names[j])].idx_v for j in fj], int)
     total_mass = float(sum(i.mass for i in model.inertias))
     return Biped(
-        variant=variant, description=description, options=options,
-        model=model, data=model.createData(), flight_model=flight, flight_data=flight.createData(),
-        n=n, T=T, T_inv=T_inv, B=B, B_paper=T.T @ B, gear_ratio=float(kg), rotor_inertia=ir,
+        variant=variant,
+        description=description,
+        options=options,
+        model=model,
+        data=model.createData(),
+        flight_model=flight,
+        flight_data=flight.createData(),
+        n=n,
+        T=T,
+        T_inv=T_inv,
+        B=B,
+        B_paper=T.T @ B,
+        gear_ratio=float(kg),
+        rotor_inertia=ir,
         total_mass=total_mass,
         springs=_SpringSet(model, description.springs, stiff),
         flight_springs=_SpringSet(flight, description.springs, stiff),
         motor_joints=tuple(motor_joints),
-        _flight_joint_q=flight_q, _flight_joint_v=flight_v,
-        _stance_joint_of_flight=stance_of_flight, _root_index=root,
+        _flight_joint_q=flight_q,
+        _flight_joint_v=flight_v,
+        _stance_joint_of_flight=stance_of_flight,
+        _root_index=root,
     )

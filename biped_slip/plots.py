@@ -4,6 +4,7 @@ Every function takes results (:class:`~biped_slip.sim.StepResult`) and returns a
 matplotlib Figure; :func:`save` writes it. The same colour is used for the same motor in every
 figure (:data:`MOTOR_COLORS`).
 """
+
 from __future__ import annotations
 
 import functools
@@ -29,6 +30,7 @@ STYLE = {"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}
 
 def _styled(fn):
     """Run a figure function inside :data:`STYLE` (rc_context restores the caller's settings)."""
+
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         import matplotlib
@@ -76,8 +78,14 @@ def com_trajectories(result, title=None):
     for alpha, name in ((result.slip_state[0, 1], "touchdown"), (result.slip_state[-1, 1], "take-off")):
         x, y = -l0 * math.sin(alpha), l0 * math.cos(alpha)
         ax.plot([0, x], [0, y], "--", color="0.4", lw=1)
-        ax.annotate(f"{name} angle\n{alpha:+.3f} rad", (0.5 * x, 0.5 * y), xytext=(-78 if x < 0 else 8, 0),
-                    textcoords="offset points", fontsize=8, color="0.3")
+        ax.annotate(
+            f"{name} angle\n{alpha:+.3f} rad",
+            (0.5 * x, 0.5 * y),
+            xytext=(-78 if x < 0 else 8, 0),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.3",
+        )
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_ylim(-0.05, max(0.9, float(np.max(com[:, 1])) + 0.1))
     ax.set_aspect("equal", adjustable="box")
@@ -118,7 +126,10 @@ def stick_diagram(result, biped, n_frames: int = 9, title=None):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(title or "Fig. 3b: the robot in stance, touchdown to take-off\n(thick: stance leg, thin: swing leg, dot: hip)", fontsize=10)
+    ax.set_title(
+        title or "Fig. 3b: the robot in stance, touchdown to take-off\n(thick: stance leg, thin: swing leg, dot: hip)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -186,19 +197,19 @@ def stability_map(smap, ax=None, title=None):
     norm = TwoSlopeNorm(vmin=0.0, vcenter=1.0, vmax=3.0)  # |lambda| > 3 saturates
     im = ax.pcolormesh(x, y, data, cmap=colormaps["RdYlGn_r"], norm=norm, shading="nearest")
     if np.any(smap.exists) and x.size > 1 and y.size > 1:
-        ax.contour(x, y, np.where(smap.exists, smap.max_abs_eigenvalue, 10.0), levels=[1.0], colors="k",
-                   linewidths=1.2)
+        ax.contour(x, y, np.where(smap.exists, smap.max_abs_eigenvalue, 10.0), levels=[1.0], colors="k", linewidths=1.2)
     cb = ax.figure.colorbar(im, ax=ax, extend="max")
     cb.set_label("largest |eigenvalue| of the step map (energy mode removed)")
     ax.set_xlabel("touchdown angle alpha_td [rad]")
     ax.set_ylabel("forward speed [m/s]" if smap.axis == "speed" else "leg stiffness k [kN/m]")
     counts = smap.counts()
-    handles = [Patch(color="0.85", label=f"no periodic gait ({counts['no_gait']})"),
-               Patch(color=NOT_CONVERGED_COLOR, label=f"search not converged ({counts['not_converged']})")]
+    handles = [
+        Patch(color="0.85", label=f"no periodic gait ({counts['no_gait']})"),
+        Patch(color=NOT_CONVERGED_COLOR, label=f"search not converged ({counts['not_converged']})"),
+    ]
     ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
     at = f" at {smap.speed:g} m/s" if smap.axis == "stiffness" else ""
-    ax.set_title(title or f"SLIP self-stability{at} ({smap.policy} touchdown angle); black: |lambda| = 1",
-                 fontsize=9)
+    ax.set_title(title or f"SLIP self-stability{at} ({smap.policy} touchdown angle); black: |lambda| = 1", fontsize=9)
     if fig is not None:
         fig.tight_layout()
     return fig if fig is not None else ax.figure
@@ -228,8 +239,11 @@ def run_com(summary: dict, arrays: dict, title=None):
     ax.set_ylabel("CoM height y [m]")
     ax.legend(loc="upper right", fontsize=8, ncol=3)
     n = summary["steps_completed"]
-    ax.set_title(title or f"Running: {n} steps at {summary['gait']['speed']:g} m/s, {summary['variant']} "
-                          f"(end: {summary['end']})", fontsize=10)
+    ax.set_title(
+        title
+        or f"Running: {n} steps at {summary['gait']['speed']:g} m/s, {summary['variant']} (end: {summary['end']})",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
@@ -247,8 +261,12 @@ def run_torques(summary: dict, arrays: dict, title=None):
     ax.set_xlabel("time [s] (grey: flight)")
     ax.set_ylabel("motor torque u [N m]")
     ax.legend(fontsize=8, loc="upper right", ncol=3)
-    ax.set_title(title or "Motor torques over the run (names and senses follow the current stance leg: "
-                          "at each touchdown the knees swap and the hip's sense q3 - q1 flips)", fontsize=9)
+    ax.set_title(
+        title
+        or "Motor torques over the run (names and senses follow the current stance leg: "
+        "at each touchdown the knees swap and the hip's sense q3 - q1 flips)",
+        fontsize=9,
+    )
     fig.tight_layout()
     return fig
 
@@ -281,8 +299,9 @@ def run_stride(summary: dict, arrays: dict, biped, step: int = 1, n_frames: int 
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title or f"One stride (step {step}): stance solid, flight dashed; thick: the leg that was in stance",
-                 fontsize=9)
+    ax.set_title(
+        title or f"One stride (step {step}): stance solid, flight dashed; thick: the leg that was in stance", fontsize=9
+    )
     return fig
 
 
@@ -345,8 +364,11 @@ def series_stiffness(rows: list, title=None):
     fig = _figure(figsize=(12, 3.9))
     axes = fig.subplots(1, 3)
     k = np.array([r["stiffness"] for r in rows])
-    series = (("peak_torque", 1.0, "peak motor torque [N m]"), ("peak_power", 1e-3, "peak motor power [kW]"),
-              ("spring_deflection_peak", 1.0, "peak spring deflection [rad]"))
+    series = (
+        ("peak_torque", 1.0, "peak motor torque [N m]"),
+        ("peak_power", 1e-3, "peak motor power [kW]"),
+        ("spring_deflection_peak", 1.0, "peak spring deflection [rad]"),
+    )
     for ax, (key, scale, label) in zip(axes, series):
         values = np.array([r[key] for r in rows]) * scale
         for i, (name, color) in enumerate(zip(MOTOR_NAMES, MOTOR_COLORS)):
@@ -356,9 +378,12 @@ def series_stiffness(rows: list, title=None):
         ax.set_xlabel("series stiffness K [N m/rad]")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=8)
-    fig.suptitle(title or "Series springs (dynamic extension), the same K on the three springs: what soft springs "
-                          "cost the motors\n(dotted: the paper's 200, 500, 1000 N m/rad; dashed: an ATRIAS-like 3000)",
-                 fontsize=10)
+    fig.suptitle(
+        title
+        or "Series springs (dynamic extension), the same K on the three springs: what soft springs "
+        "cost the motors\n(dotted: the paper's 200, 500, 1000 N m/rad; dashed: an ATRIAS-like 3000)",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.9))
     return fig
 
@@ -377,8 +402,15 @@ def gear_ratio_study(d: dict, title=None):
         c = _VARIANT_COLORS.get(v, "k")
         name = {"series": "series (dynamic extension, 3000 N m/rad)"}.get(v, v)
         t = np.array(r["peak_torque"], float)
-        ax_t.loglog(kg, t, "o-", color=c, ms=3, lw=1.4, label=f"{name}: optimum Kg {r['optimal_gear_ratio']:.0f}, "
-                                                               f"{r['optimal_peak_torque']:.1f} N m")
+        ax_t.loglog(
+            kg,
+            t,
+            "o-",
+            color=c,
+            ms=3,
+            lw=1.4,
+            label=f"{name}: optimum Kg {r['optimal_gear_ratio']:.0f}, {r['optimal_peak_torque']:.1f} N m",
+        )
         ax_p.loglog(kg, np.array(r["peak_power"], float) / 1e3, "o-", color=c, ms=3, lw=1.4, label=name)
         ax_t.plot(r["optimal_gear_ratio"], r["optimal_peak_torque"], "*", color=c, ms=12)
     ax_t.axvline(50, color="0.5", ls="--", lw=0.8)
@@ -389,8 +421,12 @@ def gear_ratio_study(d: dict, title=None):
     ax_p.set_ylabel("peak motor power, largest motor [kW]")
     ax_t.legend(fontsize=7)
     ax_p.legend(fontsize=7)
-    fig.suptitle(title or f"Gear ratio at {d['speed']:g} m/s, rotor inertia {d['rotor_inertia']:g} kg m^2: the joint "
-                          "torque falls as 1/Kg, the reflected inertia grows as Kg^2", fontsize=10)
+    fig.suptitle(
+        title
+        or f"Gear ratio at {d['speed']:g} m/s, rotor inertia {d['rotor_inertia']:g} kg m^2: the joint "
+        "torque falls as 1/Kg, the reflected inertia grows as Kg^2",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     return fig
 
@@ -406,11 +442,15 @@ def speed_study(d: dict, title=None):
         t = np.array([np.nan if x is None else x for x in r["peak_torque"]], float)
         p = np.array([np.nan if x is None else x for x in r["peak_power"]], float)
         fast = r["fastest_feasible_speed"]
-        label = f"{name} (Kg {d['gear_ratios'][name]:.0f}): fastest feasible {'none' if fast is None else f'{fast:g} m/s'}"
+        label = (
+            f"{name} (Kg {d['gear_ratios'][name]:.0f}): fastest feasible {'none' if fast is None else f'{fast:g} m/s'}"
+        )
         ax_t.plot(v, t, "o-", color=c, label=label)
         ax_p.plot(v, p / 1e3, "o-", color=c, label=label)
     m = d["motor"]
-    ax_p.axhline(m["peak_power"] / 1e3, color="k", ls="--", lw=1, label=f"motor: {m['peak_power'] / 1e3:g} kW, {m['mass']:g} kg")
+    ax_p.axhline(
+        m["peak_power"] / 1e3, color="k", ls="--", lw=1, label=f"motor: {m['peak_power'] / 1e3:g} kW, {m['mass']:g} kg"
+    )
     if np.isfinite(m["peak_torque"]):
         ax_t.axhline(m["peak_torque"], color="k", ls="--", lw=1, label=f"motor: {m['peak_torque']:g} N m")
     ax_t.set_xlabel("forward speed [m/s] (touchdown angle: the most stable SLIP gait's)")
@@ -443,15 +483,18 @@ def paper_posture_study(d: dict, title=None):
     ax.plot(best[2], best[3], "k*", ms=14, label=f"best: peaks {d['best_peaks'][0]:.1f} / {d['best_peaks'][1]:.1f} N m")
     from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color="#d62728", lw=2.5, label=f"with rotor inertia (thick: {d['targets'][0]:g} N m)"),
-               Line2D([], [], color="#1f77b4", lw=2.5, ls="--", label=f"without (thick: {d['targets'][1]:g} N m)"),
-               ax.get_legend_handles_labels()[0][0]]
+    handles = [
+        Line2D([], [], color="#d62728", lw=2.5, label=f"with rotor inertia (thick: {d['targets'][0]:g} N m)"),
+        Line2D([], [], color="#1f77b4", lw=2.5, ls="--", label=f"without (thick: {d['targets'][1]:g} N m)"),
+        ax.get_legend_handles_labels()[0][0],
+    ]
     ax.legend(handles=handles, fontsize=7, loc="lower left")
     ax.set_xlabel("swing thigh q3 at touchdown [rad] (q1, q2 put the CoM at the SLIP's touchdown point)")
     ax.set_ylabel("swing knee q4 at touchdown [rad]")
     ax.xaxis.label.set_fontsize(8)
-    ax.set_title(title or "Which touchdown posture gives the paper's peaks? No springs, peak motor torque [N m]",
-                 fontsize=9)
+    ax.set_title(
+        title or "Which touchdown posture gives the paper's peaks? No springs, peak motor torque [N m]", fontsize=9
+    )
     fig.tight_layout()
     return fig
 
@@ -461,17 +504,25 @@ def springs_study(results: list, title=None):
     """The paper's stiffnesses against the optimized ones: peak torque and positive work."""
     fig = _figure(figsize=(10, 3.8))
     axes = fig.subplots(1, 2)
-    for ax, key, unit in ((axes[0], "peak_torque", "peak motor torque, largest motor [N m]"),
-                          (axes[1], "positive_work", "positive motor work per step [J]")):
-        labels = ["paper 200/1000/500"] + [f"min {r['objective'].replace('_', ' ')}\n"
-                                           + "/".join(f"{k:.0f}" for k in r["optimal_stiffness"]) for r in results]
+    for ax, key, unit in (
+        (axes[0], "peak_torque", "peak motor torque, largest motor [N m]"),
+        (axes[1], "positive_work", "positive motor work per step [J]"),
+    ):
+        labels = ["paper 200/1000/500"] + [
+            f"min {r['objective'].replace('_', ' ')}\n" + "/".join(f"{k:.0f}" for k in r["optimal_stiffness"])
+            for r in results
+        ]
         values = [results[0]["paper"][key]] + [r["optimum"][key] for r in results]
         ax.bar(range(len(values)), values, color=["0.6"] + [MOTOR_COLORS[i % 3] for i in range(len(results))])
         ax.set_xticks(range(len(values)), labels, fontsize=7)
         ax.set_ylabel(unit)
         for i, val in enumerate(values):
             ax.text(i, val, f"{val:.0f}", ha="center", va="bottom", fontsize=8)
-    fig.suptitle(title or "Parallel springs at 10 m/s: hip / stance knee / swing knee stiffness [N m/rad] chosen for "
-                          "the peak torque or for the work", fontsize=9)
+    fig.suptitle(
+        title
+        or "Parallel springs at 10 m/s: hip / stance knee / swing knee stiffness [N m/rad] chosen for "
+        "the peak torque or for the work",
+        fontsize=9,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig

@@ -12,6 +12,7 @@ forward (+x) running touches down with alpha > 0 and alpha falls during stance.
 Events are found by ``solve_ivp`` terminal events; the ballistic flight's touchdown also has a
 closed form (:func:`flight_time_to_height`), used where speed matters.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,8 +47,9 @@ class SlipParams:
         for name, unit in (("mass", "kg"), ("leg_length", "m"), ("stiffness", "N/m"), ("gravity", "m/s^2")):
             value = getattr(self, name)
             # any real number (numpy integers and float32 too), stored as a Python float
-            if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-                    and math.isfinite(value) and value > 0):
+            if not (
+                isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+            ):
                 raise ParameterError(f"SLIP {name} = {value!r} {unit}: it must be a finite number > 0")
             object.__setattr__(self, name, float(value))
 
@@ -61,8 +63,12 @@ def slip_matrices(params: SlipParams, l, alpha, l_dot, alpha_dot):
     """D_slip (eq. 9) and C_slip (eq. 10) at a stance state."""
     m, g, k, l0 = params.mass, params.gravity, params.stiffness, params.leg_length
     D = np.array([[m, 0.0], [0.0, m * l]])
-    C = np.array([-m * l * alpha_dot**2 + m * g * math.cos(alpha) + k * (l - l0),
-                  2 * m * l_dot * alpha_dot - m * g * math.sin(alpha)])
+    C = np.array(
+        [
+            -m * l * alpha_dot**2 + m * g * math.cos(alpha) + k * (l - l0),
+            2 * m * l_dot * alpha_dot - m * g * math.sin(alpha),
+        ]
+    )
     return D, C
 
 
@@ -78,8 +84,9 @@ def slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, l0, g):
 
 def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot):
     """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2]."""
-    return slip_accelerations(l, alpha, l_dot, alpha_dot, params.stiffness / params.mass,
-                              params.leg_length, params.gravity)
+    return slip_accelerations(
+        l, alpha, l_dot, alpha_dot, params.stiffness / params.mass, params.leg_length, params.gravity
+    )
 
 
 def stance_rhs(params: SlipParams):
@@ -96,8 +103,11 @@ def energy_stance(params: SlipParams, x) -> float:
     """Total energy [J] at a stance state [l, alpha, l_dot, alpha_dot]."""
     l, alpha, l_dot, alpha_dot = x
     m = params.mass
-    return (0.5 * m * (l_dot**2 + (l * alpha_dot) ** 2) + m * params.gravity * l * math.cos(alpha)
-            + 0.5 * params.stiffness * (l - params.leg_length) ** 2)
+    return (
+        0.5 * m * (l_dot**2 + (l * alpha_dot) ** 2)
+        + m * params.gravity * l * math.cos(alpha)
+        + 0.5 * params.stiffness * (l - params.leg_length) ** 2
+    )
 
 
 def energy_flight(params: SlipParams, x) -> float:
@@ -117,10 +127,14 @@ def polar_to_cartesian(l, alpha, l_dot, alpha_dot):
 def polar_to_cartesian_jacobian(l, alpha, l_dot, alpha_dot) -> np.ndarray:
     """(4, 4) derivative of :func:`polar_to_cartesian` with respect to (l, alpha, l_dot, alpha_dot)."""
     s, c = math.sin(alpha), math.cos(alpha)
-    return np.array([[-s, -l * c, 0.0, 0.0],
-                     [c, -l * s, 0.0, 0.0],
-                     [-alpha_dot * c, -l_dot * c + l * alpha_dot * s, -s, -l * c],
-                     [-alpha_dot * s, -l_dot * s - l * alpha_dot * c, c, -l * s]])
+    return np.array(
+        [
+            [-s, -l * c, 0.0, 0.0],
+            [c, -l * s, 0.0, 0.0],
+            [-alpha_dot * c, -l_dot * c + l * alpha_dot * s, -s, -l * c],
+            [-alpha_dot * s, -l_dot * s - l * alpha_dot * c, c, -l * s],
+        ]
+    )
 
 
 def cartesian_to_polar(x, y, vx, vy):
@@ -158,7 +172,7 @@ def _takeoff_event(params):
     def ev(t, x):
         return x[0] - params.leg_length
 
-    ev.terminal, ev.direction = True, 1.0
+    ev.terminal, ev.direction = True, 1.0  # type: ignore[attr-defined]  # solve_ivp reads them
     return ev
 
 
@@ -166,11 +180,12 @@ def _fall_event(t, x):
     return x[0] * math.cos(x[1])  # CoM height above the ground
 
 
-_fall_event.terminal, _fall_event.direction = True, -1.0
+_fall_event.terminal, _fall_event.direction = True, -1.0  # type: ignore[attr-defined]
 
 
-def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | None = None,
-                    t_max: float = 5.0) -> StanceResult:
+def simulate_slip_stance(
+    params: SlipParams, x0, options: IntegrationOptions | None = None, t_max: float = 5.0
+) -> StanceResult:
     """Integrate the stance from ``x0`` = [l, alpha, l_dot, alpha_dot] until take-off.
 
     Raises
@@ -182,8 +197,7 @@ def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | N
     x0 = np.asarray(x0, float)
     if not np.all(np.isfinite(x0)):
         raise ParameterError(f"stance initial state {x0} is not finite")
-    sol = solve_ivp(stance_rhs(params), (0.0, t_max), x0, events=[_takeoff_event(params), _fall_event],
-                    **options.ivp())
+    sol = solve_ivp(stance_rhs(params), (0.0, t_max), x0, events=[_takeoff_event(params), _fall_event], **options.ivp())
     if sol.status == 1 and len(sol.t_events[0]):
         xt = sol.y_events[0][0]
         force = params.stiffness * (params.leg_length - np.min(sol.y[0]))
@@ -197,8 +211,9 @@ def simulate_slip_stance(params: SlipParams, x0, options: IntegrationOptions | N
     raise SlipFallError(f"the SLIP leg did not leave the ground within {t_max} s (solver: {sol.message})")
 
 
-def slip_stance_reference(params: SlipParams, x0, duration: float = 0.15, options: IntegrationOptions | None = None,
-                          samples: int = 1501):
+def slip_stance_reference(
+    params: SlipParams, x0, duration: float = 0.15, options: IntegrationOptions | None = None, samples: int = 1501
+):
     """The SLIP's stance from ``x0`` = [l, alpha, l_dot, alpha_dot] as a function of time:
     ``reference(t) -> (l, alpha, l_dot, alpha_dot)`` on [0, ``duration``] [s] (the stance equations
     go on past the take-off, so a robot that takes off late still has a reference).
@@ -220,8 +235,8 @@ def slip_stance_reference(params: SlipParams, x0, duration: float = 0.15, option
     def reference(t: float):
         k = min(max(int(t / h), 0), samples - 2)
         s = min(max((t - k * h) / h, 0.0), 1.0) if t <= duration else (t - k * h) / h
-        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
-        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
         x0_, x1_, d0, d1 = X[k], X[k + 1], D[k], D[k + 1]
         return [h00 * a + h10 * h * da + h01 * b + h11 * h * db for a, b, da, db in zip(x0_, x1_, d0, d1)]
 
@@ -243,8 +258,9 @@ def flight_time_to_height(y0, vy0, height, gravity) -> float:
     return (vy0 + math.sqrt(disc)) / gravity
 
 
-def simulate_slip_flight(params: SlipParams, state0, touchdown_angle: float,
-                    options: IntegrationOptions | None = None, t_max: float = 10.0):
+def simulate_slip_flight(
+    params: SlipParams, state0, touchdown_angle: float, options: IntegrationOptions | None = None, t_max: float = 10.0
+):
     """Integrate the ballistic flight from CoM state [x, y, vx, vy] until touchdown.
 
     Returns (t, X, touchdown state [x, y, vx, vy]).
@@ -259,7 +275,7 @@ def simulate_slip_flight(params: SlipParams, state0, touchdown_angle: float,
     def ev(t, x):
         return x[1] - h
 
-    ev.terminal, ev.direction = True, -1.0
+    ev.terminal, ev.direction = True, -1.0  # type: ignore[attr-defined]
     state0 = np.asarray(state0, float)
     apex = state0[1] + max(state0[3], 0.0) ** 2 / (2 * g)
     if apex < h:
@@ -300,8 +316,13 @@ class Step:
     next_touchdown_angle: float
 
 
-def simulate_slip_step(params: SlipParams, section_state, touchdown_angle: float | None = None,
-                  policy: str = "fixed", options: IntegrationOptions | None = None) -> Step:
+def simulate_slip_step(
+    params: SlipParams,
+    section_state,
+    touchdown_angle: float | None = None,
+    policy: str = "fixed",
+    options: IntegrationOptions | None = None,
+) -> Step:
     """One step from the touchdown section state [alpha, l_dot, alpha_dot] (l = l0).
 
     The next touchdown angle comes from ``policy``; for "fixed" it is ``touchdown_angle``
@@ -324,14 +345,25 @@ def simulate_slip_step(params: SlipParams, section_state, touchdown_angle: float
     return Step(x0, stance, xc, tf, apex, nxt, new_alpha)
 
 
-def poincare_map(params: SlipParams, section_state, touchdown_angle: float | None = None,
-                 policy: str = "fixed", options: IntegrationOptions | None = None) -> np.ndarray:
+def poincare_map(
+    params: SlipParams,
+    section_state,
+    touchdown_angle: float | None = None,
+    policy: str = "fixed",
+    options: IntegrationOptions | None = None,
+) -> np.ndarray:
     """The step-to-step map on the touchdown section [alpha, l_dot, alpha_dot] (eq. 22)."""
     return simulate_slip_step(params, section_state, touchdown_angle, policy, options).next_touchdown[1:]
 
 
-def simulate_slip_steps(params: SlipParams, section_state, n_steps: int, touchdown_angle: float | None = None,
-                   policy: str = "fixed", options: IntegrationOptions | None = None) -> list[Step]:
+def simulate_slip_steps(
+    params: SlipParams,
+    section_state,
+    n_steps: int,
+    touchdown_angle: float | None = None,
+    policy: str = "fixed",
+    options: IntegrationOptions | None = None,
+) -> list[Step]:
     """``n_steps`` consecutive steps; stops early (raising) if the SLIP falls."""
     if n_steps < 1:
         raise ParameterError(f"n_steps = {n_steps}: it must be >= 1")
@@ -344,8 +376,13 @@ def simulate_slip_steps(params: SlipParams, section_state, n_steps: int, touchdo
     return steps
 
 
-def apex_return_map(params: SlipParams, apex_height: float, energy: float, touchdown_angle: float,
-                    options: IntegrationOptions | None = None) -> float:
+def apex_return_map(
+    params: SlipParams,
+    apex_height: float,
+    energy: float,
+    touchdown_angle: float,
+    options: IntegrationOptions | None = None,
+) -> float:
     """Apex height [m] after one step from an apex at ``apex_height`` [m], at fixed total energy
     ``energy`` [J] (so the apex speed is sqrt(2 (E/m - g y_apex))), fixed touchdown angle."""
     l0, g, m = params.leg_length, params.gravity, params.mass

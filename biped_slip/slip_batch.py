@@ -6,6 +6,7 @@ adds the closed-form flight, :func:`batch_periodic_gaits` finds many fixed point
 stability at once. The references they are tested against are :func:`biped_slip.slip.simulate_slip_stance`
 and :func:`biped_slip.gait.find_periodic_gait`.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,8 +28,9 @@ def _batch_f(l, a, ld, ad, k_over_m, l0, g):
     return (ld, ad, *slip_accelerations(l, a, ld, ad, k_over_m, l0, g))
 
 
-def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, steps_per_period: int = 400,
-                 t_max: float = 2.0):
+def batch_stance(
+    params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, steps_per_period: int = 400, t_max: float = 2.0
+):
     """Many stance phases at once: fixed-step RK4, vectorized over touchdown states.
 
     Each stance starts at l = l0 with (``alpha``, ``l_dot``, ``alpha_dot``) (arrays of one shape);
@@ -76,12 +78,26 @@ def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, st
             d0 = [x[c] for x in f0]
             th = (l0 - y0[0]) / (y1[0] - y0[0])  # linear guess, then Newton on the Hermite cubic
             for _ in range(6):
-                h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
+                h00, h10, h01, h11 = (
+                    2 * th**3 - 3 * th**2 + 1,
+                    th**3 - 2 * th**2 + th,
+                    -2 * th**3 + 3 * th**2,
+                    th**3 - th**2,
+                )
                 p = h00 * y0[0] + h10 * hc * d0[0] + h01 * y1[0] + h11 * hc * f1[0]
-                dp = ((6 * th**2 - 6 * th) * y0[0] + (3 * th**2 - 4 * th + 1) * hc * d0[0]
-                      + (-6 * th**2 + 6 * th) * y1[0] + (3 * th**2 - 2 * th) * hc * f1[0])
+                dp = (
+                    (6 * th**2 - 6 * th) * y0[0]
+                    + (3 * th**2 - 4 * th + 1) * hc * d0[0]
+                    + (-6 * th**2 + 6 * th) * y1[0]
+                    + (3 * th**2 - 2 * th) * hc * f1[0]
+                )
                 th = np.clip(th - (p - l0) / dp, 0.0, 1.0)
-            h00, h10, h01, h11 = 2 * th**3 - 3 * th**2 + 1, th**3 - 2 * th**2 + th, -2 * th**3 + 3 * th**2, th**3 - th**2
+            h00, h10, h01, h11 = (
+                2 * th**3 - 3 * th**2 + 1,
+                th**3 - 2 * th**2 + th,
+                -2 * th**3 + 3 * th**2,
+                th**3 - th**2,
+            )
             for i in range(4):
                 out[i, idx[c]] = h00 * y0[i] + h10 * hc * d0[i] + h01 * y1[i] + h11 * hc * f1[i]
             out[0, idx[c]] = l0
@@ -93,8 +109,16 @@ def batch_stance(params: SlipParams, alpha, l_dot, alpha_dot, stiffness=None, st
     return out, t_out, lmin
 
 
-def batch_poincare_map(params: SlipParams, alpha, l_dot, alpha_dot, touchdown_angle=None, policy: str = "fixed",
-                       stiffness=None, steps_per_period: int = 400):
+def batch_poincare_map(
+    params: SlipParams,
+    alpha,
+    l_dot,
+    alpha_dot,
+    touchdown_angle=None,
+    policy: str = "fixed",
+    stiffness=None,
+    steps_per_period: int = 400,
+):
     """:func:`poincare_map` for many section states at once (see :func:`batch_stance`).
 
     Returns (next section (3, B), take-off state (4, B), stance time (B,), flight time (B,),
@@ -122,9 +146,17 @@ def batch_poincare_map(params: SlipParams, alpha, l_dot, alpha_dot, touchdown_an
     return nxt, x_to, t_st, tf, lmin
 
 
-def batch_periodic_gaits(speeds, touchdown_angles, params: SlipParams, policy: str = "fixed", stiffnesses=None,
-                         scan_points: int = 16, iterations: int = 40, fd_step: float = 1e-5,
-                         residual_tolerance: float = 1e-8):
+def batch_periodic_gaits(
+    speeds,
+    touchdown_angles,
+    params: SlipParams,
+    policy: str = "fixed",
+    stiffnesses=None,
+    scan_points: int = 16,
+    iterations: int = 40,
+    fd_step: float = 1e-5,
+    residual_tolerance: float = 1e-8,
+):
     """Fixed points and their largest non-energy |eigenvalue| for many cells at once (arrays of one
     shape: speed [m/s], touchdown angle [rad], optionally stiffness [N/m]), vectorized.
 

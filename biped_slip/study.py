@@ -6,6 +6,7 @@ with the norm of B'). :func:`run_study` returns the results; :func:`reproduce` a
 ``fig3a.png`` ... ``fig5b.png``, ``fig_sync_error.png``, ``results.json``, ``results.md``, one
 ``.npz`` per case and (optionally) the meshcat ``step.html``.
 """
+
 from __future__ import annotations
 
 import json
@@ -20,7 +21,7 @@ import numpy as np
 from . import defaults
 from .control.pinv import b_prime
 from .errors import OutputError, ParameterError, SynchronizationImpossible
-from .gait import find_periodic_gait
+from .gait import PeriodicGait, find_periodic_gait
 from .model import MOTOR_NAMES, build_biped
 from .sim import SimulationOptions, simulate_robot_step
 
@@ -31,6 +32,7 @@ PAPER = {
     "parallel_vs_nospring_with_rotor_percent_lower": 11.0,
     "parallel_without_vs_with_rotor_percent_lower": 80.0,
 }
+
 
 def _sci(x: float) -> str:
     """1.5e-3, 1e-9: a number in short scientific notation."""
@@ -44,7 +46,7 @@ ASSUMPTIONS = (
     "point); the SLIP fixed point is the time-symmetric one with the lowest apex.",
     f"Rotor inertia {_sci(defaults.ROTOR_INERTIA)} kg m^2 and gear ratio {defaults.GEAR_RATIO:g} (ATRIAS); "
     "'with rotor inertia' = reflected inertia "
-    f"Ir Kg^2 = {defaults.ROTOR_INERTIA * defaults.GEAR_RATIO ** 2:g} kg m^2 on each actuated relative coordinate "
+    f"Ir Kg^2 = {defaults.ROTOR_INERTIA * defaults.GEAR_RATIO**2:g} kg m^2 on each actuated relative coordinate "
     "(gyroscopic terms neglected).",
     "Initial posture: least-squares IK putting the CoM at (l0, alpha_td), closest to the SRDF 'touchdown' "
     "posture (q = 0.85, -1.05, -0.2, -1.3 rad), swing foot >= 2 cm above ground, no knee hyperextension; "
@@ -97,7 +99,7 @@ CASES = (
 @dataclass
 class Study:
     config: StudyConfig
-    gait: object
+    gait: PeriodicGait
     results: dict  # case name -> StepResult
     series: dict  # case name -> verdict dict
     bipeds: dict
@@ -124,23 +126,59 @@ class Study:
         rows = []
         nr, nn = peak("nospring_rotor"), peak("nospring_norotor")
         pr, pn = peak("parallel_rotor"), peak("parallel_norotor")
-        rows.append(dict(quantity="No springs, peak motor torque with rotor inertia [N m]",
-                         paper=f"{PAPER['nospring_peak_with_rotor_Nm']:.0f}", ours=f"{nr:.1f}", value=nr))
-        rows.append(dict(quantity="No springs, peak motor torque without rotor inertia [N m]",
-                         paper=f"{PAPER['nospring_peak_without_rotor_Nm']:.0f}", ours=f"{nn:.1f}", value=nn))
+        rows.append(
+            dict(
+                quantity="No springs, peak motor torque with rotor inertia [N m]",
+                paper=f"{PAPER['nospring_peak_with_rotor_Nm']:.0f}",
+                ours=f"{nr:.1f}",
+                value=nr,
+            )
+        )
+        rows.append(
+            dict(
+                quantity="No springs, peak motor torque without rotor inertia [N m]",
+                paper=f"{PAPER['nospring_peak_without_rotor_Nm']:.0f}",
+                ours=f"{nn:.1f}",
+                value=nn,
+            )
+        )
         lower = 100 * (1 - pr / nr)
-        rows.append(dict(quantity="Parallel vs no springs, peak torque with rotor inertia",
-                         paper="11% lower", ours=f"{lower:.1f}% lower", value=lower))
+        rows.append(
+            dict(
+                quantity="Parallel vs no springs, peak torque with rotor inertia",
+                paper="11% lower",
+                ours=f"{lower:.1f}% lower",
+                value=lower,
+            )
+        )
         lower = 100 * (1 - pn / pr)
-        rows.append(dict(quantity="Parallel springs, peak torque without vs with rotor inertia",
-                         paper="about 80% lower", ours=f"{lower:.1f}% lower", value=lower))
+        rows.append(
+            dict(
+                quantity="Parallel springs, peak torque without vs with rotor inertia",
+                paper="about 80% lower",
+                ours=f"{lower:.1f}% lower",
+                value=lower,
+            )
+        )
         motor = MOTOR_NAMES[int(np.argmax(s["parallel_rotor"]["peak_torque"]))]
         pmotor = MOTOR_NAMES[int(np.argmax(s["parallel_rotor"]["peak_power"]))]
-        rows.append(dict(quantity="Parallel with rotor inertia: motor with the largest torque / power",
-                         paper="stance knee / stance knee", ours=f"{motor} / {pmotor}", value=None))
+        rows.append(
+            dict(
+                quantity="Parallel with rotor inertia: motor with the largest torque / power",
+                paper="stance knee / stance knee",
+                ours=f"{motor} / {pmotor}",
+                value=None,
+            )
+        )
         ser = s["series_rotor"]
-        rows.append(dict(quantity="Series springs: B'", paper="B' = 0, not synchronizable",
-                         ours=f"norm of B' = {ser['b_prime_norm']:.1e}, not synchronizable", value=ser["b_prime_norm"]))
+        rows.append(
+            dict(
+                quantity="Series springs: B'",
+                paper="B' = 0, not synchronizable",
+                ours=f"norm of B' = {ser['b_prime_norm']:.1e}, not synchronizable",
+                value=ser["b_prime_norm"],
+            )
+        )
         return rows
 
 
@@ -156,9 +194,14 @@ def run_case(case: Case, config: StudyConfig, gait):
         for _ in range(20):  # B' at random link postures too, not only at touchdown
             q = np.concatenate([rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 3)])
             norms.append(np.linalg.norm(b_prime(biped.model, biped.data, biped.to_pinocchio(q), biped.B)))
-        return biped, {"variant": case.variant, "synchronizable": False, "rotor_inertia": ir,
-                       "reason": str(exc), "b_prime_norm": exc.b_prime_norm,
-                       "b_prime_norm_max_random_states": float(max(norms))}
+        return biped, {
+            "variant": case.variant,
+            "synchronizable": False,
+            "rotor_inertia": ir,
+            "reason": str(exc),
+            "b_prime_norm": exc.b_prime_norm,
+            "b_prime_norm_max_random_states": float(max(norms)),
+        }
 
 
 def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
@@ -167,8 +210,10 @@ def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
     gait = find_periodic_gait(config.speed, touchdown_angle=config.touchdown_angle)
     seconds = {"gait": time.perf_counter() - t0}
     if progress:
-        progress(f"SLIP gait at {config.speed:g} m/s, touchdown angle {config.touchdown_angle:g} rad: "
-                 f"stance {1e3 * gait.stance_time:.2f} ms, flight {1e3 * gait.flight_time:.2f} ms, {gait.verdict}")
+        progress(
+            f"SLIP gait at {config.speed:g} m/s, touchdown angle {config.touchdown_angle:g} rad: "
+            f"stance {1e3 * gait.stance_time:.2f} ms, flight {1e3 * gait.flight_time:.2f} ms, {gait.verdict}"
+        )
     results, series, bipeds = {}, {}, {}
     for case in CASES:
         t = time.perf_counter()
@@ -181,9 +226,11 @@ def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
         else:
             results[case.name] = out
             s = out.summary()
-            line = (f"{case.label}: stance {1e3 * s['stance_time']:.2f} ms ({s['stance_end']}), "
-                    f"sync error {max(s['sync_error'].values()):.1e}, peak torque "
-                    f"{max(s['peak_torque']):.1f} N m, peak power {max(s['peak_power']) / 1e3:.1f} kW")
+            line = (
+                f"{case.label}: stance {1e3 * s['stance_time']:.2f} ms ({s['stance_end']}), "
+                f"sync error {max(s['sync_error'].values()):.1e}, peak torque "
+                f"{max(s['peak_torque']):.1f} N m, peak power {max(s['peak_power']) / 1e3:.1f} kW"
+            )
         if progress:
             progress(f"{line}  [{seconds[case.name]:.2f} s]")
     return Study(config, gait, results, series, bipeds, seconds)
@@ -191,15 +238,20 @@ def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
 
 #: Beyond the paper: the series robot synchronized by the dynamic extension of the law, at the
 #: paper's stiffnesses and at an ATRIAS-like 3000 N m/rad on every spring.
-BEYOND = (("series_de_paper", None, "series springs 200/1000/500 N m/rad, dynamic extension"),
-          ("series_de_3000", 3000.0, "series springs 3000 N m/rad, dynamic extension"))
+BEYOND = (
+    ("series_de_paper", None, "series springs 200/1000/500 N m/rad, dynamic extension"),
+    ("series_de_3000", 3000.0, "series springs 3000 N m/rad, dynamic extension"),
+)
 #: The stiffness study's grid [N m/rad] (the same stiffness on the three springs).
 STIFFNESS_GRID = tuple(float(k) for k in np.geomspace(100.0, 1e5, 10))
 
 
 def _series_biped(stiffness, config: StudyConfig):
-    k = None if stiffness is None else dict.fromkeys(("hip_spring", "stance_knee_spring", "swing_knee_spring"),
-                                                     float(stiffness))
+    k = (
+        None
+        if stiffness is None
+        else dict.fromkeys(("hip_spring", "stance_knee_spring", "swing_knee_spring"), float(stiffness))
+    )
     return build_biped("series", rotor_inertia=config.rotor_inertia, gear_ratio=config.gear_ratio, stiffness=k)
 
 
@@ -213,9 +265,16 @@ def series_stiffness_study(gait, config: StudyConfig = StudyConfig(), stiffnesse
         if not (math.isfinite(k) and k > 0):
             raise ParameterError(f"series stiffness {k} N m/rad: it must be > 0")
         d = simulate_series_step(_series_biped(k, config), gait, options=config.options, with_flight=False).summary()
-        rows.append({"stiffness": float(k), "stance_end": d["stance_end"], "peak_torque": d["peak_torque"],
-                     "peak_power": d["peak_power"], "spring_deflection_peak": d["spring_deflection_peak"],
-                     "sync_error": max(d["sync_error"].values())})
+        rows.append(
+            {
+                "stiffness": float(k),
+                "stance_end": d["stance_end"],
+                "peak_torque": d["peak_torque"],
+                "peak_power": d["peak_power"],
+                "spring_deflection_peak": d["spring_deflection_peak"],
+                "sync_error": max(d["sync_error"].values()),
+            }
+        )
     return rows
 
 
@@ -225,31 +284,42 @@ def run_beyond(study: Study, progress=None) -> None:
 
     for name, k, label in BEYOND:
         t = time.perf_counter()
-        study.beyond[name] = simulate_series_step(_series_biped(k, study.config), study.gait, options=study.config.options)
+        study.beyond[name] = simulate_series_step(
+            _series_biped(k, study.config), study.gait, options=study.config.options
+        )
         study.seconds[name] = time.perf_counter() - t
         d = study.beyond[name].summary()
         if progress:
-            progress(f"{label}: sync error {max(d['sync_error'].values()):.1e}, peak torque {max(d['peak_torque']):.1f} N m, "
-                     f"peak deflection {max(d['spring_deflection_peak']):.2f} rad  [{study.seconds[name]:.2f} s]")
+            progress(
+                f"{label}: sync error {max(d['sync_error'].values()):.1e}, peak torque {max(d['peak_torque']):.1f} N m, "
+                f"peak deflection {max(d['spring_deflection_peak']):.2f} rad  [{study.seconds[name]:.2f} s]"
+            )
     t = time.perf_counter()
     study.stiffness_study = series_stiffness_study(study.gait, study.config)
     study.seconds["series_stiffness_study"] = time.perf_counter() - t
     if progress:
-        progress(f"series stiffness study: {len(study.stiffness_study)} stiffnesses  [{study.seconds['series_stiffness_study']:.1f} s]")
+        progress(
+            f"series stiffness study: {len(study.stiffness_study)} stiffnesses  [{study.seconds['series_stiffness_study']:.1f} s]"
+        )
 
 
 def beyond_table(study: Study) -> str:
     """One row per synchronized case, the dynamic-extension series robot beside the others."""
     s = study.summaries()
-    lines = ["| Case | Sync error [m, rad] | Peak torque hip / st. knee / sw. knee [N m] | Peak power [kW] "
-             "| Peak spring deflection [rad] |", "|---|---|---|---|---|"]
+    lines = [
+        "| Case | Sync error [m, rad] | Peak torque hip / st. knee / sw. knee [N m] | Peak power [kW] "
+        "| Peak spring deflection [rad] |",
+        "|---|---|---|---|---|",
+    ]
     rows = [(CASES[i].label, s[CASES[i].name]) for i in (0, 2)]
     rows += [(label, study.beyond[name].summary()) for name, _, label in BEYOND if name in study.beyond]
     for label, d in rows:
         defl = " / ".join(f"{x:.3f}" for x in d["spring_deflection_peak"]) if "spring_deflection_peak" in d else "-"
-        lines.append(f"| {label} | {max(d['sync_error'].values()):.1e} | "
-                     f"{' / '.join(f'{x:.1f}' for x in d['peak_torque'])} | "
-                     f"{' / '.join(f'{x / 1e3:.1f}' for x in d['peak_power'])} | {defl} |")
+        lines.append(
+            f"| {label} | {max(d['sync_error'].values()):.1e} | "
+            f"{' / '.join(f'{x:.1f}' for x in d['peak_torque'])} | "
+            f"{' / '.join(f'{x / 1e3:.1f}' for x in d['peak_power'])} | {defl} |"
+        )
     return "\n".join(lines)
 
 
@@ -263,8 +333,11 @@ def markdown_table(study: Study) -> str:
 
 def cases_table(study: Study) -> str:
     s = study.summaries()
-    lines = ["| Case | Stance [ms] | Sync error rho [m] / gamma [rad] | Peak torque hip / st. knee / sw. knee [N m] "
-             "| Peak power [kW] | Motor work, positive and negative [J] |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| Case | Stance [ms] | Sync error rho [m] / gamma [rad] | Peak torque hip / st. knee / sw. knee [N m] "
+        "| Peak power [kW] | Motor work, positive and negative [J] |",
+        "|---|---|---|---|---|---|",
+    ]
     for case in CASES:
         d = s[case.name]
         if not d.get("synchronizable", True):
@@ -272,15 +345,31 @@ def cases_table(study: Study) -> str:
             continue
         pt = " / ".join(f"{x:.1f}" for x in d["peak_torque"])
         pp = " / ".join(f"{x / 1e3:.1f}" for x in d["peak_power"])
-        w = " / ".join(f"+{p:.0f} {n:.0f}".replace("-0", "0") if round(n) == 0 else f"+{p:.0f} {n:.0f}"
-                       for p, n in zip(d["positive_work"], d["negative_work"]))
-        lines.append(f"| {case.label} | {1e3 * d['stance_time']:.2f} | {d['sync_error']['rho']:.1e} / "
-                     f"{d['sync_error']['gamma']:.1e} | {pt} | {pp} | {w} |")
+        w = " / ".join(
+            f"+{p:.0f} {n:.0f}".replace("-0", "0") if round(n) == 0 else f"+{p:.0f} {n:.0f}"
+            for p, n in zip(d["positive_work"], d["negative_work"])
+        )
+        lines.append(
+            f"| {case.label} | {1e3 * d['stance_time']:.2f} | {d['sync_error']['rho']:.1e} / "
+            f"{d['sync_error']['gamma']:.1e} | {pt} | {pp} | {w} |"
+        )
     return "\n".join(lines)
 
 
-OUR_FILES = ("fig3a.png", "fig3b.png", "fig4a.png", "fig4b.png", "fig4c.png", "fig5a.png", "fig5b.png",
-             "fig_sync_error.png", "fig_series.png", "fig_series_stiffness.png", "results.json", "results.md")
+OUR_FILES = (
+    "fig3a.png",
+    "fig3b.png",
+    "fig4a.png",
+    "fig4b.png",
+    "fig4c.png",
+    "fig5a.png",
+    "fig5b.png",
+    "fig_sync_error.png",
+    "fig_series.png",
+    "fig_series_stiffness.png",
+    "results.json",
+    "results.md",
+)
 
 
 def _check_writable(out: Path) -> None:
@@ -300,39 +389,69 @@ def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
     written = []
     r = study.results
     written.append(plots.save(plots.com_trajectories(r["parallel_rotor"]), out / "fig3a.png"))
-    written.append(plots.save(plots.stick_diagram(r["parallel_rotor"], study.bipeds["parallel_rotor"]), out / "fig3b.png"))
-    figs = (("fig4a.png", "parallel_rotor", "torque", "Fig. 4a: motor torques, parallel springs, with rotor inertia"),
-            ("fig4b.png", "parallel_norotor", "torque", "Fig. 4b: motor torques, parallel springs, without rotor inertia"),
-            ("fig4c.png", "parallel_rotor", "power", "Fig. 4c: motor powers, parallel springs, with rotor inertia"),
-            ("fig5a.png", "nospring_rotor", "torque", "Fig. 5a: motor torques, no springs, with rotor inertia"),
-            ("fig5b.png", "nospring_norotor", "torque", "Fig. 5b: motor torques, no springs, without rotor inertia"))
+    written.append(
+        plots.save(plots.stick_diagram(r["parallel_rotor"], study.bipeds["parallel_rotor"]), out / "fig3b.png")
+    )
+    figs = (
+        ("fig4a.png", "parallel_rotor", "torque", "Fig. 4a: motor torques, parallel springs, with rotor inertia"),
+        ("fig4b.png", "parallel_norotor", "torque", "Fig. 4b: motor torques, parallel springs, without rotor inertia"),
+        ("fig4c.png", "parallel_rotor", "power", "Fig. 4c: motor powers, parallel springs, with rotor inertia"),
+        ("fig5a.png", "nospring_rotor", "torque", "Fig. 5a: motor torques, no springs, with rotor inertia"),
+        ("fig5b.png", "nospring_norotor", "torque", "Fig. 5b: motor torques, no springs, without rotor inertia"),
+    )
     for name, case, quantity, title in figs:
         written.append(plots.save(plots.motor_series(r[case], quantity, title), out / name))
     labels = {c.name: c.label for c in CASES}
     written.append(plots.save(plots.sync_error({labels[k]: v for k, v in r.items()}), out / "fig_sync_error.png"))
     if study.beyond:
-        written.append(plots.save(plots.series_torques({label: study.beyond[name].result for name, _, label in BEYOND}),
-                                  out / "fig_series.png"))
+        written.append(
+            plots.save(
+                plots.series_torques({label: study.beyond[name].result for name, _, label in BEYOND}),
+                out / "fig_series.png",
+            )
+        )
     if study.stiffness_study:
         written.append(plots.save(plots.series_stiffness(study.stiffness_study), out / "fig_series_stiffness.png"))
     for name, res in r.items():
         written.append(res.save_npz(out / f"{name}.npz"))
-    doc = {"config": {**asdict(study.config), "options": asdict(study.config.options)},
-           "gait": study.gait.to_dict(), "cases": study.summaries(),
-           "comparison": [{k: v for k, v in row.items()} for row in study.comparison()],
-           "paper": PAPER, "assumptions": list(ASSUMPTIONS), "seconds": study.seconds,
-           "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
-           "series_stiffness_study": study.stiffness_study}
+    doc = {
+        "config": {**asdict(study.config), "options": asdict(study.config.options)},
+        "gait": study.gait.to_dict(),
+        "cases": study.summaries(),
+        "comparison": [{k: v for k, v in row.items()} for row in study.comparison()],
+        "paper": PAPER,
+        "assumptions": list(ASSUMPTIONS),
+        "seconds": study.seconds,
+        "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
+        "series_stiffness_study": study.stiffness_study,
+    }
     (out / "results.json").write_text(json.dumps(doc, indent=2, default=float))
     written.append(out / "results.json")
-    md = ["# biped_slip: the paper's study, reproduced", "",
-          f"Gait: {study.config.speed:g} m/s, touchdown angle {study.config.touchdown_angle:g} rad; rotor inertia "
-          f"{study.config.rotor_inertia:g} kg m^2, gear ratio {study.config.gear_ratio:g}.", "",
-          "## Comparison with the paper", "", markdown_table(study), "",
-          "## Every case", "", cases_table(study), "",
-          "## Beyond the paper: the series robot synchronized (dynamic extension of the law)", "",
-          beyond_table(study), "",
-          "## Assumptions not in the paper", ""] + [f"- {a}" for a in ASSUMPTIONS] + [""]
+    md = (
+        [
+            "# biped_slip: the paper's study, reproduced",
+            "",
+            f"Gait: {study.config.speed:g} m/s, touchdown angle {study.config.touchdown_angle:g} rad; rotor inertia "
+            f"{study.config.rotor_inertia:g} kg m^2, gear ratio {study.config.gear_ratio:g}.",
+            "",
+            "## Comparison with the paper",
+            "",
+            markdown_table(study),
+            "",
+            "## Every case",
+            "",
+            cases_table(study),
+            "",
+            "## Beyond the paper: the series robot synchronized (dynamic extension of the law)",
+            "",
+            beyond_table(study),
+            "",
+            "## Assumptions not in the paper",
+            "",
+        ]
+        + [f"- {a}" for a in ASSUMPTIONS]
+        + [""]
+    )
     (out / "results.md").write_text("\n".join(md))
     written.append(out / "results.md")
     if html:
@@ -342,9 +461,15 @@ def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
     return written
 
 
-def reproduce(out="results", rotor_inertia: float = defaults.ROTOR_INERTIA, gear_ratio: float = defaults.GEAR_RATIO,
-              speed: float = defaults.SPEED, touchdown_angle: float = defaults.TOUCHDOWN_ANGLE, quiet: bool = False,
-              html: bool = True) -> Study:
+def reproduce(
+    out="results",
+    rotor_inertia: float = defaults.ROTOR_INERTIA,
+    gear_ratio: float = defaults.GEAR_RATIO,
+    speed: float = defaults.SPEED,
+    touchdown_angle: float = defaults.TOUCHDOWN_ANGLE,
+    quiet: bool = False,
+    html: bool = True,
+) -> Study:
     """Run the study and write every output into ``out``. Returns the :class:`Study`."""
     out = Path(out)
     _check_writable(out)
@@ -358,7 +483,9 @@ def reproduce(out="results", rotor_inertia: float = defaults.ROTOR_INERTIA, gear
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
     study.seconds["total"] = time.perf_counter() - t0
     if say:
-        say(f"wrote {len(OUR_FILES)} figures/tables and {len(study.results)} trajectories into {out} "
-            f"in {study.seconds['total']:.1f} s")
+        say(
+            f"wrote {len(OUR_FILES)} figures/tables and {len(study.results)} trajectories into {out} "
+            f"in {study.seconds['total']:.1f} s"
+        )
         print(markdown_table(study))
     return study

@@ -17,6 +17,7 @@ file computes only the cases that are missing.
 
 Needs the ``sweeps`` extra (pandas, pyarrow; dask[distributed] for clusters).
 """
+
 from __future__ import annotations
 
 import functools
@@ -36,11 +37,18 @@ from .errors import BipedSlipError, OutputError, ParameterError
 class SweepError(BipedSlipError):
     """A sweep could not go on (a worker died); its finished rows are kept in its file."""
 
+
 #: The parameters a sweep can vary (CaseSpec fields), with their units.
 PARAMETERS = {
-    "speed": "m/s", "touchdown_angle": "rad", "gear_ratio": "1", "rotor_inertia": "kg m^2",
-    "hip_stiffness": "N m/rad", "knee_stiffness_stance": "N m/rad", "knee_stiffness_swing": "N m/rad",
-    "series_stiffness": "N m/rad", "steps": "1",
+    "speed": "m/s",
+    "touchdown_angle": "rad",
+    "gear_ratio": "1",
+    "rotor_inertia": "kg m^2",
+    "hip_stiffness": "N m/rad",
+    "knee_stiffness_stance": "N m/rad",
+    "knee_stiffness_swing": "N m/rad",
+    "series_stiffness": "N m/rad",
+    "steps": "1",
 }
 CONTROLLERS = ("paper", "dynamic-extension", "run")
 
@@ -122,8 +130,9 @@ def _values(name: str, text: str) -> list:
 def parse_param(text: str) -> tuple[str, list]:
     """``name=start:stop:count`` or ``name=v1,v2`` -> (name, values); names: :data:`PARAMETERS`."""
     if "=" not in text:
-        raise ParameterError(f"--param {text!r}: write name=start:stop:count or name=v1,v2 "
-                             f"(parameters: {', '.join(PARAMETERS)})")
+        raise ParameterError(
+            f"--param {text!r}: write name=start:stop:count or name=v1,v2 (parameters: {', '.join(PARAMETERS)})"
+        )
     name, spec = text.split("=", 1)
     name = name.strip().replace("-", "_")
     if name not in PARAMETERS:
@@ -163,8 +172,9 @@ def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series, ur
         for name, value in (("hip_spring", hip), ("stance_knee_spring", knee_st), ("swing_knee_spring", knee_sw)):
             if not math.isnan(value):
                 stiffness[name] = value
-    return build_biped(variant, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, stiffness=stiffness or None,
-                       urdf_path=urdf or None)
+    return build_biped(
+        variant, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio, stiffness=stiffness or None, urdf_path=urdf or None
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -177,8 +187,16 @@ def _gait(speed, touchdown_angle):
 def _summarize(spec: CaseSpec):
     import numpy as np
 
-    biped = _model(spec.variant, spec.gear_ratio, spec.rotor_inertia, spec.hip_stiffness, spec.knee_stiffness_stance,
-                   spec.knee_stiffness_swing, spec.series_stiffness, spec.urdf)
+    biped = _model(
+        spec.variant,
+        spec.gear_ratio,
+        spec.rotor_inertia,
+        spec.hip_stiffness,
+        spec.knee_stiffness_stance,
+        spec.knee_stiffness_swing,
+        spec.series_stiffness,
+        spec.urdf,
+    )
     gait = _gait(spec.speed, spec.touchdown_angle)
     weight = biped.total_mass * defaults.GRAVITY
     if spec.controller == "run":
@@ -191,9 +209,15 @@ def _summarize(spec: CaseSpec):
         length = sum(s["step_length"] for s in steps)
         u, p = np.abs(r.arrays["u"]), r.arrays["power"]
         work = np.trapezoid(np.clip(p, 0, None), r.arrays["t"], axis=0) / len(steps)
-        return {"end": r.end, "peak_torque": np.max(u, axis=0), "peak_power": np.max(np.abs(p), axis=0),
-                "positive_work": work, "cost_of_transport": float(np.sum(work) * len(steps) / (weight * length)),
-                "sync_error": max(s["sync_error"] for s in steps), "steps_completed": len(steps)}
+        return {
+            "end": r.end,
+            "peak_torque": np.max(u, axis=0),
+            "peak_power": np.max(np.abs(p), axis=0),
+            "positive_work": work,
+            "cost_of_transport": float(np.sum(work) * len(steps) / (weight * length)),
+            "sync_error": max(s["sync_error"] for s in steps),
+            "steps_completed": len(steps),
+        }
     if spec.controller == "dynamic-extension":
         from .sim.series import simulate_series_step
 
@@ -205,17 +229,36 @@ def _summarize(spec: CaseSpec):
     # the step's length on the SLIP: the CoM's travel over stance + flight (the foot lands there)
     length = gait.vx * (gait.stance_time + gait.flight_time)
     work = np.array(d["positive_work"])
-    return {"end": d["stance_end"], "peak_torque": d["peak_torque"], "peak_power": d["peak_power"],
-            "positive_work": work, "cost_of_transport": float(np.sum(work) / (weight * length)),
-            "sync_error": max(d["sync_error"].values()), "steps_completed": 1 if d["stance_end"] == "takeoff" else 0}
+    return {
+        "end": d["stance_end"],
+        "peak_torque": d["peak_torque"],
+        "peak_power": d["peak_power"],
+        "positive_work": work,
+        "cost_of_transport": float(np.sum(work) / (weight * length)),
+        "sync_error": max(d["sync_error"].values()),
+        "steps_completed": 1 if d["stance_end"] == "takeoff" else 0,
+    }
 
 
 #: The columns of a sweep's rows (beyond the spec's fields), with their units.
-COLUMNS = {"key": "", "end": "", "reason": "", "peak_torque_hip": "N m", "peak_torque_stance_knee": "N m",
-           "peak_torque_swing_knee": "N m", "peak_power_hip": "W", "peak_power_stance_knee": "W",
-           "peak_power_swing_knee": "W", "positive_work_hip": "J", "positive_work_stance_knee": "J",
-           "positive_work_swing_knee": "J", "cost_of_transport": "1", "sync_error": "m, rad",
-           "steps_completed": "1", "wall_time": "s"}
+COLUMNS = {
+    "key": "",
+    "end": "",
+    "reason": "",
+    "peak_torque_hip": "N m",
+    "peak_torque_stance_knee": "N m",
+    "peak_torque_swing_knee": "N m",
+    "peak_power_hip": "W",
+    "peak_power_stance_knee": "W",
+    "peak_power_swing_knee": "W",
+    "positive_work_hip": "J",
+    "positive_work_stance_knee": "J",
+    "positive_work_swing_knee": "J",
+    "cost_of_transport": "1",
+    "sync_error": "m, rad",
+    "steps_completed": "1",
+    "wall_time": "s",
+}
 _MOTORS = ("hip", "stance_knee", "swing_knee")
 
 
@@ -225,8 +268,15 @@ def evaluate_case(spec: CaseSpec) -> dict:
     t0 = time.perf_counter()
     row = {**asdict(spec), "key": spec.key(), "reason": ""}
     nan3 = [math.nan] * 3
-    out = {"end": "error", "peak_torque": nan3, "peak_power": nan3, "positive_work": nan3,
-           "cost_of_transport": math.nan, "sync_error": math.nan, "steps_completed": 0}
+    out = {
+        "end": "error",
+        "peak_torque": nan3,
+        "peak_power": nan3,
+        "positive_work": nan3,
+        "cost_of_transport": math.nan,
+        "sync_error": math.nan,
+        "steps_completed": 0,
+    }
     try:
         out.update(_summarize(spec))
     except BipedSlipError as exc:  # no gait, unreachable posture, B' = 0 ...: a row with its reason
@@ -234,9 +284,13 @@ def evaluate_case(spec: CaseSpec) -> dict:
     for what in ("peak_torque", "peak_power", "positive_work"):
         for motor, value in zip(_MOTORS, out[what]):
             row[f"{what}_{motor}"] = float(value)
-    row.update(end=str(out["end"]), cost_of_transport=float(out["cost_of_transport"]),
-               sync_error=float(out["sync_error"]), steps_completed=int(out["steps_completed"]),
-               wall_time=time.perf_counter() - t0)
+    row.update(
+        end=str(out["end"]),
+        cost_of_transport=float(out["cost_of_transport"]),
+        sync_error=float(out["sync_error"]),
+        steps_completed=int(out["steps_completed"]),
+        wall_time=time.perf_counter() - t0,
+    )
     if row["end"] not in ("takeoff", "completed", "error") and not row["reason"]:
         row["reason"] = f"ended by {row['end']}"
     return row
@@ -279,8 +333,13 @@ def write_rows(path, rows, command: str = "") -> Path:
     path = Path(path)
     table = pa.Table.from_pandas(_frame(rows), preserve_index=False)
     meta = dict(table.schema.metadata or {})
-    meta.update({b"biped_slip_version": __version__.encode(), b"biped_slip_command": command.encode(),
-                 b"biped_slip_units": json.dumps({**PARAMETERS, **COLUMNS}).encode()})
+    meta.update(
+        {
+            b"biped_slip_version": __version__.encode(),
+            b"biped_slip_command": command.encode(),
+            b"biped_slip_units": json.dumps({**PARAMETERS, **COLUMNS}).encode(),
+        }
+    )
     table = table.replace_schema_metadata(meta)
     tmp = path.with_name(path.name + ".part")
     try:
@@ -309,8 +368,15 @@ class SweepReport:
         return asdict(self)
 
 
-def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = None, progress: bool = True,
-              command: str = "", flush_every: float = 2.0) -> SweepReport:
+def run_sweep(
+    cases,
+    out,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    command: str = "",
+    flush_every: float = 2.0,
+) -> SweepReport:
     """Evaluate ``cases`` into the Parquet file ``out``, skipping the cases already there.
 
     workers : local processes (default: all cores; 1 runs here). scheduler : a Dask scheduler
@@ -346,7 +412,7 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
                 # as much as a single-step case takes; 4 chunks per worker thread keep the load even
                 threads = max(1, sum(client.nthreads().values()))
                 size = max(1, len(todo) // (4 * threads))
-                chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+                chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
                 for future in as_completed(client.map(_evaluate_chunk, chunks, pure=False)):
                     for row in future.result():
                         collect(row)
@@ -357,7 +423,8 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
                     collect(evaluate_case(spec))
             else:
                 import multiprocessing as mp
-                from concurrent.futures import ProcessPoolExecutor, as_completed as done_first
+                from concurrent.futures import ProcessPoolExecutor
+                from concurrent.futures import as_completed as done_first
 
                 ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
                 from concurrent.futures.process import BrokenProcessPool
@@ -375,8 +442,10 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
                                 row = future.result()
                                 if row not in rows:
                                     rows.append(row)
-                        raise SweepError(f"a worker process died; the {len(rows)} finished rows are in {out}: "
-                                         "run the same sweep again to compute the rest") from None
+                        raise SweepError(
+                            f"a worker process died; the {len(rows)} finished rows are in {out}: "
+                            "run the same sweep again to compute the rest"
+                        ) from None
     finally:
         bar.close()
         if rows:
@@ -384,4 +453,3 @@ def run_sweep(cases, out, workers: int | None = None, scheduler: str | None = No
             rows.sort(key=lambda r: order.get(r["key"], -1))
             write_rows(out, rows, command)
     return SweepReport(str(out), len(cases), len(todo), len(cases) - len(todo), failed, time.perf_counter() - t0)
-

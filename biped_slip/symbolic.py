@@ -12,6 +12,7 @@ derived once per kinematic structure (parallel/no-spring share one, series has 7
 with every physical parameter left symbolic, lambdified with common-subexpression elimination,
 and cached.
 """
+
 from __future__ import annotations
 
 import math
@@ -83,27 +84,38 @@ class SymbolicParams:
             derives (straight legs along y at the zero posture, identical legs, CoMs on the
             segments, a point mass at the hip and no other body).
         """
-        return _params_from_description(biped.description, biped.rotor_inertia, biped.gear_ratio,
-                                        dict(zip(biped.springs.names, biped.springs.k)))
+        return _params_from_description(
+            biped.description, biped.rotor_inertia, biped.gear_ratio, dict(zip(biped.springs.names, biped.springs.k))
+        )
 
 
 _PARAM_NAMES = tuple(SymbolicParams.__dataclass_fields__)
 
 #: Link names the symbolic model gives a place to (the hip mass is a point at H).
-_SEGMENTS = {"stance_shank": ("B", "A", "shank"), "stance_thigh": ("H", "B", "thigh"),
-             "swing_thigh": ("H", "C", "thigh"), "swing_shank": ("C", "D", "shank")}
+_SEGMENTS = {
+    "stance_shank": ("B", "A", "shank"),
+    "stance_thigh": ("H", "B", "thigh"),
+    "swing_thigh": ("H", "C", "thigh"),
+    "swing_shank": ("C", "D", "shank"),
+}
 
 
 def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stiffness: dict) -> SymbolicParams:
     """SymbolicParams from a :class:`~biped_slip.description.Description` (see ``from_biped``)."""
     where = f"{desc.urdf_path.name}: the symbolic reference"
     o = desc.joint_origins
-    points = {"A": np.zeros(3), "B": np.asarray(o["stance_knee"]), "H": np.asarray(o["hip"]),
-              "C": np.asarray(o["swing_knee"]), "D": np.asarray(o["swing_ankle"])}
+    points = {
+        "A": np.zeros(3),
+        "B": np.asarray(o["stance_knee"]),
+        "H": np.asarray(o["hip"]),
+        "C": np.asarray(o["swing_knee"]),
+        "D": np.asarray(o["swing_ankle"]),
+    }
     for name, p in points.items():
         if abs(p[0]) > 1e-9 or abs(p[2]) > 1e-9:
-            raise DescriptionError(f"{where} needs the points A, B, H, C, D on the y axis at the zero posture; "
-                                   f"{name} is at {p.tolist()} m")
+            raise DescriptionError(
+                f"{where} needs the points A, B, H, C, D on the y axis at the zero posture; {name} is at {p.tolist()} m"
+            )
     lengths = {"shank": [], "thigh": []}
     for proximal, distal, kind in _SEGMENTS.values():
         lengths[kind].append(float(np.linalg.norm(points[proximal] - points[distal])))
@@ -112,25 +124,36 @@ def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stif
         com = np.asarray(body.com)
         if body.link == "hip_mass":
             if np.linalg.norm(com - points["H"]) > 1e-9 or body.izz > 1e-12:
-                raise DescriptionError(f"{where} needs the hip mass as a point (izz = 0) at the hip H; it is "
-                                       f"at {com.tolist()} m with izz = {body.izz} kg m^2")
+                raise DescriptionError(
+                    f"{where} needs the hip mass as a point (izz = 0) at the hip H; it is "
+                    f"at {com.tolist()} m with izz = {body.izz} kg m^2"
+                )
             seg["mh"] = body.mass
             continue
         if body.link not in _SEGMENTS:
-            raise DescriptionError(f"{where} has no place for link {body.link!r} with mass {body.mass} kg "
-                                   f"(bodies: {', '.join(_SEGMENTS)}, hip_mass)")
+            raise DescriptionError(
+                f"{where} has no place for link {body.link!r} with mass {body.mass} kg "
+                f"(bodies: {', '.join(_SEGMENTS)}, hip_mass)"
+            )
         near, _, kind = _SEGMENTS[body.link]
         if abs(com[0]) > 1e-9 or abs(com[2]) > 1e-9:
-            raise DescriptionError(f"{where} needs each segment's CoM on the segment; {body.link} has it at "
-                                   f"{com.tolist()} m")
+            raise DescriptionError(
+                f"{where} needs each segment's CoM on the segment; {body.link} has it at {com.tolist()} m"
+            )
         seg.setdefault(kind, []).append((body.mass, body.izz, float(np.linalg.norm(com - points[near]))))
     for kind, values in (("thigh", seg.get("thigh", [])), ("shank", seg.get("shank", []))):
         rows = [tuple(v) for v in values] + [(None, None, None)] * (2 - len(values))
         a, b = rows[0], rows[1]
-        if None in a or None in b or not np.allclose(a, b, rtol=1e-12, atol=1e-12) or \
-                not math.isclose(*lengths[kind], rel_tol=1e-12):
-            raise DescriptionError(f"{where} needs two identical legs (they swap roles); the {kind}s differ: "
-                                   f"(mass, izz, CoM offset) {a} and {b}, lengths {lengths[kind]} m")
+        if (
+            None in a
+            or None in b
+            or not np.allclose(a, b, rtol=1e-12, atol=1e-12)
+            or not math.isclose(*lengths[kind], rel_tol=1e-12)
+        ):
+            raise DescriptionError(
+                f"{where} needs two identical legs (they swap roles); the {kind}s differ: "
+                f"(mass, izz, CoM offset) {a} and {b}, lengths {lengths[kind]} m"
+            )
     if "mh" not in seg:
         raise DescriptionError(f"{where} needs a point mass at the hip (link 'hip_mass')")
     (m1, i1, c1), (m2, i2, c2) = seg["thigh"][0], seg["shank"][0]
@@ -140,14 +163,41 @@ def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stif
     for spring in desc.springs:  # paper free angle = sense x URDF free angle (CONVENTIONS.md)
         free[spring.name] = joint_sense(spring.joint) * spring.free_angle
     return SymbolicParams(
-        m1=m1, l1=lengths["thigh"][0], I1=i1, m2=m2, l2=lengths["shank"][0], I2=i2, mh=seg["mh"], c1=c1, c2=c2,
-        rotor_inertia=rotor_inertia, gear_ratio=gear_ratio,
-        k_hip=stiffness.get("hip_spring", 0.0), k_stance_knee=stiffness.get("stance_knee_spring", 0.0),
-        k_swing_knee=stiffness.get("swing_knee_spring", 0.0), hip_free=free.get("hip_spring", 0.0),
-        stance_knee_free=free.get("stance_knee_spring", 0.0), swing_knee_free=free.get("swing_knee_spring", 0.0),
+        m1=m1,
+        l1=lengths["thigh"][0],
+        I1=i1,
+        m2=m2,
+        l2=lengths["shank"][0],
+        I2=i2,
+        mh=seg["mh"],
+        c1=c1,
+        c2=c2,
+        rotor_inertia=rotor_inertia,
+        gear_ratio=gear_ratio,
+        k_hip=stiffness.get("hip_spring", 0.0),
+        k_stance_knee=stiffness.get("stance_knee_spring", 0.0),
+        k_swing_knee=stiffness.get("swing_knee_spring", 0.0),
+        hip_free=free.get("hip_spring", 0.0),
+        stance_knee_free=free.get("stance_knee_spring", 0.0),
+        swing_knee_free=free.get("swing_knee_spring", 0.0),
     )
-_OUTPUTS = ("D", "C", "B", "com", "rho", "gamma", "grad_rho", "grad_gamma",
-            "hess_rho", "hess_gamma", "drift_rho", "drift_gamma", "energy")
+
+
+_OUTPUTS = (
+    "D",
+    "C",
+    "B",
+    "com",
+    "rho",
+    "gamma",
+    "grad_rho",
+    "grad_gamma",
+    "hess_rho",
+    "hess_gamma",
+    "drift_rho",
+    "drift_gamma",
+    "energy",
+)
 
 
 def _d(theta):
@@ -196,15 +246,19 @@ def _derive(series: bool):
     if series:
         q5, q6, q7 = q[4], q[5], q[6]
         T += sp.Rational(1, 2) * Ir * Kg**2 * (qd[4] ** 2 + qd[5] ** 2 + qd[6] ** 2)
-        V += sp.Rational(1, 2) * (p["k_hip"] * (q5 - (q3 - q1) - p["hip_free"]) ** 2
-                                  + p["k_stance_knee"] * (q6 - q2 - p["stance_knee_free"]) ** 2
-                                  + p["k_swing_knee"] * (q7 - q4 - p["swing_knee_free"]) ** 2)
+        V += sp.Rational(1, 2) * (
+            p["k_hip"] * (q5 - (q3 - q1) - p["hip_free"]) ** 2
+            + p["k_stance_knee"] * (q6 - q2 - p["stance_knee_free"]) ** 2
+            + p["k_swing_knee"] * (q7 - q4 - p["swing_knee_free"]) ** 2
+        )
         work = Kg * (u[0] * q5 + u[1] * q6 + u[2] * q7)  # virtual work of the motors
     else:
         T += sp.Rational(1, 2) * Ir * Kg**2 * ((qd[2] - qd[0]) ** 2 + qd[1] ** 2 + qd[3] ** 2)
-        V += sp.Rational(1, 2) * (p["k_hip"] * (q3 - q1 - p["hip_free"]) ** 2
-                                  + p["k_stance_knee"] * (q2 - p["stance_knee_free"]) ** 2
-                                  + p["k_swing_knee"] * (q4 - p["swing_knee_free"]) ** 2)
+        V += sp.Rational(1, 2) * (
+            p["k_hip"] * (q3 - q1 - p["hip_free"]) ** 2
+            + p["k_stance_knee"] * (q2 - p["stance_knee_free"]) ** 2
+            + p["k_swing_knee"] * (q4 - p["swing_knee_free"]) ** 2
+        )
         work = Kg * (u[0] * (q3 - q1) + u[1] * q2 + u[2] * q4)
 
     # Lagrange (eq. 1): d/dt dL/dqd - dL/dq = Q  ->  D qdd + C = B u
@@ -223,8 +277,7 @@ def _derive(series: bool):
     hess_gamma = sp.hessian(gamma, q)
     drift_rho = (qd.T * hess_rho * qd)[0]
     drift_gamma = (qd.T * hess_gamma * qd)[0]
-    exprs = [Dm, Cv, Bm, com, rho, gamma, grad_rho, grad_gamma, hess_rho, hess_gamma,
-             drift_rho, drift_gamma, T + V]
+    exprs = [Dm, Cv, Bm, com, rho, gamma, grad_rho, grad_gamma, hess_rho, hess_gamma, drift_rho, drift_gamma, T + V]
     fn = sp.lambdify((list(q), list(qd), list(P)), exprs, modules="numpy", cse=True)
     return n, fn
 
@@ -294,7 +347,7 @@ class SymbolicBiped:
         n = self.n
 
         def rhs(t, x):
-            q, qd, s = x[:n], x[n:2 * n], x[2 * n:]
+            q, qd, s = x[:n], x[n : 2 * n], x[2 * n :]
             _, qdd = self.sync_law(q, qd, slip)
             return np.concatenate([qd, qdd, [s[2], s[3]], stance_accelerations(slip, *s)])
 

@@ -15,6 +15,7 @@ Two ways out:
 Our scene is in the x-y plane with y up; meshcat's world has z up, so the whole scene hangs
 under one node rotated by +90 degrees about x.
 """
+
 from __future__ import annotations
 
 import base64

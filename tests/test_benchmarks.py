@@ -1,4 +1,5 @@
 """The benchmark script stays alive: a shrunk run writes every entry (timings are not asserted)."""
+
 import json
 import subprocess
 import sys
@@ -9,8 +10,9 @@ SCRIPT = Path(__file__).resolve().parent.parent / "benchmarks" / "run.py"
 
 def test_benchmark_quick_run(tmp_path):
     out = tmp_path / "bench.json"
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--quick", "--out", str(out)], capture_output=True,
-                          text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--out", str(out)], capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     d = json.loads(out.read_text())
     assert {"pinocchio_us", "symbolic_us", "ratio"} <= set(d["rhs"])

@@ -1,4 +1,5 @@
 """The command line, called in-process through main([...])."""
+
 import json
 
 import numpy as np
@@ -27,14 +28,17 @@ def test_model_json(capsys, variant, n):
         assert knee["coordinate"] == "q2" and knee["free_angle"] == pytest.approx(-np.pi / 4)
 
 
-@pytest.mark.parametrize("args,pattern", [
-    (["model", "--variant", "nonsense"], "unknown variant 'nonsense'"),
-    (["model", "--rotor-inertia", "-1"], "rotor_inertia = -1.0"),
-    (["model", "--rotor-inertia", "abc"], "invalid float value"),
-    (["gait", "--speed", "-1"], "speed = -1.0"),
-    (["gait", "--touchdown-angle", "2"], "touchdown_angle = 2.0"),
-    (["simulate", "--q0", "1,2"], "--q0 must be 4"),
-])
+@pytest.mark.parametrize(
+    "args,pattern",
+    [
+        (["model", "--variant", "nonsense"], "unknown variant 'nonsense'"),
+        (["model", "--rotor-inertia", "-1"], "rotor_inertia = -1.0"),
+        (["model", "--rotor-inertia", "abc"], "invalid float value"),
+        (["gait", "--speed", "-1"], "speed = -1.0"),
+        (["gait", "--touchdown-angle", "2"], "touchdown_angle = 2.0"),
+        (["simulate", "--q0", "1,2"], "--q0 must be 4"),
+    ],
+)
 def test_errors_are_one_line(capsys, args, pattern):
     code, _, err = run_catching(capsys, args)
     assert code != 0
@@ -59,7 +63,9 @@ def test_gait_json(capsys):
 
 
 def test_gait_map_writes_png(capsys, tmp_path):
-    code, out, _ = run(capsys, "gait-map", "--out", str(tmp_path / "m.png"), "--resolution", "3", "--processes", "1", "--quiet")
+    code, out, _ = run(
+        capsys, "gait-map", "--out", str(tmp_path / "m.png"), "--resolution", "3", "--processes", "1", "--quiet"
+    )
     assert code == 0 and (tmp_path / "m.png").stat().st_size > 1000
 
 
@@ -82,3 +88,18 @@ def test_unwritable_output_is_one_line(capsys, tmp_path):
     blocker.write_text("x")
     code, _, err = run(capsys, "simulate", "--out", str(blocker / "sub"))
     assert code == 2 and len(err.strip().splitlines()) == 1 and "cannot write" in err
+
+
+def test_version_is_the_package_metadata(capsys):
+    from importlib.metadata import version
+
+    import biped_slip
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert (
+        capsys.readouterr().out.strip()
+        == f"biped-slip {version('biped_slip')}"
+        == f"biped-slip {biped_slip.__version__}"
+    )

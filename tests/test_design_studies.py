@@ -1,4 +1,5 @@
 """The design studies, shrunk: each runs, writes its figure and JSON, and says something checkable."""
+
 import json
 
 import numpy as np

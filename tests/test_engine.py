@@ -1,4 +1,5 @@
 """The engine's contracts: the law's pseudo-inverse, singular postures, descriptions, events."""
+
 import json
 import shutil
 
@@ -55,8 +56,7 @@ def test_slip_takeoff_at_time_zero_is_not_missing():
     from biped_slip.sim.stance import StanceSolution
     from biped_slip.sim.step import slip_stance_end
 
-    s = StanceSolution(np.array([0.0, 0.01, 0.02]), np.zeros((12, 3)), [], "takeoff", None,
-                       np.zeros(4), 0.0, 0)
+    s = StanceSolution(np.array([0.0, 0.01, 0.02]), np.zeros((12, 3)), [], "takeoff", None, np.zeros(4), 0.0, 0)
     assert slip_stance_end(s) == 0.0
     s.slip_takeoff_time = None
     assert slip_stance_end(s) == 0.02
@@ -109,7 +109,7 @@ def modified_description(tmp_path, thigh=0.5, thigh_mass=9.0, shank_mass=6.0, hi
         name = link.get("name")
         if name.endswith("thigh"):
             inertial.find("mass").set("value", repr(thigh_mass))
-            izz = thigh_mass * thigh ** 2 / 12
+            izz = thigh_mass * thigh**2 / 12
             inertial.find("inertia").set("izz", repr(izz))
             inertial.find("inertia").set("ixx", repr(izz))
             origin_y(inertial, thigh / 2 if name.startswith("stance") else -thigh / 2)

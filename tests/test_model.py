@@ -1,4 +1,5 @@
 """The Pinocchio models: coordinate map, kinematics, masses, actuation, passive energy and momentum."""
+
 import math
 import subprocess
 import sys
@@ -35,8 +36,10 @@ def test_every_variant_file_exists():
 
 
 def test_models_found_from_another_folder(tmp_path):
-    code = ("from biped_slip.model import build_biped; b = build_biped('series'); "
-            "print(b.n, b.description.urdf_path.is_file())")
+    code = (
+        "from biped_slip.model import build_biped; b = build_biped('series'); "
+        "print(b.n, b.description.urdf_path.is_file())"
+    )
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["7", "True"]
 
@@ -46,8 +49,12 @@ def test_total_mass_and_segment_inertias(variant):
     b = build_biped(variant)
     assert b.total_mass == pytest.approx(80.0, abs=1e-12)
     assert b.model.gravity.linear.tolist() == [0.0, -9.81, 0.0]
-    table = {"stance_shank": (7.0, 0.5, 0.146), "stance_thigh": (8.0, 0.45, 0.135),
-             "swing_thigh": (8.0, 0.45, 0.135), "swing_shank": (7.0, 0.5, 0.146)}
+    table = {
+        "stance_shank": (7.0, 0.5, 0.146),
+        "stance_thigh": (8.0, 0.45, 0.135),
+        "swing_thigh": (8.0, 0.45, 0.135),
+        "swing_shank": (7.0, 0.5, 0.146),
+    }
     import yourdfpy
 
     urdf = yourdfpy.URDF.load(str(b.description.urdf_path), build_scene_graph=False, load_meshes=False)
@@ -137,9 +144,11 @@ def test_series_spring_torque_and_parallel_springs():
     for b in (p, s):
         for qq in (np.zeros(b.n), np.linspace(-1, 1, b.n)):
             np.testing.assert_allclose(b.springs.torque(qq), b.springs.torque_from_deflection(qq), atol=1e-12)
-            np.testing.assert_allclose(b.flight_springs.torque(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
-                                       b.flight_springs.torque_from_deflection(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
-                                       atol=1e-12)
+            np.testing.assert_allclose(
+                b.flight_springs.torque(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
+                b.flight_springs.torque_from_deflection(b.flight_to_pinocchio([0, 0], [0, 0], qq, qq)[0]),
+                atol=1e-12,
+            )
 
 
 @pytest.mark.parametrize("variant,ir", [("parallel", None), ("parallel", 0.0), ("nospring", None), ("series", None)])
@@ -149,11 +158,11 @@ def test_passive_stance_conserves_energy(variant, ir, rng):
     v0 = rng.uniform(-1, 1, b.n)
 
     def rhs(t, y):
-        q, v = y[: b.n], y[b.n:]
+        q, v = y[: b.n], y[b.n :]
         return np.concatenate([v, pin.aba(b.model, b.data, q, v, b.springs.torque(q))])
 
     sol = solve_ivp(rhs, (0, 0.5), np.concatenate([q0, v0]), method="DOP853", rtol=1e-12, atol=1e-12)
-    e = [b.energy(y[: b.n], y[b.n:]) for y in sol.y.T]
+    e = [b.energy(y[: b.n], y[b.n :]) for y in sol.y.T]
     scale = max(abs(e[0]), 1.0)
     assert np.max(np.abs(np.array(e) - e[0])) / scale < 1e-9
     assert np.ptp(sol.y[1]) > 0.05  # it really moved
@@ -169,7 +178,7 @@ def test_passive_flight_energy_parabola_and_angular_momentum(variant, rng):
     assert m.nq == m.nv  # the composite root (x, y, rotation): v = dq/dt
 
     def state(y):
-        return y[: m.nq], y[m.nq:]
+        return y[: m.nq], y[m.nq :]
 
     def rhs(t, y):
         q, v = state(y)

@@ -1,4 +1,5 @@
 """Every notebook runs under test (shrunk through BIPED_SLIP_TEST, never skipped)."""
+
 from pathlib import Path
 
 import nbformat

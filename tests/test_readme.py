@@ -1,4 +1,5 @@
 """The README's quickstart: two commands, the second is what CI runs."""
+
 import re
 from pathlib import Path
 
@@ -9,7 +10,7 @@ def test_quickstart_has_two_commands_and_ci_runs_the_second():
     readme = (ROOT / "README.md").read_text()
     quick = readme.split("## Quickstart", 1)[1].split("##", 1)[0]
     block = re.search(r"```bash\n(.*?)```", quick, re.S).group(1).strip().splitlines()
-    assert block == ['pip install . && biped-slip reproduce', 'pip install ".[test]" && pytest']
+    assert block == ["pip install . && biped-slip reproduce", 'pip install ".[test]" && pytest']
     ci = (ROOT / ".ci" / "run").read_text()
     assert block[1] in ci
 

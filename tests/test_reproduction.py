@@ -12,6 +12,7 @@ amplifies that to 1.7e-10 s in the sample times; started from the reference's ow
 the stance is reproduced to 1e-11 (second test; results.json was written by a
 slightly earlier version of the law, so not bit for bit).
 """
+
 import dataclasses
 import json
 from dataclasses import asdict
@@ -25,6 +26,7 @@ NOISE = {"sync_error", "residual", "takeoff_time_difference"}  # absolute, at no
 # extremes and trapezoid integrals over the solver's samples
 SAMPLED = {"min_normal_force_interior", "friction_coefficient_needed", "positive_work", "negative_work"}
 TIMES = {"time"}  # event times [s]: the flight is integrated in Pinocchio's coordinates now
+
 
 def _compare(ours, ref, path, bad, kind="physics"):
     if isinstance(ref, dict):
@@ -43,10 +45,12 @@ def _compare(ours, ref, path, bad, kind="physics"):
         assert ours == ref, f"{path}: {ours!r} != {ref!r}"
     else:
         diff = abs(ours - ref)
-        ok = {"noise": diff <= 1e-10 and abs(ours) <= 1e-9,
-              "sampled": diff <= 1e-5 * abs(ref),
-              "time": diff <= 1e-9,  # [s], RK45's tolerance
-              "physics": diff <= 1e-9 * abs(ref)}[kind]
+        ok = {
+            "noise": diff <= 1e-10 and abs(ours) <= 1e-9,
+            "sampled": diff <= 1e-5 * abs(ref),
+            "time": diff <= 1e-9,  # [s], RK45's tolerance
+            "physics": diff <= 1e-9 * abs(ref),
+        }[kind]
         if not ok:
             bad.append((path, ours, ref, kind))
 
@@ -54,12 +58,21 @@ def _compare(ours, ref, path, bad, kind="physics"):
 def _ours(study):
     from biped_slip.study import ASSUMPTIONS, PAPER
 
-    return json.loads(json.dumps({
-        "config": {**asdict(study.config), "options": asdict(study.config.options)},
-        "gait": study.gait.to_dict(), "cases": study.summaries(),
-        "comparison": study.comparison(), "paper": PAPER, "assumptions": list(ASSUMPTIONS),
-        "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
-        "series_stiffness_study": study.stiffness_study}, default=float))
+    return json.loads(
+        json.dumps(
+            {
+                "config": {**asdict(study.config), "options": asdict(study.config.options)},
+                "gait": study.gait.to_dict(),
+                "cases": study.summaries(),
+                "comparison": study.comparison(),
+                "paper": PAPER,
+                "assumptions": list(ASSUMPTIONS),
+                "beyond_the_paper": {name: study.beyond[name].summary() for name in study.beyond},
+                "series_stiffness_study": study.stiffness_study,
+            },
+            default=float,
+        )
+    )
 
 
 def test_study_reproduces_results_json():
@@ -79,17 +92,30 @@ def test_stance_is_exact_from_the_reference_touchdown_state():
 
     ref = json.loads(RESULTS.read_text())
     td = ref["gait"]["touchdown"]
-    gait = dataclasses.replace(find_periodic_gait(), section_state=np.array([td["alpha"], td["l_dot"], td["alpha_dot"]]))
-    stance_keys = ("stance_time", "peak_torque", "peak_joint_torque", "peak_power", "positive_work", "negative_work",
-                   "min_normal_force_interior", "peak_normal_force", "friction_coefficient_needed", "sync_error",
-                   "q0", "qd0", "takeoff_time_difference")
+    gait = dataclasses.replace(
+        find_periodic_gait(), section_state=np.array([td["alpha"], td["l_dot"], td["alpha_dot"]])
+    )
+    stance_keys = (
+        "stance_time",
+        "peak_torque",
+        "peak_joint_torque",
+        "peak_power",
+        "positive_work",
+        "negative_work",
+        "min_normal_force_interior",
+        "peak_normal_force",
+        "friction_coefficient_needed",
+        "sync_error",
+        "q0",
+        "qd0",
+        "takeoff_time_difference",
+    )
     bad = []
     for case in CASES:
         if case.variant == "series":
             continue
         s = run_case(case, StudyConfig(), gait)[1].summary()
-        _compare({k: s[k] for k in stance_keys}, {k: ref["cases"][case.name][k] for k in stance_keys},
-                 case.name, bad)
+        _compare({k: s[k] for k in stance_keys}, {k: ref["cases"][case.name][k] for k in stance_keys}, case.name, bad)
         # the stance's path is the same: as many right-hand side evaluations within the flight's change
         assert abs(s["rhs_evaluations"] - ref["cases"][case.name]["rhs_evaluations"]) < 40
     assert not bad, bad

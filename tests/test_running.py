@@ -1,4 +1,5 @@
 """Running many steps: flight control, impact-free touchdown, the leg swap, the periodic gait."""
+
 import json
 import math
 
@@ -9,8 +10,7 @@ import pytest
 from biped_slip.control.flight import flight_orientation
 from biped_slip.control.plans import QuinticPlan
 from biped_slip.model import build_biped
-from biped_slip.sim.running import (RunOptions, find_robot_gait, run, simulate_running_step,
-                                    with_hip_mass_error)
+from biped_slip.sim.running import RunOptions, find_robot_gait, run, simulate_running_step, with_hip_mass_error
 from biped_slip.sim.touchdown import landing_foot_state, relabel, touch_down
 
 
@@ -34,7 +34,10 @@ def test_quintic_plan_meets_both_ends_and_the_bump_vanishes_there():
         (s0, v0, _), (s1, v1, _), (_, vm, am) = p(t - h), p(t + h), p(t)
         np.testing.assert_allclose((s1 - s0) / (2 * h), vm, rtol=1e-7, atol=1e-7)
         np.testing.assert_allclose((v1 - v0) / (2 * h), am, rtol=1e-6, atol=1e-5)
-    mid = QuinticPlan.between(0.13, start, end, bump=[0, 0.5, 0])(0.065)[0] - QuinticPlan.between(0.13, start, end)(0.065)[0]
+    mid = (
+        QuinticPlan.between(0.13, start, end, bump=[0, 0.5, 0])(0.065)[0]
+        - QuinticPlan.between(0.13, start, end)(0.065)[0]
+    )
     np.testing.assert_allclose(mid, [0, 0.5, 0], atol=1e-12)  # the bump's value at mid-flight
 
 
@@ -120,16 +123,18 @@ def test_orientation_quadrature_matches_the_simulated_flight(parallel):
     b, g = parallel
     qf, vf = b.flight_to_pinocchio([0.0, 0.0], [9.9, 0.6], g.posture, g.rates)
     s = actuated_joints(b)
-    plan = QuinticPlan.between(0.12, (qf[s], vf[s], np.zeros(3)), (qf[s] + [0.2, -0.3, 0.1], np.zeros(3), np.zeros(3)),
-                               bump=[0.0, 0.1, -0.2])
+    plan = QuinticPlan.between(
+        0.12, (qf[s], vf[s], np.zeros(3)), (qf[s] + [0.2, -0.3, 0.1], np.zeros(3), np.zeros(3)), bump=[0.0, 0.1, -0.2]
+    )
     H = float(angular_momentum_row(b, qf) @ vf)
-    fl = simulate_robot_flight(b, qf, vf, np.array([0.0, 0.7, 10.0, 1.0]), g.gait.params, 0.33, t_end=0.12,
-                               law=ShapeTracking(b, plan))
+    fl = simulate_robot_flight(
+        b, qf, vf, np.array([0.0, 0.7, 10.0, 1.0]), g.gait.params, 0.33, t_end=0.12, law=ShapeTracking(b, plan)
+    )
     theta_sim = fl.y[2, -1]
     assert flight_orientation(b, plan, qf[2], H) == pytest.approx(theta_sim, abs=1e-8)
     # H_G is conserved along the simulated flight (no external moment), whatever the motors do
     n = b.flight_model.nv
-    Hs = [angular_momentum_row(b, y[:n]) @ y[n:2 * n] for y in fl.y.T]
+    Hs = [angular_momentum_row(b, y[:n]) @ y[n : 2 * n] for y in fl.y.T]
     assert np.ptp(Hs) <= 1e-7 * abs(H)
 
 
@@ -191,8 +196,16 @@ def test_run_cli_writes_json_npz_figures_and_html(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "--steps", "2", "--out", str(out), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    for k in ("variant", "steps_requested", "steps_completed", "end", "periodic_residual",
-              "angular_momentum_about_com", "steps", "trajectory"):
+    for k in (
+        "variant",
+        "steps_requested",
+        "steps_completed",
+        "end",
+        "periodic_residual",
+        "angular_momentum_about_com",
+        "steps",
+        "trajectory",
+    ):
         assert k in d
     assert d["steps_completed"] == 2 == len(d["steps"]) and d["end"] == "completed"
     z = np.load(d["trajectory"])

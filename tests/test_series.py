@@ -1,4 +1,5 @@
 """The series-elastic robot synchronized by the dynamic extension of the law."""
+
 import json
 
 import numpy as np
@@ -13,8 +14,10 @@ from biped_slip.sim.series import link_touchdown_state, simulate_series_step
 
 
 def _series(k=None):
-    return build_biped("series", stiffness=None if k is None else dict.fromkeys(
-        ("hip_spring", "stance_knee_spring", "swing_knee_spring"), k))
+    return build_biped(
+        "series",
+        stiffness=None if k is None else dict.fromkeys(("hip_spring", "stance_knee_spring", "swing_knee_spring"), k),
+    )
 
 
 @pytest.mark.parametrize("k", [None, 3000.0])  # the paper's 200/1000/500 and an ATRIAS-like 3000 N m/rad
@@ -47,13 +50,14 @@ def test_link_motion_and_spring_torques_are_the_no_spring_robots(default_gait):
     # spring torque (in the paper senses q3 - q1, q2, q4) = Kg x the no-spring robot's motor torque
     tau = np.array([b.springs.k * b.springs.deflection(b.to_pinocchio(q)) for q in r.q[keep]])
     sense = np.array([1.0, -1.0, 1.0])  # the stance knee's URDF angle is -q2
-    np.testing.assert_allclose(sense * tau, 50.0 * interp1d(st.t, u, axis=0, kind="cubic")(r.t[keep]),
-                               rtol=0, atol=1e-5 * np.max(np.abs(tau)))
+    np.testing.assert_allclose(
+        sense * tau, 50.0 * interp1d(st.t, u, axis=0, kind="cubic")(r.t[keep]), rtol=0, atol=1e-5 * np.max(np.abs(tau))
+    )
 
 
 def test_motor_plan_acceleration_matches_finite_differences_along_the_flow(default_gait):
-    from biped_slip.control.series import link_model, plan_motor_angles
     from biped_slip.control.pinv import SynchronizationLaw
+    from biped_slip.control.series import link_model, plan_motor_angles
 
     b, g = _series(), default_gait
     ql, vl = link_touchdown_state(b, g)
@@ -71,7 +75,7 @@ def test_motor_plan_acceleration_matches_finite_differences_along_the_flow(defau
         return (theta(t + h) - theta(t - h)) / (2 * h)
 
     def d2(t, h):
-        return (theta(t + h) - 2 * theta(t) + theta(t - h)) / h ** 2
+        return (theta(t + h) - 2 * theta(t) + theta(t - h)) / h**2
 
     for t in (0.01, 0.02, 0.035):
         h = 2e-4  # central differences with one Richardson step: fourth order in h
@@ -99,8 +103,22 @@ def test_bad_requests_are_clear_errors(default_gait, capsys, tmp_path):
     with pytest.raises(ParameterError, match="K > 0"):
         simulate_series_step(_series(0.0), default_gait)
     assert main(["simulate", "--variant", "parallel", "--law", "dynamic-extension", "--out", str(tmp_path)]) == 2
-    assert main(["simulate", "--variant", "series", "--law", "dynamic-extension", "--series-stiffness", "-5",
-                 "--out", str(tmp_path)]) == 2
+    assert (
+        main(
+            [
+                "simulate",
+                "--variant",
+                "series",
+                "--law",
+                "dynamic-extension",
+                "--series-stiffness",
+                "-5",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "springs in series" in err and "must be > 0" in err and "Traceback" not in err
 
@@ -108,8 +126,23 @@ def test_bad_requests_are_clear_errors(default_gait, capsys, tmp_path):
 def test_cli_series(capsys, tmp_path):
     from biped_slip.cli import EXIT_NOT_SYNCHRONIZABLE, main
 
-    assert main(["simulate", "--variant", "series", "--law", "dynamic-extension", "--series-stiffness", "3000",
-                 "--out", str(tmp_path), "--json"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--variant",
+                "series",
+                "--law",
+                "dynamic-extension",
+                "--series-stiffness",
+                "3000",
+                "--out",
+                str(tmp_path),
+                "--json",
+            ]
+        )
+        == 0
+    )
     d = json.loads(capsys.readouterr().out)
     assert d["synchronizable"] is True and d["law"] == "dynamic-extension"
     assert d["series_stiffness"] == [3000.0] * 3 and len(d["spring_deflection_peak"]) == 3

@@ -1,15 +1,16 @@
 """One synchronized running step: exact synchronization, simultaneous take-off, events, results."""
+
 import json
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from biped_slip.control import biped_law
 from biped_slip.errors import SynchronizationImpossible
 from biped_slip.initial_state import InitialStateOptions, initial_state, swing_foot_height
 from biped_slip.model import build_biped
 from biped_slip.sim import EVENTS, SimulationOptions, load_result, simulate_robot_step
-from biped_slip.control import biped_law
 
 
 @pytest.fixture(scope="module")
@@ -129,15 +130,18 @@ def test_custom_laws_follow_the_protocol(gait):
         assert isinstance(law, ControlLaw)
 
 
-@pytest.mark.parametrize("name,kwargs", [
-    ("swing_foot_scuff", dict(q0=[0.87, -1.09, -0.5, -0.2])),
-    ("stance_knee_hyperextension", dict(q0=[0.3, -0.02, -0.5, -1.3])),
-    ("swing_knee_hyperextension", dict(q0=[0.5, -0.05, -0.17, -1.3])),
-    ("b_prime_ill_conditioned", dict(options=SimulationOptions(max_condition=3.0))),
-    ("normal_force_negative", dict(law=(_ScaledLaw, 0.5))),
-    ("non_finite_state", dict(law=(_NanAfter, 40))),
-    ("stance_time_limit", dict(options=SimulationOptions(stance_time_limit=0.01))),
-])
+@pytest.mark.parametrize(
+    "name,kwargs",
+    [
+        ("swing_foot_scuff", dict(q0=[0.87, -1.09, -0.5, -0.2])),
+        ("stance_knee_hyperextension", dict(q0=[0.3, -0.02, -0.5, -1.3])),
+        ("swing_knee_hyperextension", dict(q0=[0.5, -0.05, -0.17, -1.3])),
+        ("b_prime_ill_conditioned", dict(options=SimulationOptions(max_condition=3.0))),
+        ("normal_force_negative", dict(law=(_ScaledLaw, 0.5))),
+        ("non_finite_state", dict(law=(_NanAfter, 40))),
+        ("stance_time_limit", dict(options=SimulationOptions(stance_time_limit=0.01))),
+    ],
+)
 def test_each_terminal_event_is_reported_by_name(name, kwargs, gait):
     b = build_biped("parallel")
     if "law" in kwargs:

@@ -1,4 +1,5 @@
 """The SLIP template: energy, symmetry, fixed points, stability and bad input."""
+
 import math
 
 import numpy as np
@@ -6,9 +7,20 @@ import pytest
 
 from biped_slip.errors import NoPeriodicGaitError, ParameterError, SlipFallError
 from biped_slip.gait import find_periodic_gait, map_jacobian, stability_map
-from biped_slip.slip import (IntegrationOptions, SlipParams, apex_return_map, energy_flight, energy_stance,
-                             polar_to_cartesian, simulate_slip_flight, simulate_slip_stance, simulate_slip_steps,
-                             slip_matrices, stance_accelerations, touchdown_state)
+from biped_slip.slip import (
+    IntegrationOptions,
+    SlipParams,
+    apex_return_map,
+    energy_flight,
+    energy_stance,
+    polar_to_cartesian,
+    simulate_slip_flight,
+    simulate_slip_stance,
+    simulate_slip_steps,
+    slip_matrices,
+    stance_accelerations,
+    touchdown_state,
+)
 
 P = SlipParams()
 
@@ -69,8 +81,10 @@ def test_eigenvalues_energy_mode_and_apex_map(default_gait):
     h, h_ = g.apex_height, 1e-5
     energy = P.mass * (P.gravity * h + 0.5 * g.speed**2)
     assert apex_return_map(P, h, energy, 0.33, IntegrationOptions(1e-12, 1e-12)) == pytest.approx(h, abs=1e-9)
-    lam = (apex_return_map(P, h + h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))
-           - apex_return_map(P, h - h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))) / (2 * h_)
+    lam = (
+        apex_return_map(P, h + h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))
+        - apex_return_map(P, h - h_, energy, 0.33, IntegrationOptions(1e-12, 1e-12))
+    ) / (2 * h_)
     rest = sorted(g.eigenvalues, key=lambda z: abs(z - 1))[1:]
     nontrivial = max(rest, key=abs)
     assert nontrivial.real == pytest.approx(lam, abs=1e-4)
@@ -102,13 +116,16 @@ def test_mirror_policy_and_apex_height_mode(default_gait):
     assert g.apex_height == pytest.approx(default_gait.apex_height, abs=1e-9)
 
 
-@pytest.mark.parametrize("kwargs,pattern", [
-    (dict(speed=-1.0), r"speed = -1.0 m/s: it must be a finite number > 0"),
-    (dict(speed=0.0), r"speed = 0.0"),
-    (dict(speed=10.0, touchdown_angle=0.0), r"touchdown_angle = 0.0 rad: it must be in \(0, pi/2\)"),
-    (dict(speed=10.0, touchdown_angle=1.7), r"touchdown_angle = 1.7"),
-    (dict(speed=10.0, policy="random"), r"unknown policy 'random'"),
-])
+@pytest.mark.parametrize(
+    "kwargs,pattern",
+    [
+        (dict(speed=-1.0), r"speed = -1.0 m/s: it must be a finite number > 0"),
+        (dict(speed=0.0), r"speed = 0.0"),
+        (dict(speed=10.0, touchdown_angle=0.0), r"touchdown_angle = 0.0 rad: it must be in \(0, pi/2\)"),
+        (dict(speed=10.0, touchdown_angle=1.7), r"touchdown_angle = 1.7"),
+        (dict(speed=10.0, policy="random"), r"unknown policy 'random'"),
+    ],
+)
 def test_bad_gait_input(kwargs, pattern):
     with pytest.raises(ParameterError, match=pattern):
         find_periodic_gait(**kwargs)
@@ -123,7 +140,9 @@ def test_bad_slip_parameters():
 
 
 def test_no_fixed_point_is_a_clear_error():
-    with pytest.raises(NoPeriodicGaitError, match=r"no periodic SLIP gait at speed 5.0 m/s, touchdown angle 0.45 rad.*searched"):
+    with pytest.raises(
+        NoPeriodicGaitError, match=r"no periodic SLIP gait at speed 5.0 m/s, touchdown angle 0.45 rad.*searched"
+    ):
         find_periodic_gait(5.0, 0.45)
     with pytest.raises(NoPeriodicGaitError):
         find_periodic_gait(10.0, 0.33, params=SlipParams(stiffness=500.0))
@@ -164,7 +183,9 @@ def test_batch_gaits_agree_with_single_searches():
     from biped_slip.slip_batch import batch_periodic_gaits
 
     cells = [(10.0, 0.33, 1e5), (10.0, 0.25, 1e5), (6.0, 0.3, 1e5), (10.0, 0.3, 60e3), (5.0, 0.45, 1e5)]
-    vy, rho, status = batch_periodic_gaits([c[0] for c in cells], [c[1] for c in cells], P, stiffnesses=[c[2] for c in cells])
+    vy, rho, status = batch_periodic_gaits(
+        [c[0] for c in cells], [c[1] for c in cells], P, stiffnesses=[c[2] for c in cells]
+    )
     for (v, a, k), y, r in zip(cells, vy, rho):
         try:
             g = find_periodic_gait(v, a, params=SlipParams(stiffness=k))
@@ -200,9 +221,15 @@ def test_one_stability_criterion_for_gaits_maps_and_cli():
     from biped_slip.gait import StabilityMap
     from biped_slip.slip_batch import CONVERGED, NO_GAIT, NOT_CONVERGED
 
-    smap = StabilityMap("speed", np.array([10.0]), np.array([0.2, 0.3, 0.4, 0.5]),
-                        np.array([[0.9995, 0.5, np.nan, np.nan]]),
-                        np.array([[CONVERGED, CONVERGED, NO_GAIT, NOT_CONVERGED]]), "fixed", P)
+    smap = StabilityMap(
+        "speed",
+        np.array([10.0]),
+        np.array([0.2, 0.3, 0.4, 0.5]),
+        np.array([[0.9995, 0.5, np.nan, np.nan]]),
+        np.array([[CONVERGED, CONVERGED, NO_GAIT, NOT_CONVERGED]]),
+        "fixed",
+        P,
+    )
     assert list(smap.verdict[0]) == ["neutral", "stable", "no_gait", "not_converged"]
     assert not smap.stable[0, 0] and smap.stable[0, 1]
     assert smap.counts() == {"stable": 1, "neutral": 1, "unstable": 0, "no_gait": 1, "not_converged": 1}

@@ -1,4 +1,5 @@
 """`biped-slip reproduce`: the paper's study end to end (it takes seconds: nothing to shrink)."""
+
 import json
 import re
 from pathlib import Path
@@ -21,8 +22,13 @@ def reproduced(tmp_path_factory):
 
 
 def test_every_file_is_written(reproduced):
-    for name in OUR_FILES + ("step.html", "parallel_rotor.npz", "parallel_norotor.npz",
-                             "nospring_rotor.npz", "nospring_norotor.npz"):
+    for name in OUR_FILES + (
+        "step.html",
+        "parallel_rotor.npz",
+        "parallel_norotor.npz",
+        "nospring_rotor.npz",
+        "nospring_norotor.npz",
+    ):
         assert (reproduced / name).stat().st_size > 0, name
     assert (reproduced / "my_notes.txt").read_text() == "keep me"  # the user's files survive
     assert (reproduced / "results.md").read_text() != "stale"  # ours are overwritten

@@ -1,4 +1,5 @@
 """Sweeps: specs validated up front, rows for failures, Parquet with metadata, resume, Dask = local."""
+
 import json
 import math
 import os
@@ -35,7 +36,9 @@ def test_a_failing_case_is_a_row_with_its_reason():
     row = evaluate_case(CaseSpec(variant="series"))  # the paper's law: B' = 0
     assert row["end"] == "error" and "SynchronizationImpossible" in row["reason"]
     ok = evaluate_case(CaseSpec())
-    assert ok["end"] == "takeoff" and ok["reason"] == "" and ok["peak_torque_stance_knee"] == pytest.approx(72.2, abs=0.1)
+    assert (
+        ok["end"] == "takeoff" and ok["reason"] == "" and ok["peak_torque_stance_knee"] == pytest.approx(72.2, abs=0.1)
+    )
     assert 0 < ok["cost_of_transport"] < 10 and ok["sync_error"] < 1e-6
 
 
@@ -54,8 +57,21 @@ def test_sweep_writes_parquet_with_metadata_and_resumes(tmp_path):
 
 def test_a_killed_sweep_keeps_its_rows_and_resumes(tmp_path):
     out = tmp_path / "k.parquet"
-    args = [sys.executable, "-m", "biped_slip.cli", "sweep", "--param", "gear_ratio=10:120:300", "--variant",
-            "parallel", "--out", str(out), "--workers", "1", "--quiet"]
+    args = [
+        sys.executable,
+        "-m",
+        "biped_slip.cli",
+        "sweep",
+        "--param",
+        "gear_ratio=10:120:300",
+        "--variant",
+        "parallel",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+    ]
     proc = subprocess.Popen(args, start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline and not out.exists():
@@ -76,8 +92,9 @@ def test_dask_cluster_gives_the_local_rows_bit_for_bit(tmp_path):
     distributed = pytest.importorskip("distributed")
     cases = grid({"gear_ratio": [20.0, 50.0, 80.0]}, variants=("parallel", "nospring"))
     local = run_sweep(cases, tmp_path / "local.parquet", workers=2, progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", processes=True, dashboard_address=None
+    ) as cluster:
         remote = run_sweep(cases, tmp_path / "dask.parquet", scheduler=cluster.scheduler_address, progress=False)
     assert local.computed == remote.computed == 6
     a = pd.read_parquet(tmp_path / "local.parquet").drop(columns="wall_time")

@@ -1,4 +1,5 @@
 """Pinocchio against the independent sympy derivation of the paper's equations (eq. 1-7, 11-14)."""
+
 import numpy as np
 import pytest
 

@@ -1,13 +1,14 @@
 """The synchronization law: exactness, any Pinocchio model, and the series robot's B' = 0."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from biped_slip.com_polar import com_polar
+from biped_slip.control.pinv import b_prime, biped_control, synchronizing_control
 from biped_slip.errors import SynchronizationImpossible
 from biped_slip.model import build_biped
 from biped_slip.slip import SlipParams, stance_accelerations
-from biped_slip.control.pinv import b_prime, biped_control, synchronizing_control
 
 P = SlipParams()
 
@@ -60,8 +61,12 @@ def _fd_check(model, data, q, v, origin, plane, rng, eps=1e-6):
     # drift: second derivative along the path q(t) = integrate(q, v t) with zero acceleration
     h = 1e-4
     f = [com_polar(model, data, pin.integrate(model, q, v * t), v, origin, plane) for t in (-h, 0.0, h)]
-    assert (f[2].rho - 2 * f[1].rho + f[0].rho) / h**2 == pytest.approx(p.drift_rho, abs=1e-4 * max(1, abs(p.drift_rho)))
-    assert (f[2].gamma - 2 * f[1].gamma + f[0].gamma) / h**2 == pytest.approx(p.drift_gamma, abs=1e-4 * max(1, abs(p.drift_gamma)))
+    assert (f[2].rho - 2 * f[1].rho + f[0].rho) / h**2 == pytest.approx(
+        p.drift_rho, abs=1e-4 * max(1, abs(p.drift_rho))
+    )
+    assert (f[2].gamma - 2 * f[1].gamma + f[0].gamma) / h**2 == pytest.approx(
+        p.drift_gamma, abs=1e-4 * max(1, abs(p.drift_gamma))
+    )
     assert p.rho_dot == pytest.approx(p.jacobian_rho @ v, abs=1e-12)
 
 

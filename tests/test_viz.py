@@ -1,4 +1,5 @@
 """Meshcat playback: offline HTML in a real headless Chromium, and the live viewer on localhost."""
+
 import asyncio
 import shutil
 import socket
@@ -9,8 +10,16 @@ import urllib.request
 import numpy as np
 import pytest
 
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +41,10 @@ def html(step, tmp_path_factory):
 
 
 def test_viz_is_optional():
-    code = ("import sys, biped_slip, biped_slip.cli, biped_slip.sim, biped_slip.study; "
-            "print('biped_slip.viz' in sys.modules, 'meshcat' in sys.modules)")
+    code = (
+        "import sys, biped_slip, biped_slip.cli, biped_slip.sim, biped_slip.study; "
+        "print('biped_slip.viz' in sys.modules, 'meshcat' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
 
@@ -41,7 +52,7 @@ def test_viz_is_optional():
 def test_html_is_compact_and_offline(html):
     text = html.read_text()
     assert html.stat().st_size < 4e6
-    assert "src=\"http" not in text and "http://" not in text.split("<script", 1)[0]
+    assert 'src="http' not in text and "http://" not in text.split("<script", 1)[0]
     import base64
     import re
 
@@ -63,9 +74,22 @@ def _chromium():
 
 def _screenshot(html, out, budget_ms, user_dir):
     exe = _chromium()
-    proc = subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={user_dir}", "--enable-logging=stderr", "--v=0",
-                           "--window-size=900,600", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
-                           html.as_uri()], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [
+            exe,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={user_dir}",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--window-size=900,600",
+            f"--virtual-time-budget={budget_ms}",
+            f"--screenshot={out}",
+            html.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     import matplotlib.image as mpimg
 

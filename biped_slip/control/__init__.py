@@ -13,13 +13,14 @@ through these attributes.
   and the planner's orientation closure; :mod:`biped_slip.control.plans` - the quintic plans;
 * :mod:`biped_slip.control.plant` - motors off, and a law's torques applied to another model.
 """
+
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .pinv import SyncTerms, SynchronizationLaw, biped_law, synchronizing_control
+from .pinv import SynchronizationLaw, SyncTerms, biped_law, synchronizing_control
 
 
 @runtime_checkable

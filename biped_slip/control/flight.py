@@ -11,6 +11,7 @@ error as the actuated accelerations a_s,
 
 give the base accelerations a_b and the motor torques u in closed form (h includes the springs).
 """
+
 from __future__ import annotations
 
 import functools
@@ -39,9 +40,13 @@ def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     x, y, z = b.tolist()
     co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * co0 + b_ * co1 + c * co2
-    return np.array([(x * co0 + b_ * (f * z - y * i) + c * (y * h - e * z)) / det,
-                     (a * (y * i - f * z) + x * co1 + c * (d * z - y * g)) / det,
-                     (a * (e * z - y * h) + b_ * (y * g - d * z) + x * co2) / det])
+    return np.array(
+        [
+            (x * co0 + b_ * (f * z - y * i) + c * (y * h - e * z)) / det,
+            (a * (y * i - f * z) + x * co1 + c * (d * z - y * g)) / det,
+            (a * (e * z - y * h) + b_ * (y * g - d * z) + x * co2) / det,
+        ]
+    )
 
 
 class ShapeTracking:
@@ -56,8 +61,14 @@ class ShapeTracking:
 
     condition = 1.0
 
-    def __init__(self, biped: Biped, plan: QuinticPlan, t0: float = 0.0,
-                 frequency: float = SHAPE_FREQUENCY, damping: float = SHAPE_DAMPING):
+    def __init__(
+        self,
+        biped: Biped,
+        plan: QuinticPlan,
+        t0: float = 0.0,
+        frequency: float = SHAPE_FREQUENCY,
+        damping: float = SHAPE_DAMPING,
+    ):
         self.biped, self.plan, self.t0 = biped, plan, float(t0)
         self.model = biped.flight_model
         self.data = self.model.createData()
@@ -69,7 +80,7 @@ class ShapeTracking:
         self._ss = (slice(self.s[0], self.s[-1] + 1),) * 2 if contiguous else None
         M = pin.computeMinverse(self.model, self.data, pin.neutral(self.model))
         self._symmetrize = not np.allclose(M, M.T)
-        self.kp, self.kd = frequency ** 2, 2.0 * damping * frequency
+        self.kp, self.kd = frequency**2, 2.0 * damping * frequency
         self.u = np.zeros(B.shape[1])
         self.qdd = np.zeros(self.model.nv)
         self._state = None
@@ -114,8 +125,9 @@ def _gauss_legendre(nodes: int):
     return np.polynomial.legendre.leggauss(nodes)
 
 
-def flight_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float,
-                       nodes: int = ORIENTATION_NODES) -> float:
+def flight_orientation(
+    biped: Biped, plan: QuinticPlan, theta0: float, H: float, nodes: int = ORIENTATION_NODES
+) -> float:
     """The base orientation (stance-shank angle, Pinocchio's root rotation [rad]) at the end of
     ``plan``, from H_G conservation: theta_dot = (H - A_s . sigma_dot) / A_theta along the plan,
     integrated by Gauss-Legendre quadrature (the integrand does not depend on theta itself)."""
@@ -134,14 +146,23 @@ def flight_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float,
     return float(theta0 + 0.5 * T * total)
 
 
-def close_orientation(biped: Biped, plan: QuinticPlan, theta0: float, H: float, theta_target: float,
-                      coordinate: int = 1, tolerance: float = 1e-12, max_bump: float = 1.5):
+def close_orientation(
+    biped: Biped,
+    plan: QuinticPlan,
+    theta0: float,
+    H: float,
+    theta_target: float,
+    coordinate: int = 1,
+    tolerance: float = 1e-12,
+    max_bump: float = 1.5,
+):
     """The plan with the bump on shape ``coordinate`` (0: stance knee, 1: hip, 2: swing knee) that
     makes the orientation at touchdown ``theta_target`` [rad] (secant iterations).
 
     Returns (plan, orientation miss [rad]); the miss is not zero where no bump within
     +-``max_bump`` [rad] closes it (the caller then lands with an impact).
     """
+
     def with_b(b):
         bump = np.array(plan.bump, float)  # the other coordinates' bumps stay as they are
         bump[coordinate] = b

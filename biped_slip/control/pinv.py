@@ -21,6 +21,7 @@ integrator calls it thousands of times: Pinocchio passes for M^-1, h, the CoM wi
 and drift, and its Jacobian, then 2 x nv algebra with a closed-form 2 x 2 pseudo-inverse);
 :func:`synchronizing_control` is the one-shot form that returns every intermediate term.
 """
+
 from __future__ import annotations
 
 import math
@@ -86,10 +87,21 @@ class SynchronizationLaw:
     It is a :class:`~biped_slip.control.ControlLaw` (time-invariant: ``t`` is accepted and unused).
     """
 
-    def __init__(self, model: pin.Model, data: pin.Data, B: np.ndarray, passive_torque: Callable | None,
-                 slip: SlipParams, origin=None, plane=(0, 1), rank_tolerance: float = RANK_TOLERANCE,
-                 gram_tolerance: float = GRAM_TOLERANCE, reference: Callable | None = None,
-                 feedback_frequency: float = 0.0, feedback_damping: float = 1.0):
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        B: np.ndarray,
+        passive_torque: Callable | None,
+        slip: SlipParams,
+        origin=None,
+        plane=(0, 1),
+        rank_tolerance: float = RANK_TOLERANCE,
+        gram_tolerance: float = GRAM_TOLERANCE,
+        reference: Callable | None = None,
+        feedback_frequency: float = 0.0,
+        feedback_damping: float = 1.0,
+    ):
         self.model, self.data, self.slip = model, data, slip
         self.B = np.ascontiguousarray(B, float)
         if self.B.shape[0] != model.nv:
@@ -106,12 +118,13 @@ class SynchronizationLaw:
         self.rank_tolerance = rank_tolerance
         self.gram_tolerance = gram_tolerance
         if feedback_frequency < 0 or feedback_damping < 0:
-            raise ParameterError(f"feedback frequency {feedback_frequency} rad/s and damping {feedback_damping}: "
-                                 "both must be >= 0")
+            raise ParameterError(
+                f"feedback frequency {feedback_frequency} rad/s and damping {feedback_damping}: both must be >= 0"
+            )
         if feedback_frequency > 0 and reference is None:
             raise ParameterError("synchronization feedback needs a reference SLIP trajectory (reference=...)")
         self.reference = reference if feedback_frequency > 0 else None
-        self.kp, self.kd = feedback_frequency ** 2, 2.0 * feedback_damping * feedback_frequency
+        self.kp, self.kd = feedback_frequency**2, 2.0 * feedback_damping * feedback_frequency
         self.u = np.zeros(self.B.shape[1])
         self.qdd = np.zeros(model.nv)
         self._bp = (np.zeros(self.B.shape[1]), np.zeros(self.B.shape[1]))
@@ -223,13 +236,30 @@ class SynchronizationLaw:
         """The last evaluation as a :class:`SyncTerms` (with every intermediate quantity)."""
         x, y, vx, vy, ax, ay, Jc = self._cart
         polar = polar_from_cartesian((x, y), (vx, vy), (ax, ay), Jc.copy())
-        return SyncTerms(self.u.copy(), self.qdd.copy(), self.B_prime.copy(), np.array(self._f),
-                         np.array(self._desired), polar, self.condition, self.pseudo_inverse)
+        return SyncTerms(
+            self.u.copy(),
+            self.qdd.copy(),
+            self.B_prime.copy(),
+            np.array(self._f),
+            np.array(self._desired),
+            polar,
+            self.condition,
+            self.pseudo_inverse,
+        )
 
 
-def synchronizing_control(model: pin.Model, data: pin.Data, q, v, B: np.ndarray, tau_passive,
-                          slip: SlipParams, origin=None, plane=(0, 1),
-                          rank_tolerance: float = RANK_TOLERANCE) -> SyncTerms:
+def synchronizing_control(
+    model: pin.Model,
+    data: pin.Data,
+    q,
+    v,
+    B: np.ndarray,
+    tau_passive,
+    slip: SlipParams,
+    origin=None,
+    plane=(0, 1),
+    rank_tolerance: float = RANK_TOLERANCE,
+) -> SyncTerms:
     """Evaluate the synchronization law (eq. 21) once, for any Pinocchio model.
 
     Parameters

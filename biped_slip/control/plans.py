@@ -10,6 +10,7 @@ vanishes with its first two derivatives at both ends, so it changes the path, an
 orientation that angular-momentum conservation gives at touchdown, without touching the end
 conditions. That is the planner's free parameter for closing the orientation.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,10 +25,16 @@ def quintic_coefficients(T: float, s0, v0, a0, s1, v1, a1) -> np.ndarray:
     = (s0, v0, a0) at t = 0 and (s1, v1, a1) at t = T (arrays of m coordinates)."""
     s0, v0, a0, s1, v1, a1 = (np.asarray(x, float) for x in (s0, v0, a0, s1, v1, a1))
     d, V0, V1, A0, A1 = s1 - s0, v0 * T, v1 * T, a0 * T * T, a1 * T * T
-    return np.array([s0, V0, A0 / 2,
-                     10 * d - 6 * V0 - 4 * V1 - (3 * A0 - A1) / 2,
-                     -15 * d + 8 * V0 + 7 * V1 + (3 * A0 - 2 * A1) / 2,
-                     6 * d - 3 * (V0 + V1) - (A0 - A1) / 2])
+    return np.array(
+        [
+            s0,
+            V0,
+            A0 / 2,
+            10 * d - 6 * V0 - 4 * V1 - (3 * A0 - A1) / 2,
+            -15 * d + 8 * V0 + 7 * V1 + (3 * A0 - 2 * A1) / 2,
+            6 * d - 3 * (V0 + V1) - (A0 - A1) / 2,
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -80,7 +87,8 @@ class QuinticPlan:
         """Per coordinate: its six coefficients and its bump (Python floats, cached)."""
         cached = self.__dict__.get("_cols")
         if cached is None:
-            cached = tuple(zip(map(tuple, np.asarray(self.coefficients, float).T.tolist()),
-                               np.asarray(self.bump, float).tolist()))
+            cached = tuple(
+                zip(map(tuple, np.asarray(self.coefficients, float).T.tolist()), np.asarray(self.bump, float).tolist())
+            )
             object.__setattr__(self, "_cols", cached)
         return cached

@@ -4,6 +4,7 @@
 * :class:`OnPlant` - another law's torques applied to another model (the "true" robot), for
   model-error studies.
 """
+
 from __future__ import annotations
 
 from typing import Callable

@@ -19,6 +19,7 @@ central differences of theta* along the reference flow), and the simulated serie
 reaches the same numbers as an exact law would: sync error and take-off time at the rounding
 level, the link motion equal to the no-spring robot's.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -45,8 +46,10 @@ def link_model(biped: Biped) -> tuple[pin.Model, np.ndarray]:
     locked, no armature on the links, and the actuation (nv, 3) of a motor on each link joint
     with the same gear ratio and sense. Returns (model, B)."""
     if not biped.is_series:
-        raise ParameterError(f"the dynamic-extension law needs springs in series with the motors; the "
-                             f"{biped.variant} robot has none (use the paper's law: --law paper)")
+        raise ParameterError(
+            f"the dynamic-extension law needs springs in series with the motors; the "
+            f"{biped.variant} robot has none (use the paper's law: --law paper)"
+        )
     model = biped.model
     motors = [model.getJointId(j) for j in biped.motor_joints]
     links = pin.buildReducedModel(model, motors, pin.neutral(model))
@@ -72,8 +75,9 @@ class MotorPlan:
         return self.spline(t), self.velocity(t), self.acceleration(t)
 
 
-def plan_motor_angles(biped: Biped, slip: SlipParams, q_link, v_link, duration: float,
-                      samples: int = 2001) -> MotorPlan:
+def plan_motor_angles(
+    biped: Biped, slip: SlipParams, q_link, v_link, duration: float, samples: int = 2001
+) -> MotorPlan:
     """Pass one: the link side synchronized by the paper's law from (q_link, v_link) (the link
     model's Pinocchio coordinates), and theta* along it.
 
@@ -86,8 +90,9 @@ def plan_motor_angles(biped: Biped, slip: SlipParams, q_link, v_link, duration: 
     def rhs(t, z):
         return np.concatenate([z[n:], law(z[:n], z[n:])])
 
-    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([q_link, v_link]), method="RK45", rtol=1e-12, atol=1e-12,
-                    dense_output=True)
+    sol = solve_ivp(
+        rhs, (0.0, duration), np.concatenate([q_link, v_link]), method="RK45", rtol=1e-12, atol=1e-12, dense_output=True
+    )
     if not sol.success:
         raise ParameterError(f"the link plan could not be integrated: {sol.message}")
     grid = np.linspace(0.0, duration, samples)
@@ -103,8 +108,9 @@ def plan_motor_angles(biped: Biped, slip: SlipParams, q_link, v_link, duration: 
         torque[i] = tau[spring_link]
         theta[i] = z[spring_link] + springs.free + torque[i] / springs.k
     spline = make_interp_spline(grid, theta, k=7)
-    return MotorPlan(duration, spline, spline.derivative(1), spline.derivative(2), sol.sol,
-                     make_interp_spline(grid, torque, k=7))
+    return MotorPlan(
+        duration, spline, spline.derivative(1), spline.derivative(2), sol.sol, make_interp_spline(grid, torque, k=7)
+    )
 
 
 def _joint_of_q(model: pin.Model, idx_q: int) -> int:
@@ -118,15 +124,16 @@ class SeriesTracking:
 
     condition = 1.0  # the motors' input map (Ir Kg^2 on each shaft) is never singular
 
-    def __init__(self, biped: Biped, plan: MotorPlan, frequency: float = MOTOR_FREQUENCY,
-                 damping: float = MOTOR_DAMPING):
+    def __init__(
+        self, biped: Biped, plan: MotorPlan, frequency: float = MOTOR_FREQUENCY, damping: float = MOTOR_DAMPING
+    ):
         if not (np.isfinite(frequency) and frequency >= 0 and np.isfinite(damping) and damping >= 0):
             raise ParameterError(f"motor feedback {frequency} rad/s, damping {damping}: both must be finite and >= 0")
         self.biped, self.plan = biped, plan
         self.model, self.data = biped.model, biped.model.createData()
         self.m_q, self.m_v = biped.springs.motor_q, biped.springs.motor_v
         self.Bm_inv = np.linalg.inv(biped.B[self.m_v])
-        self.kp, self.kd = frequency ** 2, 2.0 * damping * frequency
+        self.kp, self.kd = frequency**2, 2.0 * damping * frequency
         self.u = np.zeros(3)
         self.qdd = np.zeros(self.model.nv)
         self._state = None

@@ -10,6 +10,7 @@
 Every ODE state is in Pinocchio's coordinates (q, v) of the model of its phase; paper
 coordinates appear at the boundary only (inputs, results).
 """
+
 from .events import EVENTS, Event, EventSpec
 from .flight import simulate_robot_flight
 from .options import SimulationOptions
@@ -17,5 +18,14 @@ from .results import StepResult, load_result
 from .stance import simulate_robot_stance
 from .step import simulate_robot_step
 
-__all__ = ["EVENTS", "Event", "EventSpec", "SimulationOptions", "StepResult", "load_result",
-           "simulate_robot_flight", "simulate_robot_stance", "simulate_robot_step"]
+__all__ = [
+    "EVENTS",
+    "Event",
+    "EventSpec",
+    "SimulationOptions",
+    "StepResult",
+    "load_result",
+    "simulate_robot_flight",
+    "simulate_robot_stance",
+    "simulate_robot_step",
+]

@@ -6,6 +6,7 @@ at the phase's start ends the phase at once. ``solve_ivp`` reads ``terminal`` an
 from the record itself, so names and functions can never get out of step. An :class:`Event` is
 one occurrence: name, time, phase.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -6,6 +6,7 @@ accelerations come from a :class:`~biped_slip.control.ControlLaw` on the flight 
 motors off, springs acting). The robot's phase ends when its swing foot reaches the ground; the
 SLIP touches down at its touchdown angle (continued alone if the robot lands first).
 """
+
 from __future__ import annotations
 
 import math
@@ -39,23 +40,24 @@ class FlightSystem:
         self.nfev += 1
         m = self.m
         out = np.empty_like(y)
-        out[:m] = y[m:2 * m]
-        out[m:2 * m] = self.law(y[:m], y[m:2 * m], t)
-        out[2 * m:] = (y[2 * m + 2], y[2 * m + 3], 0.0, -self.slip.gravity)
+        out[:m] = y[m : 2 * m]
+        out[m : 2 * m] = self.law(y[:m], y[m : 2 * m], t)
+        out[2 * m :] = (y[2 * m + 2], y[2 * m + 3], 0.0, -self.slip.gravity)
         self.torques[(t, y.tobytes())] = np.array(self.law.u, float)
         return out
 
     def swing_foot(self, y) -> np.ndarray:
         """Position [m] of the swing foot D in the world."""
-        pin.framesForwardKinematics(self.biped.flight_model, self._data, y[:self.m])
+        pin.framesForwardKinematics(self.biped.flight_model, self._data, y[: self.m])
         return self._data.oMf[self._foot].translation[:2].copy()
 
     def com(self, y) -> np.ndarray:
         """The robot's CoM [m] in the world."""
-        return pin.centerOfMass(self.biped.flight_model, self._data, y[:self.m])[:2].copy()
+        return pin.centerOfMass(self.biped.flight_model, self._data, y[: self.m])[:2].copy()
 
-    def events(self, touchdown_angle: float, trailing_foot_terminal: bool = False,
-               touchdown_margin: float = 0.0) -> list[EventSpec]:
+    def events(
+        self, touchdown_angle: float, trailing_foot_terminal: bool = False, touchdown_margin: float = 0.0
+    ) -> list[EventSpec]:
         h = self.slip.leg_length * math.cos(touchdown_angle)
         m = self.m
         return [
@@ -86,10 +88,20 @@ class FlightSolution:
         return (self.torques or {}).get((float(self.t[i]), self.y[:, i].tobytes()))
 
 
-def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, touchdown_angle: float,
-                          options: SimulationOptions = SimulationOptions(), t0: float = 0.0,
-                          law: ControlLaw | None = None, t_end: float | None = None,
-                          trailing_foot_terminal: bool = False, touchdown_margin: float = 0.0) -> FlightSolution:
+def simulate_robot_flight(
+    biped: Biped,
+    q,
+    v,
+    slip_com_state,
+    slip: SlipParams,
+    touchdown_angle: float,
+    options: SimulationOptions = SimulationOptions(),
+    t0: float = 0.0,
+    law: ControlLaw | None = None,
+    t_end: float | None = None,
+    trailing_foot_terminal: bool = False,
+    touchdown_margin: float = 0.0,
+) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
     :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
     from ``t0`` [s]. ``law`` drives the motors (default: off).
@@ -107,8 +119,9 @@ def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, 
     sol = solve_ivp(system.rhs, (t0, stop), y0, events=specs, **options.ivp())
     events = occurrences(specs, sol, "flight")
     if sol.status == 1:
-        end = next(e.name for e in sorted(events, key=lambda e: -e.time)
-                   if next(s for s in specs if s.name == e.name).terminal)
+        end = next(
+            e.name for e in sorted(events, key=lambda e: -e.time) if next(s for s in specs if s.name == e.name).terminal
+        )
     elif sol.status == 0:
         end = "flight_time_limit" if t_end is None else "planned_touchdown"
     else:
@@ -116,13 +129,13 @@ def simulate_robot_flight(biped: Biped, q, v, slip_com_state, slip: SlipParams, 
     if end in ("flight_time_limit", "non_finite_state", "planned_touchdown"):
         events.append(Event(end, float(sol.t[-1]), "flight"))
     m = system.m
-    slip_rows = sol.y[2 * m:]
+    slip_rows = sol.y[2 * m :]
     h_td = slip.leg_length * math.cos(touchdown_angle)
     t_td, y_td = first_time(specs, sol, "slip_touchdown")
     if t_td is not None:
         keep = sol.t < t_td
         slip_t = np.append(sol.t[keep], t_td)
-        slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m:]])
+        slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m :]])
     elif slip_rows[1, -1] < h_td and slip_rows[3, -1] < 0:
         # the SLIP is already below its touchdown height (it landed before this piece of flight)
         slip_t, slip_y = sol.t, slip_rows

@@ -1,4 +1,5 @@
 """Options of the robot simulation: the integration options plus the phases' limits."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,5 @@
 """Results of one running step: :class:`StepResult`, its summary, ``.npz``/CSV files and reloading."""
+
 from __future__ import annotations
 
 import csv
@@ -13,10 +14,29 @@ from ..json_tools import finite_or_none
 from ..model import MOTOR_NAMES
 from .events import Event
 
-
-_ARRAYS = ("t", "q", "qd", "u", "joint_torque", "motor_power", "grf", "com", "com_velocity", "rho", "gamma",
-           "slip_state", "t_flight", "q_flight", "qd_flight", "foot_flight", "com_flight",
-           "slip_t", "slip", "q0", "qd0")
+_ARRAYS = (
+    "t",
+    "q",
+    "qd",
+    "u",
+    "joint_torque",
+    "motor_power",
+    "grf",
+    "com",
+    "com_velocity",
+    "rho",
+    "gamma",
+    "slip_state",
+    "t_flight",
+    "q_flight",
+    "qd_flight",
+    "foot_flight",
+    "com_flight",
+    "slip_t",
+    "slip",
+    "q0",
+    "qd0",
+)
 
 
 @dataclass
@@ -133,10 +153,17 @@ class StepResult:
     def save_npz(self, path) -> Path:
         """Save every array plus the metadata (JSON) to ``path`` (.npz); reload with :func:`load_result`."""
         path = Path(path)
-        meta = {"variant": self.variant, "rotor_inertia": self.rotor_inertia, "gear_ratio": self.gear_ratio,
-                "gait": self.gait, "options": self.options, "stance_end": self.stance_end,
-                "flight_end": self.flight_end, "nfev": self.nfev,
-                "events": [asdict(e) for e in self.events]}
+        meta = {
+            "variant": self.variant,
+            "rotor_inertia": self.rotor_inertia,
+            "gear_ratio": self.gear_ratio,
+            "gait": self.gait,
+            "options": self.options,
+            "stance_end": self.stance_end,
+            "flight_end": self.flight_end,
+            "nfev": self.nfev,
+            "events": [asdict(e) for e in self.events],
+        }
         phase = np.concatenate([np.zeros(self.t.size), np.ones(self.t_flight.size)])
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -151,12 +178,39 @@ class StepResult:
         n = self.q.shape[1]
         qn = [f"q{i + 1}_rad" for i in range(n)]
         qdn = [f"qd{i + 1}_rad_s" for i in range(n)]
-        stance_header = (["t_s"] + qn + qdn + [f"u{i + 1}_Nm" for i in range(3)]
-                         + [f"power{i + 1}_W" for i in range(3)] + ["grf_x_N", "grf_y_N", "com_x_m", "com_y_m",
-                                                                   "rho_m", "gamma_rad", "slip_l_m", "slip_alpha_rad",
-                                                                   "slip_l_dot_m_s", "slip_alpha_dot_rad_s"])
-        stance = np.column_stack([self.t, self.q, self.qd, self.u, self.motor_power, self.grf, self.com,
-                                  self.rho, self.gamma, self.slip_state])
+        stance_header = (
+            ["t_s"]
+            + qn
+            + qdn
+            + [f"u{i + 1}_Nm" for i in range(3)]
+            + [f"power{i + 1}_W" for i in range(3)]
+            + [
+                "grf_x_N",
+                "grf_y_N",
+                "com_x_m",
+                "com_y_m",
+                "rho_m",
+                "gamma_rad",
+                "slip_l_m",
+                "slip_alpha_rad",
+                "slip_l_dot_m_s",
+                "slip_alpha_dot_rad_s",
+            ]
+        )
+        stance = np.column_stack(
+            [
+                self.t,
+                self.q,
+                self.qd,
+                self.u,
+                self.motor_power,
+                self.grf,
+                self.com,
+                self.rho,
+                self.gamma,
+                self.slip_state,
+            ]
+        )
         flight_header = ["t_s", "foot_x_m", "foot_y_m"] + qn + qdn + ["com_x_m", "com_y_m"]
         flight = np.column_stack([self.t_flight, self.foot_flight, self.q_flight, self.qd_flight, self.com_flight])
         paths = (folder / f"{stem}_stance.csv", folder / f"{stem}_flight.csv")

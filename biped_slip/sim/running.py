@@ -17,6 +17,7 @@ The next touchdown state is the target posture (the CoM at (l0, alpha_td) from t
 with the least-kinetic-energy rates that give the SLIP's CoM velocity at touchdown and the
 robot's (conserved) H_G: so the planner retargets every step, whatever the SLIP does.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,21 +30,27 @@ import pinocchio as pin
 
 from ..com_polar import com_polar
 from ..control import biped_law
-from ..control.flight import (SHAPE_DAMPING, SHAPE_FREQUENCY, ShapeTracking, actuated_joints,
-                              angular_momentum_row, close_orientation)
-from ..control.plant import OnPlant
+from ..control.flight import (
+    SHAPE_DAMPING,
+    SHAPE_FREQUENCY,
+    ShapeTracking,
+    actuated_joints,
+    angular_momentum_row,
+    close_orientation,
+)
 from ..control.plans import QuinticPlan
+from ..control.plant import OnPlant
 from ..errors import OutputError, ParameterError, SlipFallError
-from ..json_tools import plain
 from ..gait import PeriodicGait, find_periodic_gait
 from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
+from ..json_tools import plain
 from ..model import Biped, actuation_matrix, ground_force
 from ..slip import flight_time_to_height, polar_to_cartesian, slip_stance_reference, touchdown_state
 from .flight import simulate_robot_flight
 from .options import SimulationOptions
 from .stance import simulate_robot_stance
 from .step import ballistic
-from .touchdown import landing_foot_state, relabel, touch_down
+from .touchdown import Touchdown, landing_foot_state, relabel, touch_down
 
 #: Integration tolerance of a run (rtol = atol); the paper's one-step study keeps 1e-9.
 RUN_TOLERANCE = 1e-8
@@ -85,12 +92,19 @@ class RunOptions:
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
     swing_fold: float = -0.3
-    simulation: SimulationOptions = field(default_factory=lambda: SimulationOptions(
-        rtol=RUN_TOLERANCE, atol=RUN_TOLERANCE, takeoff_tolerance=1e-2))
+    simulation: SimulationOptions = field(
+        default_factory=lambda: SimulationOptions(rtol=RUN_TOLERANCE, atol=RUN_TOLERANCE, takeoff_tolerance=1e-2)
+    )
 
     def __post_init__(self):
-        for name in ("feedback_frequency", "feedback_damping", "shape_frequency", "shape_damping",
-                     "impact_speed_tolerance", "contact_tolerance"):
+        for name in (
+            "feedback_frequency",
+            "feedback_damping",
+            "shape_frequency",
+            "shape_damping",
+            "impact_speed_tolerance",
+            "contact_tolerance",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
@@ -130,8 +144,17 @@ def touchdown_accelerations(biped: Biped, slip, q, qd) -> np.ndarray:
     return law(*biped.to_pinocchio(q, qd)).copy()
 
 
-def plan_flight(controller: Biped, qf, vf, slip, touchdown_angle: float, target_posture,
-                accelerations_at_takeoff, coordinate: int = 1, swing_fold: float = 0.0) -> FlightPlan:
+def plan_flight(
+    controller: Biped,
+    qf,
+    vf,
+    slip,
+    touchdown_angle: float,
+    target_posture,
+    accelerations_at_takeoff,
+    coordinate: int = 1,
+    swing_fold: float = 0.0,
+) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
 
     accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the
@@ -154,8 +177,9 @@ def plan_flight(controller: Biped, qf, vf, slip, touchdown_angle: float, target_
     a_old = controller.T @ relabel(controller.T_inv @ a_t)
     s1, v1, a1, theta1 = _flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
     s = actuated_joints(controller)
-    plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1),
-                               bump=[0.0, 0.0, swing_fold])
+    plan = QuinticPlan.between(
+        T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=[0.0, 0.0, swing_fold]
+    )
     plan, miss = close_orientation(controller, plan, float(qf[2]), H, float(theta1), coordinate)
     return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land)
 
@@ -174,8 +198,18 @@ class _SlipBeside:
         return self.state.tolist()
 
 
-def _fly(biped: Biped, controller: Biped, slip, touchdown_angle, plan: FlightPlan, qf, vf, slip_c, t0: float,
-         options: RunOptions):
+def _fly(
+    biped: Biped,
+    controller: Biped,
+    slip,
+    touchdown_angle,
+    plan: FlightPlan,
+    qf,
+    vf,
+    slip_c,
+    t0: float,
+    options: RunOptions,
+):
     """The flight along ``plan`` until the planned touchdown (or the swing foot's contact); a foot
     still above the ground then flies on until it touches. Returns the pieces (FlightSolution),
     the law of each and how the flight ended."""
@@ -183,17 +217,43 @@ def _fly(biped: Biped, controller: Biped, slip, touchdown_angle, plan: FlightPla
     nf = biped.flight_model.nv
     law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
     if controller is not biped:
-        law = OnPlant(law, biped.flight_model, biped.flight_springs.torque,
-                      actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio))
-    fl = simulate_robot_flight(biped, qf, vf, slip_c, slip, touchdown_angle, sim, t0, law, t_end=t0 + plan.duration,
-                               trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance)
+        law = OnPlant(
+            law,
+            biped.flight_model,
+            biped.flight_springs.torque,
+            actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio),
+        )
+    fl = simulate_robot_flight(
+        biped,
+        qf,
+        vf,
+        slip_c,
+        slip,
+        touchdown_angle,
+        sim,
+        t0,
+        law,
+        t_end=t0 + plan.duration,
+        trailing_foot_terminal=True,
+        touchdown_margin=options.contact_tolerance,
+    )
     pieces, laws, end = [fl], [law], fl.end
     if end == "planned_touchdown":
         y, t = fl.y[:, -1], float(fl.t[-1])
-        height = landing_foot_state(biped, y[:nf], y[nf:2 * nf])[0][1]
+        height = landing_foot_state(biped, y[:nf], y[nf : 2 * nf])[0][1]
         if height > options.contact_tolerance:  # late: go on until the foot touches
-            more = simulate_robot_flight(biped, y[:nf], y[nf:2 * nf], y[2 * nf:], slip, touchdown_angle, sim, t, law,
-                                         trailing_foot_terminal=True)
+            more = simulate_robot_flight(
+                biped,
+                y[:nf],
+                y[nf : 2 * nf],
+                y[2 * nf :],
+                slip,
+                touchdown_angle,
+                sim,
+                t,
+                law,
+                trailing_foot_terminal=True,
+            )
             pieces.append(more)
             laws.append(law)
             end = "landing_foot_late" if more.end == "robot_touchdown" else more.end
@@ -219,12 +279,22 @@ class RunStep:
     summary: dict
     arrays: dict
     end: str
-    touchdown: object = None  # the Touchdown that ends it (None when the step failed)
+    touchdown: Touchdown | None = None  # the Touchdown that ends it (None when the step failed)
 
 
-def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle: float, q, qd,
-                          foot_x: float, t_start: float, index: int, target_posture,
-                          options: RunOptions = RunOptions()) -> RunStep:
+def simulate_running_step(
+    biped: Biped,
+    controller: Biped,
+    slip,
+    touchdown_angle: float,
+    q,
+    qd,
+    foot_x: float,
+    t_start: float,
+    index: int,
+    target_posture,
+    options: RunOptions = RunOptions(),
+) -> RunStep:
     """One step of a run from the touchdown state (q, qd) (paper coordinates) with the stance foot
     at x = ``foot_x`` [m]; times from ``t_start`` [s]. ``controller`` is the model the controller
     believes in (``biped`` itself, or one with a model error)."""
@@ -240,14 +310,17 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     reference = _SlipBeside()
     feedback = {}
     if options.feedback_frequency > 0:
-        feedback = dict(reference=reference, feedback_frequency=options.feedback_frequency,
-                        feedback_damping=options.feedback_damping)
+        feedback = dict(
+            reference=reference,
+            feedback_frequency=options.feedback_frequency,
+            feedback_damping=options.feedback_damping,
+        )
     law = biped_law(controller, slip, **feedback)
     if controller is not biped:
         law = OnPlant(law, biped.model, biped.springs.torque, biped.B)
     stance = simulate_robot_stance(biped, q, qd, slip0, slip, sim, law, on_slip_state=reference.update, record=True)
     # the synchronization error is the true CoM's against a SLIP started from the true CoM state
-    true_slip = (None if controller is biped else slip_stance_reference(slip, true0))
+    true_slip = None if controller is biped else slip_stance_reference(slip, true0)
     ts = stance.t
     N = ts.size
     u_st, grf, com_st, comv_st = np.empty((N, 3)), np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2))
@@ -256,10 +329,10 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     data = biped.model.createData()
     H_st = np.empty(N)
     for i in range(N):
-        qi, vi = stance.y[:n, i], stance.y[n:2 * n, i]
+        qi, vi = stance.y[:n, i], stance.y[n : 2 * n, i]
         known = stance.law_outputs(i)
         if known is None:  # the start, or an event's interpolated state: evaluate the law there
-            reference.update(stance.y[2 * n:, i])
+            reference.update(stance.y[2 * n :, i])
             law(qi, vi, float(ts[i]))
             known = (law.u, law.com_acceleration)
         u_st[i], grf[i] = known[0], ground_force(biped.total_mass, known[1])
@@ -270,26 +343,52 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
         pw_st[i] = u_st[i] * (biped.B.T @ vi)
         q_st[i], qd_st[i] = biped.to_paper(qi, vi)
         H_st[i] = pin.computeCentroidalMomentum(biped.model, data, qi, vi).angular[2]
-    slip_st = polar_to_cartesian(*stance.y[2 * n:2 * n + 2], 0.0 * ts, 0.0 * ts)[:2].T + (foot_x, 0.0)
+    slip_st = polar_to_cartesian(*stance.y[2 * n : 2 * n + 2], 0.0 * ts, 0.0 * ts)[:2].T + (foot_x, 0.0)
     clearance = _swing_clearance(biped, stance.y[:n].T)
-    summary = {"index": index, "stance_end": stance.end, "stance_time": float(ts[-1]),
-               "sync_error_rho": float(np.max(np.abs(rho_err))), "sync_error_gamma": float(np.max(np.abs(gamma_err))),
-               "min_swing_clearance": clearance, "angular_momentum_about_com": float(H_st[0]),
-               "angular_momentum_change_in_stance": float(np.max(np.abs(H_st - H_st[0])))}
+    summary = {
+        "index": index,
+        "stance_end": stance.end,
+        "stance_time": float(ts[-1]),
+        "sync_error_rho": float(np.max(np.abs(rho_err))),
+        "sync_error_gamma": float(np.max(np.abs(gamma_err))),
+        "min_swing_clearance": clearance,
+        "angular_momentum_about_com": float(H_st[0]),
+        "angular_momentum_change_in_stance": float(np.max(np.abs(H_st - H_st[0]))),
+    }
     summary["sync_error"] = max(summary["sync_error_rho"], summary["sync_error_gamma"])
-    arrays = dict(t=t_start + ts, com=com_st, com_velocity=comv_st, phase=np.zeros(N, np.int8),
-                  step=np.full(N, index), q=q_st, qd=qd_st, u=u_st, power=pw_st,
-                  stance_foot=np.tile((foot_x, 0.0), (N, 1)), slip_com=slip_st, grf=grf)
+    arrays = dict(
+        t=t_start + ts,
+        com=com_st,
+        com_velocity=comv_st,
+        phase=np.zeros(N, np.int8),
+        step=np.full(N, index),
+        q=q_st,
+        qd=qd_st,
+        u=u_st,
+        power=pw_st,
+        stance_foot=np.tile((foot_x, 0.0), (N, 1)),
+        slip_com=slip_st,
+        grf=grf,
+    )
     if stance.end != "takeoff":
         return RunStep(summary, arrays, stance.end)
 
     # ---------------------------------------------------------------- flight
-    qe, ve = stance.y[:n, -1], stance.y[n:2 * n, -1]
+    qe, ve = stance.y[:n, -1], stance.y[n : 2 * n, -1]
     qf0, vf0 = biped.stance_to_flight(qe, ve, (foot_x, 0.0), (0.0, 0.0))
     a_takeoff = biped.stance_to_flight(qe, law.qdd)[1]  # the stance's accelerations at take-off
     try:
-        plan = plan_flight(controller, qf0, vf0, slip, touchdown_angle, target_posture, a_takeoff,
-                           options.orientation_coordinate, options.swing_fold)
+        plan = plan_flight(
+            controller,
+            qf0,
+            vf0,
+            slip,
+            touchdown_angle,
+            target_posture,
+            a_takeoff,
+            options.orientation_coordinate,
+            options.swing_fold,
+        )
     except SlipFallError:
         return RunStep(summary, arrays, "no_flight")
     t0 = float(ts[-1])
@@ -302,44 +401,77 @@ def simulate_running_step(biped: Biped, controller: Biped, slip, touchdown_angle
     cols = {k: [] for k in ("t", "u", "power", "com", "com_velocity", "stance_foot", "q", "qd", "slip_com")}
     for j, (piece, flight_law) in enumerate(zip(pieces, laws)):
         for i in range(0 if j == 0 else 1, piece.t.size):  # a piece's first sample is the last one's end
-            qi, vi, ti = piece.y[:nf, i], piece.y[nf:2 * nf, i], float(piece.t[i])
+            qi, vi, ti = piece.y[:nf, i], piece.y[nf : 2 * nf, i], float(piece.t[i])
             u_i = piece.u(i)
             if u_i is None:  # an event's interpolated state: evaluate the law there
                 flight_law(qi, vi, ti)
                 u_i = np.array(flight_law.u, float)
             pin.centerOfMass(mdl, dat, qi, vi)
             foot, _, qp_i, qdp_i = biped.flight_to_paper(qi, vi)
-            for k, val in (("t", ti), ("u", u_i), ("power", u_i * (Bf.T @ vi)),
-                           ("com", dat.com[0][:2].copy()), ("com_velocity", dat.vcom[0][:2].copy()),
-                           ("stance_foot", foot), ("q", qp_i), ("qd", qdp_i), ("slip_com", piece.y[2 * nf:2 * nf + 2, i])):
+            for k, val in (
+                ("t", ti),
+                ("u", u_i),
+                ("power", u_i * (Bf.T @ vi)),
+                ("com", dat.com[0][:2].copy()),
+                ("com_velocity", dat.vcom[0][:2].copy()),
+                ("stance_foot", foot),
+                ("q", qp_i),
+                ("qd", qdp_i),
+                ("slip_com", piece.y[2 * nf : 2 * nf + 2, i]),
+            ):
                 cols[k].append(val)
     tf = np.array(cols["t"])
     K = tf.size
     u_f, pw_f, com_f, comv_f, foot_f = (np.array(cols[k]) for k in ("u", "power", "com", "com_velocity", "stance_foot"))
-    for k, v in dict(t=t_start + tf, com=com_f, com_velocity=comv_f, phase=np.ones(K, np.int8), step=np.full(K, index),
-                     q=np.array(cols["q"]), qd=np.array(cols["qd"]), u=u_f, power=pw_f, stance_foot=foot_f,
-                     slip_com=np.array(cols["slip_com"]), grf=np.zeros((K, 2))).items():
+    for k, v in dict(
+        t=t_start + tf,
+        com=com_f,
+        com_velocity=comv_f,
+        phase=np.ones(K, np.int8),
+        step=np.full(K, index),
+        q=np.array(cols["q"]),
+        qd=np.array(cols["qd"]),
+        u=u_f,
+        power=pw_f,
+        stance_foot=foot_f,
+        slip_com=np.array(cols["slip_com"]),
+        grf=np.zeros((K, 2)),
+    ).items():
         arrays[k] = np.concatenate([arrays[k], v])
     last = pieces[-1]
     yf = last.y
     c0, v0 = com_f[0], comv_f[0]
-    summary.update({
-        "flight_end": end, "flight_time": float(tf[-1] - t0), "planned_flight_time": plan.duration,
-        "apex_height": float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * slip.gravity)),
-        "orientation_miss": plan.orientation_miss, "plan_bump": float(np.max(np.abs(plan.shape.bump))),
-        "peak_torque_stance": np.max(np.abs(u_st), axis=0).tolist(), "peak_power_stance": np.max(np.abs(pw_st), axis=0).tolist(),
-        "peak_torque_flight": np.max(np.abs(u_f), axis=0).tolist(), "peak_power_flight": np.max(np.abs(pw_f), axis=0).tolist(),
-        "min_trailing_foot_height": float(np.min(foot_f[:, 1])),
-    })
+    summary.update(
+        {
+            "flight_end": end,
+            "flight_time": float(tf[-1] - t0),
+            "planned_flight_time": plan.duration,
+            "apex_height": float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * slip.gravity)),
+            "orientation_miss": plan.orientation_miss,
+            "plan_bump": float(np.max(np.abs(plan.shape.bump))),
+            "peak_torque_stance": np.max(np.abs(u_st), axis=0).tolist(),
+            "peak_power_stance": np.max(np.abs(pw_st), axis=0).tolist(),
+            "peak_torque_flight": np.max(np.abs(u_f), axis=0).tolist(),
+            "peak_power_flight": np.max(np.abs(pw_f), axis=0).tolist(),
+            "min_trailing_foot_height": float(np.min(foot_f[:, 1])),
+        }
+    )
     summary["peak_torque"] = np.maximum(summary["peak_torque_stance"], summary["peak_torque_flight"]).tolist()
     summary["peak_power"] = np.maximum(summary["peak_power_stance"], summary["peak_power_flight"]).tolist()
     if end not in ("robot_touchdown", "landing_foot_late"):
         return RunStep(summary, arrays, end)
-    td = touch_down(biped, yf[:nf, -1], yf[nf:2 * nf, -1], options.impact_speed_tolerance)
-    summary.update({"landing_foot_speed": td.landing_foot_speed, "impulse": float(np.linalg.norm(td.impulse)),
-                    "impulse_vector": td.impulse.tolist(), "kinetic_energy_lost": td.kinetic_energy_lost,
-                    "spring_energy_change": td.spring_energy_change, "step_length": float(td.foot[0] - foot_x),
-                    "landing_foot_height": float(td.foot[1])})
+    td = touch_down(biped, yf[:nf, -1], yf[nf : 2 * nf, -1], options.impact_speed_tolerance)
+    summary.update(
+        {
+            "landing_foot_speed": td.landing_foot_speed,
+            "impulse": float(np.linalg.norm(td.impulse)),
+            "impulse_vector": td.impulse.tolist(),
+            "kinetic_energy_lost": td.kinetic_energy_lost,
+            "spring_energy_change": td.spring_energy_change,
+            "step_length": float(td.foot[0] - foot_x),
+            "landing_foot_height": float(td.foot[1]),
+        }
+    )
     return RunStep(summary, arrays, "touchdown", td)
 
 
@@ -359,12 +491,13 @@ def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, option
     if stance.end != "takeoff":
         raise SlipFallError(f"the stance from H_G = {H:.4g} kg m^2/s ends by {stance.end}")
     n = biped.n
-    qe, ve = stance.y[:n, -1], stance.y[n:2 * n, -1]
+    qe, ve = stance.y[:n, -1], stance.y[n : 2 * n, -1]
     law = biped_law(biped, gait.params)
     a = biped.stance_to_flight(qe, law(qe, ve))[1]
     qf, vf = biped.stance_to_flight(qe, ve)
-    plan = plan_flight(biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, options.orientation_coordinate,
-                       options.swing_fold)
+    plan = plan_flight(
+        biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, options.orientation_coordinate, options.swing_fold
+    )
     bump = np.array(plan.shape.bump)
     bump[options.orientation_coordinate] = 0.0  # the pure plan: only the fold, if any
     from ..control.flight import flight_orientation
@@ -388,20 +521,32 @@ class RobotGait:
 
     def to_dict(self) -> dict:
         eig = [] if self.eigenvalues is None else sorted(self.eigenvalues, key=lambda z: -abs(z))
-        return {"speed": self.gait.speed, "touchdown_angle": self.gait.touchdown_angle,
-                "slip": self.gait.to_dict()["slip"], "slip_apex_height": self.gait.apex_height,
-                "posture": self.posture.tolist(), "rates": self.rates.tolist(),
-                "angular_momentum_about_com": self.angular_momentum, "periodic_residual": self.residual,
-                "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
-                "eigenvalue_magnitudes": [float(abs(z)) for z in eig], "step": self.step}
+        return {
+            "speed": self.gait.speed,
+            "touchdown_angle": self.gait.touchdown_angle,
+            "slip": self.gait.to_dict()["slip"],
+            "slip_apex_height": self.gait.apex_height,
+            "posture": self.posture.tolist(),
+            "rates": self.rates.tolist(),
+            "angular_momentum_about_com": self.angular_momentum,
+            "periodic_residual": self.residual,
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+            "eigenvalue_magnitudes": [float(abs(z)) for z in eig],
+            "step": self.step,
+        }
 
 
 #: Integration tolerance of the periodic-gait search (its residual is then <= 1e-8).
 GAIT_TOLERANCE = 1e-11
 
 
-def find_robot_gait(biped: Biped, gait: PeriodicGait | None = None, options: RunOptions = RunOptions(),
-                    with_stability: bool = False, tolerance: float = GAIT_TOLERANCE) -> RobotGait:
+def find_robot_gait(
+    biped: Biped,
+    gait: PeriodicGait | None = None,
+    options: RunOptions = RunOptions(),
+    with_stability: bool = False,
+    tolerance: float = GAIT_TOLERANCE,
+) -> RobotGait:
     """The robot's periodic gait on ``gait`` (default: 10 m/s, 0.33 rad).
 
     The touchdown posture puts the CoM at (l0, alpha_td), nearest the SRDF posture
@@ -417,16 +562,19 @@ def find_robot_gait(biped: Biped, gait: PeriodicGait | None = None, options: Run
     options = replace(options, simulation=replace(options.simulation, rtol=tolerance, atol=tolerance))
     x, v = _touchdown(gait)
     posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=options.posture))
-    H0 = float(pin.computeCentroidalMomentum(biped.model, biped.data, *biped.to_pinocchio(
-        posture, touchdown_velocity(biped, posture, v))).angular[2])
+    H0 = float(
+        pin.computeCentroidalMomentum(
+            biped.model, biped.data, *biped.to_pinocchio(posture, touchdown_velocity(biped, posture, v))
+        ).angular[2]
+    )
 
     def miss(H):
         return orientation_miss(biped, gait, posture, H, options)
 
     # bracket the root from the least-kinetic-energy H_G outwards
     lo, hi, f_lo = H0, None, miss(H0)
-    for step in (5.0, 10.0, 20.0, 40.0):
-        for H in (H0 - step, H0 + step):
+    for width in (5.0, 10.0, 20.0, 40.0):
+        for H in (H0 - width, H0 + width):
             try:
                 fH = miss(H)
             except SlipFallError:
@@ -437,13 +585,16 @@ def find_robot_gait(biped: Biped, gait: PeriodicGait | None = None, options: Run
         if hi is not None:
             break
     if hi is None:
-        raise SlipFallError(f"no H_G within {H0 - 40:.1f} .. {H0 + 40:.1f} kg m^2/s closes the orientation "
-                            f"of the flight at {gait.speed} m/s, {gait.touchdown_angle} rad")
+        raise SlipFallError(
+            f"no H_G within {H0 - 40:.1f} .. {H0 + 40:.1f} kg m^2/s closes the orientation "
+            f"of the flight at {gait.speed} m/s, {gait.touchdown_angle} rad"
+        )
     H = brentq(miss, lo, hi, xtol=1e-12, rtol=1e-14)
     rates = touchdown_velocity(biped, posture, v, angular_momentum=H)
     out = RobotGait(gait, posture, rates, float(H))
-    step = simulate_running_step(biped, biped, gait.params, gait.touchdown_angle, posture, rates, 0.0, 0.0, 0,
-                                 posture, options)
+    step = simulate_running_step(
+        biped, biped, gait.params, gait.touchdown_angle, posture, rates, 0.0, 0.0, 0, posture, options
+    )
     if step.touchdown is not None:
         out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - posture, step.touchdown.qd - rates])))
     out.step = step.summary
@@ -457,20 +608,23 @@ def step_map(biped: Biped, robot_gait: RobotGait, state, options: RunOptions = R
     next touchdown state (relabelled), with the running controller (retargeting to the gait's
     posture)."""
     g = robot_gait.gait
-    s = simulate_running_step(biped, biped, g.params, g.touchdown_angle, state[:4], state[4:], 0.0, 0.0, 0,
-                              robot_gait.posture, options)
+    s = simulate_running_step(
+        biped, biped, g.params, g.touchdown_angle, state[:4], state[4:], 0.0, 0.0, 0, robot_gait.posture, options
+    )
     if s.touchdown is None:
         raise SlipFallError(f"the step from the perturbed state ended by {s.end}")
     return np.r_[s.touchdown.q, s.touchdown.qd]
 
 
-def step_map_eigenvalues(biped: Biped, robot_gait: RobotGait, options: RunOptions = RunOptions(),
-                         step: float = 1e-6) -> np.ndarray:
+def step_map_eigenvalues(
+    biped: Biped, robot_gait: RobotGait, options: RunOptions = RunOptions(), step: float = 1e-6
+) -> np.ndarray:
     """Eigenvalues of the step map's Jacobian at the gait (central differences, 16 steps)."""
     from ..gait import central_jacobian
 
-    J = central_jacobian(lambda x: step_map(biped, robot_gait, x, options), np.r_[robot_gait.posture, robot_gait.rates],
-                         step)
+    J = central_jacobian(
+        lambda x: step_map(biped, robot_gait, x, options), np.r_[robot_gait.posture, robot_gait.rates], step
+    )
     return np.linalg.eigvals(J)
 
 
@@ -513,14 +667,21 @@ class RunResult:
 
     def summary(self) -> dict:
         """The JSON summary (numbers SI; a quantity that does not exist is null)."""
-        return plain({
-            "variant": self.variant, "steps_requested": self.steps_requested,
-            "steps_completed": self.steps_completed, "end": self.end,
-            "periodic_residual": self.robot_gait.residual,
-            "angular_momentum_about_com": self.robot_gait.angular_momentum,
-            "perturb_apex": self.perturb_apex, "model_error": self.model_error,
-            "gait": self.robot_gait.to_dict(), "options": self.options, "steps": self.steps,
-        })
+        return plain(
+            {
+                "variant": self.variant,
+                "steps_requested": self.steps_requested,
+                "steps_completed": self.steps_completed,
+                "end": self.end,
+                "periodic_residual": self.robot_gait.residual,
+                "angular_momentum_about_com": self.robot_gait.angular_momentum,
+                "perturb_apex": self.perturb_apex,
+                "model_error": self.model_error,
+                "gait": self.robot_gait.to_dict(),
+                "options": self.options,
+                "steps": self.steps,
+            }
+        )
 
     def save_npz(self, path) -> Path:
         """Write the trajectory (:data:`RUN_ARRAYS`) and the summary (``meta``, JSON) to ``path``."""
@@ -545,12 +706,19 @@ def with_hip_mass_error(biped: Biped, fraction: float) -> Biped:
         jid = model.getJointId("hip")  # the hip point mass sits at the hip joint, on the stance thigh
         parent = model.parents[jid]
         model.inertias[parent] = model.inertias[parent] + pin.Inertia(
-            fraction * mh, model.jointPlacements[jid].translation, np.zeros((3, 3)))
+            fraction * mh, model.jointPlacements[jid].translation, np.zeros((3, 3))
+        )
         return model
 
     stance, flight = changed(biped.model), changed(biped.flight_model)
-    return replace(biped, model=stance, data=stance.createData(), flight_model=flight,
-                   flight_data=flight.createData(), total_mass=biped.total_mass + fraction * mh)
+    return replace(
+        biped,
+        model=stance,
+        data=stance.createData(),
+        flight_model=flight,
+        flight_data=flight.createData(),
+        total_mass=biped.total_mass + fraction * mh,
+    )
 
 
 def perturbed_touchdown(gait: PeriodicGait, apex_rise: float) -> np.ndarray:
@@ -558,16 +726,25 @@ def perturbed_touchdown(gait: PeriodicGait, apex_rise: float) -> np.ndarray:
     than the gait's at the same total energy (forward speed traded for height)."""
     p = gait.params
     h_apex = gait.apex_height + apex_rise
-    kinetic = 0.5 * gait.vx ** 2 - p.gravity * apex_rise  # per unit mass, at the new apex
+    kinetic = 0.5 * gait.vx**2 - p.gravity * apex_rise  # per unit mass, at the new apex
     h_td = p.leg_length * math.cos(gait.touchdown_angle)
     if kinetic <= 0 or h_apex <= h_td:
-        raise ParameterError(f"perturb_apex = {apex_rise} m: the apex must stay above the touchdown height "
-                             f"{h_td:.3f} m with some forward speed left")
+        raise ParameterError(
+            f"perturb_apex = {apex_rise} m: the apex must stay above the touchdown height "
+            f"{h_td:.3f} m with some forward speed left"
+        )
     return touchdown_state(p, gait.touchdown_angle, math.sqrt(2 * kinetic), -math.sqrt(2 * p.gravity * (h_apex - h_td)))
 
 
-def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options: RunOptions = RunOptions(),
-        perturb_apex: float = 0.0, model_error: float = 0.0, robot_gait: RobotGait | None = None) -> RunResult:
+def run(
+    biped: Biped,
+    gait: PeriodicGait | None = None,
+    steps: int = 20,
+    options: RunOptions = RunOptions(),
+    perturb_apex: float = 0.0,
+    model_error: float = 0.0,
+    robot_gait: RobotGait | None = None,
+) -> RunResult:
     """Run ``biped`` for ``steps`` steps on the SLIP gait ``gait`` (default 10 m/s, 0.33 rad).
 
     Parameters
@@ -585,8 +762,10 @@ def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options
     if not math.isfinite(perturb_apex):
         raise ParameterError(f"perturb_apex = {perturb_apex!r} m: it must be finite")
     if biped.is_series:
-        raise ParameterError("running needs a robot whose motors act on the links (parallel or nospring); "
-                             "the series robot cannot be synchronized by the paper's law")
+        raise ParameterError(
+            "running needs a robot whose motors act on the links (parallel or nospring); "
+            "the series robot cannot be synchronized by the paper's law"
+        )
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
     controller = biped if model_error == 0 else with_hip_mass_error(biped, model_error)
@@ -600,8 +779,9 @@ def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options
     foot_x, t = 0.0, 0.0
     records, pieces, end = [], [], "completed"
     for k in range(steps):
-        s = simulate_running_step(biped, controller, slip, gait.touchdown_angle, q, qd, foot_x, t, k,
-                                  robot_gait.posture, options)
+        s = simulate_running_step(
+            biped, controller, slip, gait.touchdown_angle, q, qd, foot_x, t, k, robot_gait.posture, options
+        )
         pieces.append(s.arrays)
         if s.touchdown is None:
             end = s.end
@@ -611,8 +791,13 @@ def run(biped: Biped, gait: PeriodicGait | None = None, steps: int = 20, options
         t = float(s.arrays["t"][-1])
         foot_x, q, qd = float(td.foot[0]), td.q, td.qd
     arrays = {k: np.concatenate([p[k] for p in pieces]) for k in RUN_ARRAYS}
-    opts = {"feedback_frequency": options.feedback_frequency, "shape_frequency": options.shape_frequency,
-            "rtol": options.simulation.rtol, "atol": options.simulation.atol, "max_step": options.simulation.max_step}
+    opts = {
+        "feedback_frequency": options.feedback_frequency,
+        "shape_frequency": options.shape_frequency,
+        "rtol": options.simulation.rtol,
+        "atol": options.simulation.atol,
+        "max_step": options.simulation.max_step,
+    }
     return RunResult(biped.variant, steps, robot_gait, records, end, arrays, perturb_apex, model_error, opts)
 
 

@@ -6,6 +6,7 @@ what the series robot's links are); the motors start at theta*(0) and theta*'(0)
 if asked), so the springs carry, at touchdown, the pre-load tau_s*(0) that the paper's law asks of
 the no-spring robot's motors.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,11 +33,12 @@ class SeriesStep:
     result: StepResult
     plan: object
     preload: np.ndarray  # spring torques at touchdown, per spring (hip, stance knee, swing knee)
+    biped: Biped
 
     def summary(self) -> dict:
         """The step's summary plus the springs': peak deflection [rad] and peak elastic energy [J]."""
         s = self.result.summary()
-        biped = self._biped
+        biped = self.biped
         q_pin = np.array([biped.to_pinocchio(q) for q in self.result.q])
         deflection = np.array([biped.springs.deflection(q) for q in q_pin])
         s["law"] = "dynamic-extension"
@@ -64,10 +66,15 @@ def link_touchdown_state(biped: Biped, gait: PeriodicGait, initial: InitialState
     return q, v
 
 
-def simulate_series_step(biped: Biped, gait: PeriodicGait | None = None, motor_offset: float = 0.0,
-                         options: SimulationOptions = SimulationOptions(),
-                         frequency: float = MOTOR_FREQUENCY, damping: float = MOTOR_DAMPING,
-                         with_flight: bool = True) -> SeriesStep:
+def simulate_series_step(
+    biped: Biped,
+    gait: PeriodicGait | None = None,
+    motor_offset: float = 0.0,
+    options: SimulationOptions = SimulationOptions(),
+    frequency: float = MOTOR_FREQUENCY,
+    damping: float = MOTOR_DAMPING,
+    with_flight: bool = True,
+) -> SeriesStep:
     """One step of the series robot with the dynamic-extension law.
 
     motor_offset : [rad] added to every motor's initial angle (the motors then converge to theta*).
@@ -78,8 +85,10 @@ def simulate_series_step(biped: Biped, gait: PeriodicGait | None = None, motor_o
     if not np.isfinite(motor_offset):
         raise ParameterError(f"motor_offset = {motor_offset!r} rad: it must be finite")
     if np.any(biped.springs.k <= 0):
-        raise ParameterError(f"series stiffness {biped.springs.k.tolist()} N m/rad: every spring needs K > 0 "
-                             "(a slack spring leaves its link unactuated)")
+        raise ParameterError(
+            f"series stiffness {np.asarray(biped.springs.k).tolist()} N m/rad: every spring needs K > 0 "
+            "(a slack spring leaves its link unactuated)"
+        )
     gait = gait or find_periodic_gait()
     slip = gait.params
     q_link, v_link = link_touchdown_state(biped, gait)
@@ -94,6 +103,4 @@ def simulate_series_step(biped: Biped, gait: PeriodicGait | None = None, motor_o
     slip_td = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
     law = SeriesTracking(biped, plan, frequency, damping)
     result = step_from_state(biped, gait, q0, qd0, slip_td, law, options, with_flight)
-    out = SeriesStep(result, plan, plan.spring_torque(0.0))
-    out._biped = biped
-    return out
+    return SeriesStep(result, plan, plan.spring_torque(0.0), biped)

@@ -6,6 +6,7 @@ and the SLIP's stance state. The robot's accelerations come from a
 when the robot's normal ground force m (a_c + g) . y reaches zero, or at another terminal event
 (:mod:`biped_slip.sim.events`).
 """
+
 from __future__ import annotations
 
 import math
@@ -30,8 +31,14 @@ class StanceSystem:
     height) or ask the law (normal force from its CoM acceleration, its condition number).
     """
 
-    def __init__(self, biped: Biped, slip: SlipParams, options: SimulationOptions, law: ControlLaw | None = None,
-                 on_slip_state=None):
+    def __init__(
+        self,
+        biped: Biped,
+        slip: SlipParams,
+        options: SimulationOptions,
+        law: ControlLaw | None = None,
+        on_slip_state=None,
+    ):
         self.biped, self.slip, self.options = biped, slip, options
         self.on_slip_state = on_slip_state
         self.record = None  # a dict to fill with (t, state bytes) -> (u, CoM acceleration), if wanted
@@ -40,7 +47,7 @@ class StanceSystem:
         self.law = biped_law(biped, slip) if law is None else law
         self._data = biped.model.createData()
         self._key = None
-        self._qdd = None
+        self._qdd = np.zeros(biped.model.nv)
         self._foot = biped.frame_id("swing_foot")
         self._knee = biped.model.joints[biped.model.getJointId("stance_knee")].idx_q
         self._swing_knee = biped.model.joints[biped.model.getJointId("swing_knee")].idx_q
@@ -55,8 +62,8 @@ class StanceSystem:
         if key != self._key:
             n = self.n
             if self.on_slip_state is not None:
-                self.on_slip_state(y[2 * n:])
-            self._qdd = self.law(y[:n], y[n:2 * n], t)
+                self.on_slip_state(y[2 * n :])
+            self._qdd = self.law(y[:n], y[n : 2 * n], t)
             self._key = key
         return self._qdd
 
@@ -67,7 +74,7 @@ class StanceSystem:
 
     def swing_foot_height(self, y) -> float:
         """Height [m] of the swing foot D (forward kinematics on the system's own data)."""
-        pin.framesForwardKinematics(self.biped.model, self._data, y[:self.n])
+        pin.framesForwardKinematics(self.biped.model, self._data, y[: self.n])
         return float(self._data.oMf[self._foot].translation[1])
 
     def condition_margin(self, y, t: float = 0.0) -> float:
@@ -84,11 +91,11 @@ class StanceSystem:
         qdd = self.evaluate(y, t)
         if self.record is not None:
             self.record[(t, y.tobytes())] = (np.array(self.law.u, float), np.array(self.law.com_acceleration, float))
-        l, a, ld, ad = values[2 * n:]
+        l, a, ld, ad = values[2 * n :]
         out = self._out.copy()
-        out[:n] = y[n:2 * n]
-        out[n:2 * n] = qdd
-        out[2 * n:] = (ld, ad, *slip_accelerations(l, a, ld, ad, *self._slip_constants))
+        out[:n] = y[n : 2 * n]
+        out[n : 2 * n] = qdd
+        out[2 * n :] = (ld, ad, *slip_accelerations(l, a, ld, ad, *self._slip_constants))
         return out
 
     def events(self) -> list[EventSpec]:
@@ -127,10 +134,17 @@ class StanceSolution:
         return None if self.record is None else self.record.get((float(self.t[i]), self.y[:, i].tobytes()))
 
 
-def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
-                          options: SimulationOptions = SimulationOptions(),
-                          law: ControlLaw | None = None, on_slip_state=None,
-                          record: bool = False) -> StanceSolution:
+def simulate_robot_stance(
+    biped: Biped,
+    q0,
+    qd0,
+    slip_state0,
+    slip: SlipParams,
+    options: SimulationOptions = SimulationOptions(),
+    law: ControlLaw | None = None,
+    on_slip_state=None,
+    record: bool = False,
+) -> StanceSolution:
     """Integrate the synchronized stance from the robot state (q0, qd0) (paper coordinates)
     and the SLIP state [l, alpha, l_dot, alpha_dot].
 
@@ -150,20 +164,28 @@ def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
     specs = system.events()
     broken = violated_at_start(specs, 0.0, y0)
     if broken is not None:
-        return StanceSolution(np.array([0.0]), y0[:, None], [Event(broken.name, 0.0, "stance")], broken.name,
-                              None, None, None, system.nfev)
+        return StanceSolution(
+            np.array([0.0]),
+            y0[:, None],
+            [Event(broken.name, 0.0, "stance")],
+            broken.name,
+            None,
+            None,
+            None,
+            system.nfev,
+        )
     sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=specs, **options.ivp())
     events = occurrences(specs, sol, "stance")
     slip_time, slip_state = first_time(specs, sol, "slip_takeoff")
     if slip_state is not None:
-        slip_state = slip_state[2 * biped.n:]
+        slip_state = slip_state[2 * biped.n :]
     terminal = {s.name for s in specs if s.terminal}
     if sol.status == 1:
         last = max((e for e in events if e.name in terminal), key=lambda e: e.time)
         end = last.name
         if end == "takeoff":
             # a vanishing normal force is a take-off only where the SLIP leg unloads too
-            qe, ve = sol.y[:biped.n, -1], sol.y[biped.n:2 * biped.n, -1]
+            qe, ve = sol.y[: biped.n, -1], sol.y[biped.n : 2 * biped.n, -1]
             rho = com_polar(biped.model, system._data, qe, ve).rho
             if abs(rho - slip.leg_length) > options.takeoff_tolerance:
                 end = "normal_force_negative"
@@ -176,7 +198,7 @@ def simulate_robot_stance(biped: Biped, q0, qd0, slip_state0, slip: SlipParams,
         events.append(Event(end, float(sol.t[-1]), "stance"))
     if slip_state is None and end == "takeoff":
         # the robot took off a hair before the SLIP: finish the SLIP's stance alone
-        rest = simulate_slip_stance(slip, sol.y[2 * biped.n:, -1], options)
+        rest = simulate_slip_stance(slip, sol.y[2 * biped.n :, -1], options)
         slip_state, slip_time = rest.takeoff, float(sol.t[-1] + rest.duration)
         events.append(Event("slip_takeoff", slip_time, "stance"))
     events.sort(key=lambda e: e.time)

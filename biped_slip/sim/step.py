@@ -4,6 +4,7 @@ Touchdown state (IK + minimum-kinetic-energy rates, or a given posture) -> synch
 (:mod:`biped_slip.sim.stance`) -> flight (:mod:`biped_slip.sim.flight`) -> :class:`StepResult`.
 Paper coordinates at the boundary (inputs and results); Pinocchio coordinates inside.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict
@@ -41,15 +42,27 @@ def stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, law: 
     qd_pap = np.empty((N, n))
     for i in range(N):
         y = stance.y[:, i]
-        q, v = y[:n], y[n:2 * n]
+        q, v = y[:n], y[n : 2 * n]
         law(q, v, float(stance.t[i]))
         u[i], grf[i] = law.u, ground_force(biped.total_mass, law.com_acceleration)
         p = com_polar(biped.model, data, q, v)
         com[i], comv[i], rho[i], gamma[i] = p.com, p.com_velocity, p.rho, p.gamma
         power[i] = u[i] * (biped.B.T @ v)  # u_i times its rotor speed Kg * (relative rate)
         q_pap[i], qd_pap[i] = biped.to_paper(q, v)
-    return dict(t=stance.t, q=q_pap, qd=qd_pap, u=u, joint_torque=u * biped.gear_ratio, motor_power=power,
-                grf=grf, com=com, com_velocity=comv, rho=rho, gamma=gamma, slip_state=stance.y[2 * n:].T.copy())
+    return dict(
+        t=stance.t,
+        q=q_pap,
+        qd=qd_pap,
+        u=u,
+        joint_torque=u * biped.gear_ratio,
+        motor_power=power,
+        grf=grf,
+        com=com,
+        com_velocity=comv,
+        rho=rho,
+        gamma=gamma,
+        slip_state=stance.y[2 * n :].T.copy(),
+    )
 
 
 def flight_outputs(biped: Biped, flight: FlightSolution) -> dict:
@@ -62,7 +75,7 @@ def flight_outputs(biped: Biped, flight: FlightSolution) -> dict:
     foot = np.empty((K, 2))
     com = np.empty((K, 2))
     for i in range(K):
-        qf, vf = flight.y[:nf, i], flight.y[nf:2 * nf, i]
+        qf, vf = flight.y[:nf, i], flight.y[nf : 2 * nf, i]
         foot[i], _, q[i], qd[i] = biped.flight_to_paper(qf, vf)
         com[i] = pin.centerOfMass(biped.flight_model, data, qf)[:2]
     return dict(t_flight=flight.t, q_flight=q, qd_flight=qd, foot_flight=foot, com_flight=com)
@@ -80,10 +93,15 @@ def ballistic(state, dt: float, gravity: float) -> np.ndarray:
     return np.array([x + vx * dt, y + vy * dt - 0.5 * gravity * dt * dt, vx, vy - gravity * dt])
 
 
-def simulate_robot_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
-                        options: SimulationOptions = SimulationOptions(),
-                        initial: InitialStateOptions = InitialStateOptions(),
-                        law: ControlLaw | None = None, with_flight: bool = True) -> StepResult:
+def simulate_robot_step(
+    biped: Biped,
+    gait: PeriodicGait | None = None,
+    q0=None,
+    options: SimulationOptions = SimulationOptions(),
+    initial: InitialStateOptions = InitialStateOptions(),
+    law: ControlLaw | None = None,
+    with_flight: bool = True,
+) -> StepResult:
     """Simulate one running step of ``biped`` synchronized with the SLIP gait ``gait``.
 
     Parameters
@@ -113,8 +131,16 @@ def simulate_robot_step(biped: Biped, gait: PeriodicGait | None = None, q0=None,
     return step_from_state(biped, gait, q0, qd0, slip_td, law, options, with_flight)
 
 
-def step_from_state(biped: Biped, gait: PeriodicGait, q0, qd0, slip_td, law: ControlLaw,
-                    options: SimulationOptions = SimulationOptions(), with_flight: bool = True) -> StepResult:
+def step_from_state(
+    biped: Biped,
+    gait: PeriodicGait,
+    q0,
+    qd0,
+    slip_td,
+    law: ControlLaw,
+    options: SimulationOptions = SimulationOptions(),
+    with_flight: bool = True,
+) -> StepResult:
     """One step from a given touchdown state: the robot at (q0, qd0) (paper coordinates), the SLIP
     at ``slip_td`` = [l, alpha, l_dot, alpha_dot], the stance driven by ``law``."""
     slip = gait.params
@@ -123,19 +149,26 @@ def step_from_state(biped: Biped, gait: PeriodicGait, q0, qd0, slip_td, law: Con
     n = biped.n
     events = list(stance.events)
     slip_stance_t = stance.t[stance.t <= slip_stance_end(stance)]
-    slip_stance_xy = polar_to_cartesian(*stance.y[2 * n:, :slip_stance_t.size]).T
+    slip_stance_xy = polar_to_cartesian(*stance.y[2 * n :, : slip_stance_t.size]).T
     empty2 = np.zeros((0, 2))
-    flight = dict(t_flight=np.zeros(0), q_flight=np.zeros((0, n)), qd_flight=np.zeros((0, n)),
-                  foot_flight=empty2, com_flight=empty2)
+    flight = dict(
+        t_flight=np.zeros(0),
+        q_flight=np.zeros((0, n)),
+        qd_flight=np.zeros((0, n)),
+        foot_flight=empty2,
+        com_flight=empty2,
+    )
     slip_t, slip_xy = slip_stance_t, slip_stance_xy
     flight_end, nfev, flight_ode = "not_simulated", stance.nfev, None
     if with_flight and stance.end == "takeoff":
-        qe, ve = stance.y[:n, -1], stance.y[n:2 * n, -1]
+        qe, ve = stance.y[:n, -1], stance.y[n : 2 * n, -1]
         # the SLIP's flight starts at its own take-off; bring it to the robot's take-off time
-        slip_c = ballistic(polar_to_cartesian(*stance.slip_takeoff_state), stance.t[-1] - stance.slip_takeoff_time,
-                           slip.gravity)
-        fl = simulate_robot_flight(biped, *biped.stance_to_flight(qe, ve), slip_c, slip, gait.touchdown_angle,
-                                   options, t0=float(stance.t[-1]))
+        slip_c = ballistic(
+            polar_to_cartesian(*stance.slip_takeoff_state), stance.t[-1] - stance.slip_takeoff_time, slip.gravity
+        )
+        fl = simulate_robot_flight(
+            biped, *biped.stance_to_flight(qe, ve), slip_c, slip, gait.touchdown_angle, options, t0=float(stance.t[-1])
+        )
         flight = flight_outputs(biped, fl)
         slip_t = np.concatenate([slip_stance_t, fl.slip_t[1:]])
         slip_xy = np.vstack([slip_stance_xy, fl.slip_y[:, 1:].T])
@@ -143,8 +176,21 @@ def step_from_state(biped: Biped, gait: PeriodicGait, q0, qd0, slip_td, law: Con
         flight_end, nfev, flight_ode = fl.end, nfev + fl.nfev, fl.ode
     events.sort(key=lambda e: e.time)
     return StepResult(
-        variant=biped.variant, rotor_inertia=biped.rotor_inertia, gear_ratio=biped.gear_ratio,
-        gait=gait.to_dict(), options=asdict(options), events=events, slip_t=slip_t, slip=slip_xy,
-        q0=q0, qd0=qd0, stance_end=stance.end, flight_end=flight_end, nfev=nfev,
-        stance_ode=stance.ode, flight_ode=flight_ode, **out, **flight,
+        variant=biped.variant,
+        rotor_inertia=biped.rotor_inertia,
+        gear_ratio=biped.gear_ratio,
+        gait=gait.to_dict(),
+        options=asdict(options),
+        events=events,
+        slip_t=slip_t,
+        slip=slip_xy,
+        q0=q0,
+        qd0=qd0,
+        stance_end=stance.end,
+        flight_end=flight_end,
+        nfev=nfev,
+        stance_ode=stance.ode,
+        flight_ode=flight_ode,
+        **out,
+        **flight,
     )

@@ -9,6 +9,7 @@
   K_sw, as the paper has it), so the physical knees swap stiffness here: the elastic energy that
   this adds or removes is reported.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
