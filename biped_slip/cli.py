@@ -341,11 +341,14 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_show(args) -> int:
-    """Simulate the step, then write HTML or serve it live."""
+    """Simulate the step (or load a run), then write HTML or a GIF, or serve it live."""
     import time
 
+    args.speed_factor_given = args.speed_factor is not None
+    if args.speed_factor is None:
+        args.speed_factor = 0.1
     from .sim import simulate_robot_step
-    from .viz import RunPlayback, export_html, start_viewer, stop_viewer
+    from .viz import RunPlayback, StepPlayback, export_html, start_viewer, stop_viewer
 
     if args.run is not None:  # a saved run: the robot it was run with
         from .model import build_biped
@@ -359,6 +362,19 @@ def cmd_show(args) -> int:
     else:
         biped = _build_biped(args)
         result = simulate_robot_step(biped, _gait(args))
+    if args.gif:
+        from .animation import save_gif
+
+        playback = result if isinstance(result, RunPlayback) else StepPlayback(result)
+        info = save_gif(
+            playback, biped, args.gif, args.speed_factor if args.speed_factor_given else 0.5, min(args.fps, 25.0)
+        )
+        print(
+            f"wrote {args.gif}: {info['frames']} frames at {info['fps']:g} fps ({info['duration']:.1f} s), "
+            f"{info['bytes'] / 1e6:.2f} MB"
+        )
+        if not args.html:
+            return 0
     if args.html:
         path = export_html(result, biped, args.html, args.speed_factor, args.fps)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in any browser, no server needed")
@@ -652,10 +668,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--html", default=None, help="write a self-contained HTML animation here instead of serving")
     p.add_argument(
+        "--gif", default=None, help="write an animated GIF here (stick figure beside the SLIP; default half speed)"
+    )
+    p.add_argument(
         "--speed-factor",
         type=float,
-        default=0.1,
-        help="playback speed: 1 = real time, 0.1 (default) = ten times slower",
+        default=None,
+        help="playback speed: 1 = real time (default 0.1 for meshcat, 0.5 for a GIF)",
     )
     p.add_argument("--fps", type=float, default=30.0, help="animation frames per second of playback (default 30)")
     p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")

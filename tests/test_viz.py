@@ -187,3 +187,20 @@ def test_show_cli(tmp_path, capsys):
     assert main(["show", "--html", str(tmp_path / "t.html"), "--speed-factor", "0"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "speed_factor" in err
+
+
+def test_gif_of_a_step_and_a_run(tmp_path, capsys):
+    from PIL import Image
+
+    from biped_slip.cli import main
+
+    assert main(["show", "--gif", str(tmp_path / "step.gif"), "--fps", "10"]) == 0
+    im = Image.open(tmp_path / "step.gif")
+    assert im.n_frames >= 5 and im.size[0] > 300
+    first = np.asarray(im.convert("RGB")).copy()
+    im.seek(im.n_frames - 1)
+    assert np.any(np.asarray(im.convert("RGB")) != first)  # the robot moves
+    assert main(["run", "--steps", "2", "--no-figures", "--out", str(tmp_path / "run")]) == 0
+    assert main(["show", "--run", str(tmp_path / "run"), "--gif", str(tmp_path / "run.gif"), "--fps", "10"]) == 0
+    assert "frames at 10 fps" in capsys.readouterr().out
+    assert (tmp_path / "run.gif").stat().st_size < 3e6

@@ -1,0 +1,93 @@
+"""Animated GIFs of a step or a run: the robot as a stick figure beside the SLIP, with the ground,
+the CoM traces and a metre scale (matplotlib's animation, Pillow writer; no window, no global
+matplotlib state: the figure has its own Agg canvas)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import OutputError, ParameterError
+from .plots import ROBOT_COLOR, SLIP_COLOR, STYLE
+
+
+def save_gif(
+    playback, biped, path, speed_factor: float = 0.5, fps: float = 20.0, view_width: float = 3.2, dpi: int = 80
+) -> dict:
+    """Write an animated GIF of ``playback`` (a :class:`~biped_slip.viz.StepPlayback` or
+    :class:`~biped_slip.viz.RunPlayback`) to ``path``.
+
+    speed_factor : playback speed (1 = real time, 0.5 = half speed). fps : frames per second.
+    view_width : [m] the width of the view, which follows the robot. Returns the frame count,
+    the frame rate, the duration [s] and the file size [bytes].
+    """
+    import matplotlib
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if not (math.isfinite(speed_factor) and speed_factor > 0):
+        raise ParameterError(f"speed_factor = {speed_factor}: it must be > 0 (1 = real time)")
+    if not (math.isfinite(fps) and 1 <= fps <= 60):
+        raise ParameterError(f"fps = {fps}: it must be in [1, 60]")
+    n_frames = int(math.ceil(playback.duration / speed_factor * fps)) + 1
+    with matplotlib.rc_context(STYLE):
+        fig = Figure(figsize=(6.4, 3.0), dpi=dpi)
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
+        com_robot, com_slip = np.asarray(playback.robot_com), np.asarray(playback.slip_com)
+        x_lo, x_hi = float(com_robot[:, 0].min()) - 2.0, float(com_robot[:, 0].max()) + 2.0
+        ax.fill_between([x_lo, x_hi], -0.2, 0.0, color="0.85", lw=0)
+        ax.axhline(0.0, color="0.3", lw=1.0)
+        ax.plot(com_robot[:, 0], com_robot[:, 1], color=ROBOT_COLOR, lw=0.8, alpha=0.5)
+        ax.plot(com_slip[:, 0], com_slip[:, 1], color=SLIP_COLOR, lw=0.8, alpha=0.6)
+        (stance_leg,) = ax.plot([], [], "-", color="#1f77b4", lw=3.0, solid_capstyle="round")
+        (swing_leg,) = ax.plot([], [], "-", color="0.45", lw=2.2, solid_capstyle="round")
+        (hip,) = ax.plot([], [], "o", color=ROBOT_COLOR, ms=9)
+        (slip_leg,) = ax.plot([], [], "-", color=SLIP_COLOR, lw=1.5)
+        (slip_mass,) = ax.plot([], [], "o", color=SLIP_COLOR, ms=7, alpha=0.9)
+        (scale,) = ax.plot([], [], "-", color="k", lw=2)
+        scale_text = ax.text(0, 0, "1 m", fontsize=7, ha="center", va="bottom")
+        clock = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=7, va="top")
+        ax.set_aspect("equal")
+        ax.set_ylim(-0.15, 1.0)
+        ax.set_yticks([0.0, 0.5, 1.0])
+        ax.set_ylabel("y [m]")
+        ax.set_xlabel("x [m]")
+        ax.legend(
+            [stance_leg, swing_leg, slip_mass],
+            ["robot: stance leg", "swing leg", "SLIP"],
+            fontsize=6,
+            loc="upper right",
+            ncol=3,
+        )
+        fig.tight_layout()
+
+        def draw(k):
+            t = min(k * speed_factor / fps, playback.duration)
+            foot, q, _ = playback.robot(t)
+            p = biped.joint_positions(np.asarray(q)[: biped.n], foot)
+            stance_leg.set_data(*np.array([p["A"], p["B"], p["H"]]).T)
+            swing_leg.set_data(*np.array([p["H"], p["C"], p["D"]]).T)
+            hip.set_data([p["H"][0]], [p["H"][1]])
+            s_foot, s_com = playback.slip(t)
+            slip_leg.set_data([s_foot[0], s_com[0]], [s_foot[1], s_com[1]])
+            slip_mass.set_data([s_com[0]], [s_com[1]])
+            centre = float(p["H"][0])
+            ax.set_xlim(centre - view_width / 2, centre + view_width / 2)
+            x0 = centre + view_width / 2 - 1.25
+            scale.set_data([x0, x0 + 1.0], [-0.08, -0.08])
+            scale_text.set_position((x0 + 0.5, -0.075))
+            clock.set_text(f"t = {t:.3f} s  ({speed_factor:g}x real time)")
+            return stance_leg, swing_leg, hip, slip_leg, slip_mass, scale, scale_text, clock
+
+        anim = FuncAnimation(fig, draw, frames=n_frames, blit=False)
+        path = Path(path)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            anim.save(path, writer=PillowWriter(fps=fps))
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return {"frames": n_frames, "fps": fps, "duration": n_frames / fps, "bytes": path.stat().st_size}
