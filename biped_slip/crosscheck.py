@@ -7,7 +7,7 @@
   gravity) and CoM.
 
 Every comparison runs at random states and reports, per quantity, the largest relative error
-max |a - b| / max(1, max |b|) over the states (b: the reference). ``biped-slip check`` prints it.
+max abs(a - b) / max(1, max abs(b)) over the states (b: the reference). ``biped-slip check`` prints it.
 
 MuJoCo reads the ``<mujoco><compiler .../></mujoco>`` element inside the shipped URDFs (other
 URDF parsers ignore it). It bounds every body's mass and principal inertias from below by 1e-12

@@ -111,7 +111,7 @@ class MotorModel:
 
 def most_stable_touchdown_angle(speed: float, angles=None) -> float | None:
     """The rule of the speed study: at each speed the touchdown angle [rad] whose SLIP gait has the
-    smallest largest non-energy |eigenvalue| (most self-stable), on a grid; None if no gait."""
+    smallest largest non-energy abs(eigenvalue) (most self-stable), on a grid; None if no gait."""
     from .slip import SlipParams
     from .slip_batch import CONVERGED, batch_periodic_gaits
 
@@ -178,7 +178,7 @@ def springs_study(
     maxiter: int = 120,
 ) -> dict:
     """The parallel robot's hip, stance-knee and swing-knee stiffnesses [N m/rad] (free angles as
-    in the description) that minimize ``objective``: "peak_torque" (the largest peak |u| [N m]) or
+    in the description) that minimize ``objective``: "peak_torque" (the largest peak abs(u) [N m]) or
     "positive_work" (positive motor work per step [J]); Nelder-Mead on log-stiffness from the
     paper's 200 / 1000 / 500."""
     from scipy.optimize import minimize

@@ -47,7 +47,7 @@ VERDICTS = ("stable", "neutral", "unstable", "unknown", "no_gait", "not_converge
 
 def classify_stability(max_abs_eigenvalue: float, neutral_tolerance: float = defaults.NEUTRAL_TOLERANCE) -> str:
     """The one stability criterion (gaits, maps and the CLI): "stable" when the largest non-energy
-    |eigenvalue| is below 1 - ``neutral_tolerance``, "unstable" above 1 + ``neutral_tolerance``,
+    abs(eigenvalue) is below 1 - ``neutral_tolerance``, "unstable" above 1 + ``neutral_tolerance``,
     "neutral" in between, "unknown" when it is NaN."""
     if not math.isfinite(max_abs_eigenvalue):
         return "unknown"
@@ -160,7 +160,7 @@ def _classify(J, neutral_tol):
 
 
 def central_jacobian(fun, x, step: float = 1e-5) -> np.ndarray:
-    """Central finite-difference Jacobian of ``fun`` at ``x``, each step ``step`` max(1, |x_j|)
+    """Central finite-difference Jacobian of ``fun`` at ``x``, each step ``step`` max(1, abs(x_j))
     (the SLIP's section map here, the robot's step map in :mod:`biped_slip.sim.running`)."""
     x = np.asarray(x, float)
     columns = []
@@ -388,7 +388,7 @@ class StabilityMap:
 
 
 def map_cells(job) -> tuple[np.ndarray, np.ndarray]:
-    """One chunk of a stability map, (max |eigenvalue|, status) of shape (rows, angles): the
+    """One chunk of a stability map, (max abs(eigenvalue), status) of shape (rows, angles): the
     function an executor runs (a plain, picklable module function)."""
     axis, values, angles, params, policy, speed = job
     V, A = np.meshgrid(values, angles, indexing="ij")

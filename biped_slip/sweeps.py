@@ -3,8 +3,8 @@
 A sweep is a list of :class:`CaseSpec` (frozen, serializable: every field a number or a string),
 usually the grid of :func:`grid` over parameters such as the gear ratio and the speed. Each case
 is one synchronized step of the robot (or its dynamic extension for series springs, or a run of
-N steps), and gives one row (:func:`evaluate_case`): the inputs, the end event, peak |u| and
-peak |power| per motor, positive motor work, the mechanical cost of transport, the
+N steps), and gives one row (:func:`evaluate_case`): the inputs, the end event, peak abs(u) and
+peak abs(power) per motor, positive motor work, the mechanical cost of transport, the
 synchronization error and the wall time. A case that fails (no SLIP gait, an event ends the
 stance) is a row with its reason, never a crashed sweep.
 

@@ -1,7 +1,7 @@
 """The synchronization law of the paper (section III): make the CoM obey the SLIP's stance dynamics.
 
 For any Pinocchio model with actuation matrix B and passive generalized forces tau_passive
-(springs), at a state (q, v):
+(springs), at a state (q, v)::
 
     M qdd + h = B u,        h = nle(q, v) - tau_passive                     (eq. 2, 6)
     [rho_ddot, gamma_ddot] = f + B' u                                         (eq. 15-18)
@@ -75,16 +75,30 @@ class SynchronizationLaw:
 
     Parameters
     ----------
-    model, data : Pinocchio model (armature included in its mass matrix) and its data.
-    B : (nv, nu) actuation matrix (u -> generalized forces).
-    passive_torque : q -> (nv,) passive generalized forces [N m] (springs); None for none.
-    slip : the template whose stance dynamics the CoM must follow.
-    origin : (3,) contact point [m] (default the world origin).  plane : (horizontal, vertical)
-        axis indices, as in :func:`biped_slip.com_polar.com_polar`.
+    model, data
+        Pinocchio model (armature included in its mass matrix) and its data.
+    B
+        (nv, nu) actuation matrix, from u to generalized forces.
+    passive_torque
+        A function of q giving the (nv,) passive generalized forces [N m] (springs); None for none.
+    slip
+        The template whose stance dynamics the CoM must follow.
+    origin
+        (3,) contact point [m] (default the world origin).
+    plane
+        (horizontal, vertical) axis indices, as in :func:`biped_slip.com_polar.com_polar`.
 
-    Calling ``law(q, v)`` returns qdd and leaves ``u``, ``com_acceleration``, ``condition``,
-    ``rho``... in attributes; :meth:`terms` packs the last evaluation into a :class:`SyncTerms`.
-    It is a :class:`~biped_slip.control.ControlLaw` (time-invariant: ``t`` is accepted and unused).
+    Notes
+    -----
+    Calling ``law(q, v)`` returns qdd and leaves ``u``, ``com_acceleration``, ``condition``, ``rho``
+    and the other intermediate quantities in attributes; :meth:`terms` packs the last evaluation
+    into a :class:`SyncTerms`.
+    It is a :class:`~biped_slip.control.ControlLaw`, time-invariant unless the feedback is on.
+
+    Feedback (off by default, as in the paper): with ``feedback_frequency`` w > 0 [rad/s] and a
+    ``reference(t) -> (l, alpha, l_dot, alpha_dot)`` SLIP trajectory, the desired polar
+    accelerations gain w^2 (reference - (rho, gamma)) + 2 zeta w (its rate), ``zeta`` being
+    ``feedback_damping``, so model errors and drift do not accumulate.
     """
 
     def __init__(

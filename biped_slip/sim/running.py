@@ -64,6 +64,8 @@ FEEDBACK_FREQUENCY = 60.0
 class RunOptions:
     """Options of a run (SI units).
 
+    Attributes
+    ----------
     posture : SRDF posture the touchdown posture is searched near ("running": q = 0.3, -0.9,
         -0.6, -2.2 rad, the swing leg folded).
     feedback_frequency [rad/s], feedback_damping : the stance's PD on the synchronization error

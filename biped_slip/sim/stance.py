@@ -148,6 +148,8 @@ def simulate_robot_stance(
     """Integrate the synchronized stance from the robot state (q0, qd0) (paper coordinates)
     and the SLIP state [l, alpha, l_dot, alpha_dot].
 
+    Parameters
+    ----------
     law : the control law (default the paper's, :func:`~biped_slip.control.biped_law`).
     on_slip_state : called with the SLIP's state before each evaluation of the law (a feedback
         law's reference can read the SLIP integrated beside the robot: smooth and exact).
