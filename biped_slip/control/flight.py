@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from ..model import Biped, actuation_matrix, symmetric_from_upper
 from .plans import QuinticPlan
+from .plant import CoMFromLastEvaluation, actuated_rows_torque
 
 #: Default shape feedback: natural frequency [rad/s] and damping ratio of the tracking error.
 SHAPE_FREQUENCY = 60.0
@@ -49,7 +50,7 @@ def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-class ShapeTracking:
+class ShapeTracking(CoMFromLastEvaluation):
     """A :class:`~biped_slip.control.ControlLaw` on ``biped``'s flight model: the actuated joint
     angles follow ``plan`` (in Pinocchio's joint angles, time from the flight's start ``t0`` [s]).
 
@@ -76,8 +77,6 @@ class ShapeTracking:
         self.s = actuated_joints(biped)
         self.Bs = B[self.s]  # square, invertible (gear ratio times joint sense)
         self._Bs_inv = np.linalg.inv(self.Bs)
-        contiguous = np.array_equal(self.s, np.arange(self.s[0], self.s[0] + len(self.s)))
-        self._ss = (slice(self.s[0], self.s[-1] + 1),) * 2 if contiguous else None
         M = pin.computeMinverse(self.model, self.data, pin.neutral(self.model))
         self._symmetrize = not np.allclose(M, M.T)
         self.kp, self.kd = frequency**2, 2.0 * damping * frequency
@@ -94,18 +93,10 @@ class ShapeTracking:
         if self._symmetrize:
             Minv = symmetric_from_upper(Minv)
         Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q))
-        Mss = Minv[self._ss] if self._ss is not None else Minv[np.ix_(s, s)]
-        tau_s = _solve3(Mss, a_s + Minv_h[s]) if len(s) == 3 else np.linalg.solve(Mss, a_s + Minv_h[s])
-        qdd = Minv[:, s] @ tau_s - Minv_h
+        tau_s, qdd = actuated_rows_torque(Minv, Minv_h, s, a_s, _solve3 if len(s) == 3 else np.linalg.solve)
         self.u = self._Bs_inv @ tau_s
         self.qdd, self._state = qdd, (q, v)
         return qdd
-
-    @property
-    def com_acceleration(self) -> np.ndarray:
-        q, v = self._state
-        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
-        return np.array(self.data.acom[0][:2])
 
 
 # ---------------------------------------------------------------------------- planning

@@ -13,7 +13,31 @@ import numpy as np
 import pinocchio as pin
 
 
-class _ForwardDynamics:
+class CoMFromLastEvaluation:
+    """The ``com_acceleration`` of a law that keeps ``model``, ``data``, ``qdd`` and ``_state``
+    (q, v) of its last evaluation: one Pinocchio pass, on demand."""
+
+    model: pin.Model
+    data: pin.Data
+    qdd: np.ndarray
+    _state: tuple | None
+
+    @property
+    def com_acceleration(self) -> np.ndarray:
+        """(2,) the model's CoM acceleration [m/s^2] at the last evaluation."""
+        q, v = self._state
+        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
+        return np.array(self.data.acom[0][:2])
+
+
+def actuated_rows_torque(Minv: np.ndarray, Minv_h: np.ndarray, rows, accelerations, solve=np.linalg.solve):
+    """Computed torque when only ``rows`` carry torque: the generalized forces tau on those rows
+    that give them ``accelerations``, and every coordinate's qdd, from qdd = M^-1 (tau - h)."""
+    tau = solve(Minv[np.ix_(rows, rows)], accelerations + Minv_h[rows])
+    return tau, Minv[:, rows] @ tau - Minv_h
+
+
+class _ForwardDynamics(CoMFromLastEvaluation):
     """qdd = ABA(model, q, v, springs(q) + B u), with the CoM acceleration on demand."""
 
     def __init__(self, model: pin.Model, passive_torque: Callable | None, B: np.ndarray | None):
@@ -29,13 +53,6 @@ class _ForwardDynamics:
         self.qdd = pin.aba(self.model, self.data, q, v, tau).copy()
         self._state = (q, v)
         return self.qdd
-
-    @property
-    def com_acceleration(self) -> np.ndarray:
-        """(2,) the model's CoM acceleration [m/s^2] at the last evaluation."""
-        q, v = self._state
-        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
-        return np.array(self.data.acom[0][:2])
 
 
 class MotorsOff(_ForwardDynamics):

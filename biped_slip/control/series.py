@@ -33,6 +33,7 @@ from ..errors import ParameterError
 from ..model import Biped, actuation_matrix, symmetric_from_upper
 from ..slip import SlipParams
 from .pinv import SynchronizationLaw
+from .plant import CoMFromLastEvaluation, actuated_rows_torque
 
 #: Motor-side feedback of the series law: natural frequency [rad/s] and damping ratio.
 MOTOR_FREQUENCY = 500.0
@@ -117,7 +118,7 @@ def _joint_of_q(model: pin.Model, idx_q: int) -> int:
     return next(j for j in range(1, model.njoints) if model.joints[j].idx_q == idx_q)
 
 
-class SeriesTracking:
+class SeriesTracking(CoMFromLastEvaluation):
     """Pass two, a :class:`~biped_slip.control.ControlLaw` on the series stance model: the motor
     output angles follow the plan theta*(t) by computed torque (the link rows carry no motor
     torque), with PD feedback (``frequency`` [rad/s], ``damping``) on theta - theta*."""
@@ -148,14 +149,7 @@ class SeriesTracking:
         if self._symmetrize:
             Minv = symmetric_from_upper(Minv)
         Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.springs.torque(q))
-        tau_m = np.linalg.solve(Minv[np.ix_(self.m_v, self.m_v)], a_m + Minv_h[self.m_v])
-        self.qdd = Minv[:, self.m_v] @ tau_m - Minv_h
+        tau_m, self.qdd = actuated_rows_torque(Minv, Minv_h, self.m_v, a_m)
         self.u = self.Bm_inv @ tau_m
         self._state = (q, v)
         return self.qdd
-
-    @property
-    def com_acceleration(self) -> np.ndarray:
-        q, v = self._state
-        pin.centerOfMass(self.model, self.data, q, v, self.qdd)
-        return np.array(self.data.acom[0][:2])
