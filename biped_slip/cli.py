@@ -405,7 +405,11 @@ def cmd_run(args) -> int:
     biped = _build_biped(args)
     gait = _gait(args)
     frequency = RunOptions().feedback_frequency if args.feedback_frequency is None else args.feedback_frequency
-    options = RunOptions(feedback_frequency=0.0 if args.no_feedback else frequency, swing_fold=args.swing_fold)
+    options = RunOptions(
+        feedback_frequency=0.0 if args.no_feedback else frequency,
+        swing_fold=args.swing_fold,
+        guide_foot_from=args.guide_foot_from,
+    )
     result = run(
         biped, gait, steps=args.steps, options=options, perturb_apex=args.perturb_apex, model_error=args.model_error
     )
@@ -707,6 +711,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-feedback", action="store_true", help="the paper's law alone in stance")
     p.add_argument(
         "--swing-fold", type=float, default=-0.3, help="extra landing-knee flexion at mid-flight [rad] (default -0.3)"
+    )
+    p.add_argument(
+        "--guide-foot-from",
+        type=float,
+        default=0.0,
+        metavar="FRACTION",
+        help="from this fraction of each flight on, guide the landing foot along its planned path (default 0: off; "
+        "0.6 makes a wrong-model controller land on time)",
     )
     p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default results/run)")
     p.add_argument("--no-figures", action="store_true")

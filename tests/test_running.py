@@ -232,3 +232,21 @@ def test_flight_going_on_after_the_slip_landed_does_not_fail(parallel):
     fl = simulate_robot_flight(b, qf, vf, slip_state, g.gait.params, 0.33, t_end=0.01)
     assert fl.end in ("planned_touchdown", "robot_touchdown")
     assert "slip_touchdown" not in [e.name for e in fl.events]
+
+
+def test_foot_guidance_lets_a_wrong_model_run(parallel):
+    """With a 5 % heavier hip in the controller's model, guiding the landing foot along its planned
+    world path over the last 40 % of each flight lets the parallel robot run 20 steps (the shape
+    plan alone: 13), with the feedback on; on the exact model the guidance changes next to nothing."""
+    b, g = parallel
+    guided = RunOptions(guide_foot_from=0.6)
+    r = run(b, steps=20, model_error=0.05, robot_gait=g, options=guided)
+    assert r.end == "completed" and r.steps_completed == 20
+    assert max(s["sync_error"] for s in r.steps) < 1e-2  # bounded: the controller's CoM estimate is a few mm off
+    exact = run(b, steps=2, robot_gait=g, options=guided)
+    assert exact.end == "completed"
+    assert max(s["landing_foot_speed"] for s in exact.steps) <= 1e-6 and max(s["impulse"] for s in exact.steps) == 0.0
+    from biped_slip.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="guide_foot_from"):
+        RunOptions(guide_foot_from=1.5)

@@ -173,3 +173,101 @@ def close_orientation(
     if abs(f0) < abs(f1):
         b1, f1 = b0, f0
     return with_b(b1), float(f1)
+
+
+# ---------------------------------------------------------------------------- the landing foot, guided
+def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: float, samples: int = 240):
+    """The world path of the landing (swing) foot that ``plan`` predicts on the controller's model,
+    from the take-off state (qf, vf), for t in [``t_from``, plan.duration] [s] from take-off: the CoM
+    ballistic, the orientation from H_G conservation, the shape the plan's. Returns a spline of the
+    foot's (x, y) [m] (its derivatives are the velocity and the acceleration)."""
+    from scipy.integrate import cumulative_simpson
+    from scipy.interpolate import make_interp_spline
+
+    m = controller.flight_model
+    d = m.createData()
+    s = actuated_joints(controller)
+    H = float(angular_momentum_row(controller, qf) @ vf)
+    pin.centerOfMass(m, d, qf, vf)
+    c0, vc0 = d.com[0][:2].copy(), d.vcom[0][:2].copy()
+    g = -m.gravity.linear[1]
+    q = pin.neutral(m)
+    T = plan.duration
+    # the orientation: theta_dot = (H - A_s . s_dot) / A_theta on a fine grid, integrated by Simpson
+    fine = np.linspace(0.0, T, 4 * samples + 1)
+    rate = np.empty(fine.size)
+    for i, t in enumerate(fine):
+        sig, sig_dot, _ = plan(t)
+        q[s] = sig
+        row = pin.computeCentroidalMap(m, d, q)[5]
+        rate[i] = (H - row[s] @ sig_dot) / row[2]
+    theta = make_interp_spline(fine, float(qf[2]) + cumulative_simpson(rate, x=fine, initial=0.0), k=5)
+    fid = controller.frame_id("swing_foot", flight=True)
+    grid = np.linspace(t_from, T, samples)
+    feet = np.empty((samples, 2))
+    for i, t in enumerate(grid):
+        qi = pin.neutral(m)
+        qi[s] = plan(t)[0]
+        qi[2] = theta(t)
+        rel = pin.centerOfMass(m, d, qi)[:2]  # the CoM with the foot A at the origin
+        qi[:2] = c0 + vc0 * t - np.array([0.0, 0.5 * g * t * t]) - rel
+        pin.framesForwardKinematics(m, d, qi)
+        feet[i] = d.oMf[fid].translation[:2]
+    return make_interp_spline(grid, feet, k=5)
+
+
+class FootGuidedTracking(ShapeTracking):
+    """:class:`ShapeTracking` until ``t_switch`` [s]; from then on the landing foot follows the world
+    path ``foot_path`` (a spline of t - t0) with PD feedback, and the trailing knee (shape
+    coordinate 0) its plan. On an exact model the foot is on that path anyway; on a wrong one the
+    foot still lands where and when the plan put it, at rest, and the posture absorbs the error."""
+
+    def __init__(
+        self,
+        biped: Biped,
+        plan: QuinticPlan,
+        foot_path,
+        t_switch: float,
+        t0: float = 0.0,
+        frequency: float = SHAPE_FREQUENCY,
+        damping: float = SHAPE_DAMPING,
+    ):
+        super().__init__(biped, plan, t0, frequency, damping)
+        self.foot_path, self.foot_velocity, self.foot_acceleration = (
+            foot_path,
+            foot_path.derivative(1),
+            foot_path.derivative(2),
+        )
+        self.t_switch = float(t_switch)
+        self._foot = biped.frame_id("swing_foot", flight=True)
+
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
+        if t < self.t_switch:
+            return super().__call__(q, v, t)
+        m, d, s = self.model, self.data, self.s
+        tau_rel = min(t - self.t0, self.plan.duration)
+        sd, vd, ad = self.plan(t - self.t0)
+        Minv = pin.computeMinverse(m, d, q)
+        if self._symmetrize:
+            Minv = symmetric_from_upper(Minv)
+        Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q))
+        pin.forwardKinematics(m, d, q, v, np.zeros(m.nv))
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        J = pin.getFrameJacobian(m, d, self._foot, pin.LOCAL_WORLD_ALIGNED)[:2]
+        drift = pin.getFrameClassicalAcceleration(m, d, self._foot, pin.LOCAL_WORLD_ALIGNED).linear[:2]
+        p, pv = d.oMf[self._foot].translation[:2], J @ v
+        a_foot = (
+            self.foot_acceleration(tau_rel)
+            + self.kp * (self.foot_path(tau_rel) - p)
+            + self.kd * (self.foot_velocity(tau_rel) - pv)
+        )
+        k = s[0]  # the trailing knee keeps its plan
+        a_k = ad[0] + self.kp * (sd[0] - q[k]) + self.kd * (vd[0] - v[k])
+        A = np.vstack([J @ Minv[:, s], Minv[k, s]])
+        b = np.concatenate([a_foot - drift + J @ Minv_h, [a_k + Minv_h[k]]])
+        tau_s = np.linalg.solve(A, b)
+        qdd = Minv[:, s] @ tau_s - Minv_h
+        self.u = self._Bs_inv @ tau_s
+        self.qdd, self._state = qdd, (q, v)
+        return qdd

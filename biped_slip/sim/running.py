@@ -52,6 +52,11 @@ from .stance import simulate_robot_stance
 from .step import ballistic
 from .touchdown import Touchdown, landing_foot_state, relabel, touch_down
 
+#: From this fraction of the flight on, the landing foot follows the world path the plan predicts
+#: for it (0, the default: never). With a 5 % hip-mass error, 0.6 lets the parallel robot run 20
+#: steps (13 without); on an exact model it costs twice the run time and lands the foot at 2e-7
+#: instead of 6e-8 m/s, so it is off unless asked for (``run --guide-foot-from 0.6``).
+GUIDE_FOOT_FROM = 0.0
 #: Integration tolerance of a run (rtol = atol); the paper's one-step study keeps 1e-9.
 RUN_TOLERANCE = 1e-8
 #: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0). An
@@ -75,6 +80,9 @@ class RunOptions:
     contact_tolerance [m] : at the planned touchdown time a landing foot this close to the ground
         has landed; higher, the flight goes on until it touches (reported "landing_foot_late").
     orientation_coordinate : the shape coordinate whose bump closes the orientation (1: hip).
+    guide_foot_from : from this fraction of the planned flight on, the landing foot follows the
+        world path the plan predicts for it, with the trailing knee on its plan (0: the shape plan
+        to the end). A controller whose model is wrong then still lands the foot on time.
     swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
         negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
         0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
@@ -94,6 +102,7 @@ class RunOptions:
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
     swing_fold: float = -0.3
+    guide_foot_from: float = GUIDE_FOOT_FROM
     simulation: SimulationOptions = field(
         default_factory=lambda: SimulationOptions(rtol=RUN_TOLERANCE, atol=RUN_TOLERANCE, takeoff_tolerance=1e-2)
     )
@@ -112,6 +121,8 @@ class RunOptions:
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
         if not math.isfinite(self.swing_fold):
             raise ParameterError(f"swing_fold = {self.swing_fold!r} rad: it must be finite")
+        if not 0 <= self.guide_foot_from < 1:
+            raise ParameterError(f"guide_foot_from = {self.guide_foot_from!r}: a fraction of the flight in [0, 1)")
         if self.orientation_coordinate not in (0, 1, 2):
             raise ParameterError(f"orientation_coordinate = {self.orientation_coordinate}: 0, 1 or 2")
 
@@ -217,7 +228,16 @@ def _fly(
     the law of each and how the flight ended."""
     sim = options.simulation
     nf = biped.flight_model.nv
-    law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
+    if options.guide_foot_from > 0:  # the last part of the flight guides the landing foot itself
+        from ..control.flight import FootGuidedTracking, predict_foot_path
+
+        start = options.guide_foot_from * plan.duration
+        path = predict_foot_path(controller, plan.shape, qf, vf, start)
+        law = FootGuidedTracking(
+            controller, plan.shape, path, t0 + start, t0, options.shape_frequency, options.shape_damping
+        )
+    else:
+        law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
     if controller is not biped:
         law = OnPlant(
             law,
@@ -561,7 +581,10 @@ def find_robot_gait(
     from scipy.optimize import brentq
 
     gait = gait or find_periodic_gait()
-    options = replace(options, simulation=replace(options.simulation, rtol=tolerance, atol=tolerance))
+    # the gait is the pure shape plan's fixed point (the foot guidance follows the same path)
+    options = replace(
+        options, guide_foot_from=0.0, simulation=replace(options.simulation, rtol=tolerance, atol=tolerance)
+    )
     x, v = _touchdown(gait)
     posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=options.posture))
     H0 = float(
