@@ -34,7 +34,7 @@ class FlightSystem:
         self._data = biped.flight_model.createData()
         self._foot = biped.frame_id("swing_foot", flight=True)
         self.nfev = 0
-        self.torques = {}  # (t, state bytes) -> u at every evaluation (the samples' are among them)
+        self.torques = None  # a dict to fill with (t, state bytes) -> u at every evaluation, if wanted
 
     def rhs(self, t, y):
         self.nfev += 1
@@ -43,7 +43,8 @@ class FlightSystem:
         out[:m] = y[m : 2 * m]
         out[m : 2 * m] = self.law(y[:m], y[m : 2 * m], t)
         out[2 * m :] = (y[2 * m + 2], y[2 * m + 3], 0.0, -self.slip.gravity)
-        self.torques[(t, y.tobytes())] = np.array(self.law.u, float)
+        if self.torques is not None:
+            self.torques[(t, y.tobytes())] = np.array(self.law.u, float)
         return out
 
     def swing_foot(self, y) -> np.ndarray:
@@ -101,6 +102,7 @@ def simulate_robot_flight(
     t_end: float | None = None,
     trailing_foot_terminal: bool = False,
     touchdown_margin: float = 0.0,
+    record: bool = False,
 ) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
     :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
@@ -111,8 +113,11 @@ def simulate_robot_flight(
         1 mm below the ground ends the flight (running), instead of being only reported.
     touchdown_margin : [m] the swing foot's contact event fires this far below the ground (a planned
         landing arrives at zero height with zero speed, a tangency the event must not catch early).
+    record : keep the law's u at every evaluation (``FlightSolution.u``), so outputs need not
+        evaluate the law again.
     """
     system = FlightSystem(biped, slip, law)
+    system.torques = {} if record else None
     y0 = np.concatenate([q, v, slip_com_state])
     specs = system.events(touchdown_angle, trailing_foot_terminal, touchdown_margin)
     stop = t0 + options.flight_time_limit if t_end is None else t_end

@@ -44,12 +44,12 @@ from ..errors import OutputError, ParameterError, SlipFallError
 from ..gait import PeriodicGait, find_periodic_gait
 from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
 from ..json_tools import plain
-from ..model import Biped, actuation_matrix, ground_force
+from ..model import Biped, actuation_matrix
 from ..slip import flight_time_to_height, polar_to_cartesian, slip_stance_reference, touchdown_state
 from .flight import simulate_robot_flight
 from .options import SimulationOptions
 from .stance import simulate_robot_stance
-from .step import ballistic
+from .step import ballistic, stance_outputs
 from .touchdown import Touchdown, landing_foot_state, relabel, touch_down
 
 #: From this fraction of the flight on, the landing foot follows the world path the plan predicts
@@ -258,6 +258,7 @@ def _fly(
         t_end=t0 + plan.duration,
         trailing_foot_terminal=True,
         touchdown_margin=options.contact_tolerance,
+        record=True,
     )
     pieces, laws, end = [fl], [law], fl.end
     if end == "planned_touchdown":
@@ -275,6 +276,7 @@ def _fly(
                 t,
                 law,
                 trailing_foot_terminal=True,
+                record=True,
             )
             pieces.append(more)
             laws.append(law)
@@ -345,26 +347,18 @@ def simulate_running_step(
     true_slip = None if controller is biped else slip_stance_reference(slip, true0)
     ts = stance.t
     N = ts.size
-    u_st, grf, com_st, comv_st = np.empty((N, 3)), np.empty((N, 2)), np.empty((N, 2)), np.empty((N, 2))
-    q_st, qd_st, pw_st = np.empty((N, n)), np.empty((N, n)), np.empty((N, 3))
-    rho_err, gamma_err = np.empty(N), np.empty(N)
+    out = stance_outputs(biped, slip, stance, law, on_slip_state=reference.update)
     data = biped.model.createData()
-    H_st = np.empty(N)
-    for i in range(N):
-        qi, vi = stance.y[:n, i], stance.y[n : 2 * n, i]
-        known = stance.law_outputs(i)
-        if known is None:  # the start, or an event's interpolated state: evaluate the law there
-            reference.update(stance.y[2 * n :, i])
-            law(qi, vi, float(ts[i]))
-            known = (law.u, law.com_acceleration)
-        u_st[i], grf[i] = known[0], ground_force(biped.total_mass, known[1])
-        pi = com_polar(biped.model, data, qi, vi)
-        com_st[i], comv_st[i] = pi.com + (foot_x, 0.0), pi.com_velocity
-        l_i, a_i = (stance.y[2 * n, i], stance.y[2 * n + 1, i]) if true_slip is None else true_slip(float(ts[i]))[:2]
-        rho_err[i], gamma_err[i] = pi.rho - l_i, pi.gamma - a_i
-        pw_st[i] = u_st[i] * (biped.B.T @ vi)
-        q_st[i], qd_st[i] = biped.to_paper(qi, vi)
-        H_st[i] = pin.computeCentroidalMomentum(biped.model, data, qi, vi).angular[2]
+    H_st = np.array(
+        [
+            pin.computeCentroidalMomentum(biped.model, data, stance.y[:n, i], stance.y[n : 2 * n, i]).angular[2]
+            for i in range(N)
+        ]
+    )
+    # the sync error: against the SLIP beside the robot, or one from the true CoM state (model error)
+    ref = out["slip_state"][:, :2] if true_slip is None else np.array([true_slip(float(t))[:2] for t in ts])
+    rho_err, gamma_err = out["rho"] - ref[:, 0], out["gamma"] - ref[:, 1]
+    u_st, grf, pw_st = out["u"], out["grf"], out["motor_power"]
     slip_st = polar_to_cartesian(*stance.y[2 * n : 2 * n + 2], 0.0 * ts, 0.0 * ts)[:2].T + (foot_x, 0.0)
     clearance = _swing_clearance(biped, stance.y[:n].T)
     summary = {
@@ -380,12 +374,12 @@ def simulate_running_step(
     summary["sync_error"] = max(summary["sync_error_rho"], summary["sync_error_gamma"])
     arrays = dict(
         t=t_start + ts,
-        com=com_st,
-        com_velocity=comv_st,
+        com=out["com"] + (foot_x, 0.0),
+        com_velocity=out["com_velocity"],
         phase=np.zeros(N, np.int8),
         step=np.full(N, index),
-        q=q_st,
-        qd=qd_st,
+        q=out["q"],
+        qd=out["qd"],
         u=u_st,
         power=pw_st,
         stance_foot=np.tile((foot_x, 0.0), (N, 1)),

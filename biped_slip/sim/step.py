@@ -24,10 +24,12 @@ from .results import StepResult
 from .stance import StanceSolution, simulate_robot_stance
 
 
-def stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, law: ControlLaw) -> dict:
-    """The stance's time series at the solver's samples (paper coordinates, SI units): the law
-    evaluated again at each sample for u and the ground force; the CoM's polar state from
-    :func:`~biped_slip.com_polar.com_polar` on a data of its own (not the law's)."""
+def stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, law: ControlLaw, on_slip_state=None) -> dict:
+    """The stance's time series at the solver's samples (paper coordinates, SI units): u and the
+    ground force as recorded during the integration (``record=True``), else the law evaluated
+    again at the sample (``on_slip_state`` first receives the sample's SLIP state, as in the
+    integration); the CoM's polar state from :func:`~biped_slip.com_polar.com_polar` on a data of
+    its own (not the law's)."""
     n = biped.n
     N = stance.t.size
     data = biped.model.createData()
@@ -43,8 +45,13 @@ def stance_outputs(biped: Biped, slip: SlipParams, stance: StanceSolution, law: 
     for i in range(N):
         y = stance.y[:, i]
         q, v = y[:n], y[n : 2 * n]
-        law(q, v, float(stance.t[i]))
-        u[i], grf[i] = law.u, ground_force(biped.total_mass, law.com_acceleration)
+        known = stance.law_outputs(i)
+        if known is None:  # not recorded (or an event's interpolated state): evaluate the law there
+            if on_slip_state is not None:
+                on_slip_state(y[2 * n :])
+            law(q, v, float(stance.t[i]))
+            known = (law.u, law.com_acceleration)
+        u[i], grf[i] = known[0], ground_force(biped.total_mass, known[1])
         p = com_polar(biped.model, data, q, v)
         com[i], comv[i], rho[i], gamma[i] = p.com, p.com_velocity, p.rho, p.gamma
         power[i] = u[i] * (biped.B.T @ v)  # u_i times its rotor speed Kg * (relative rate)
