@@ -255,7 +255,12 @@ def flight_time_to_height(y0, vy0, height, gravity) -> float:
             f"the flight apex {y0 + vy0 * vy0 / (2 * gravity):.4f} m is below the touchdown height "
             f"{height:.4f} m: the leg cannot reach the ground at its touchdown angle from above"
         )
-    return (vy0 + math.sqrt(disc)) / gravity
+    t = (vy0 + math.sqrt(disc)) / gravity
+    if t <= 0:  # both roots in the past: already below the height and falling
+        raise SlipFallError(
+            f"the CoM is at {y0:.4f} m, falling at {vy0:.3f} m/s, already below the touchdown height {height:.4f} m"
+        )
+    return t
 
 
 def simulate_slip_flight(

@@ -257,3 +257,13 @@ def test_slip_params_accept_any_real_number():
     for bad in (True, "80", float("nan"), -1):
         with pytest.raises(ParameterError, match="mass"):
             SlipParams(mass=bad)
+
+
+def test_flight_time_to_a_height_already_passed_is_a_fall():
+    """Below the height and falling, both roots are in the past: no flight reaches it (it used to
+    return a negative time, which surfaced as a bad plan duration)."""
+    from biped_slip.slip import flight_time_to_height
+
+    assert flight_time_to_height(0.70, 0.0, 0.65, 9.81) == pytest.approx(math.sqrt(2 * 0.05 / 9.81))
+    with pytest.raises(SlipFallError, match="already below"):
+        flight_time_to_height(0.60, -2.0, 0.65, 9.81)  # its apex (0.80 m) is in the past
