@@ -408,6 +408,7 @@ def cmd_run(args) -> int:
     options = RunOptions(
         feedback_frequency=0.0 if args.no_feedback else frequency,
         swing_fold=args.swing_fold,
+        guide_foot=args.guide_foot,
         guide_foot_from=args.guide_foot_from,
     )
     result = run(
@@ -713,12 +714,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--swing-fold", type=float, default=-0.3, help="extra landing-knee flexion at mid-flight [rad] (default -0.3)"
     )
     p.add_argument(
+        "--guide-foot",
+        choices=defaults.GUIDE_FOOT_MODES,
+        default=defaults.GUIDE_FOOT,
+        help=f"when the landing foot follows its predicted world path late in the flight (default {defaults.GUIDE_FOOT}: "
+        "when it is above that path, as a wrong model makes it; on an exact model it never is)",
+    )
+    p.add_argument(
         "--guide-foot-from",
         type=float,
-        default=0.0,
+        default=defaults.GUIDE_FOOT_FROM,
         metavar="FRACTION",
-        help="from this fraction of each flight on, guide the landing foot along its planned path (default 0: off; "
-        "0.6 makes a wrong-model controller land on time)",
+        help=f"the fraction of each flight where the foot is checked and guidance may start (default {defaults.GUIDE_FOOT_FROM})",
     )
     p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default results/run)")
     p.add_argument("--no-figures", action="store_true")

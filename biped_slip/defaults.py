@@ -38,6 +38,18 @@ GAIT_ATOL = 1e-12
 #: Eigenvalue band around |lambda| = 1 inside which a gait is called "neutral".
 NEUTRAL_TOLERANCE = 1e-3
 
+# running: the landing foot's guidance (biped_slip.sim.running.RunOptions)
+#: When the landing foot is guided along the world path the plan predicts for it, judged at
+#: :data:`GUIDE_FOOT_FROM` of the flight from the measured foot: "late" (the default: when it is
+#: more than :data:`~biped_slip.sim.running.GUIDE_FOOT_TOLERANCE` above that path, so it would land late), "off_path" (more
+#: than that off it in any direction), "always" or "never".
+GUIDE_FOOT = "late"
+GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
+#: The fraction of the flight where the landing foot is checked against its predicted path, and
+#: from which it may be guided. With a 2 to 5 % lighter hip in the controller's model, 0.8 lands
+#: the foot with 0.3 to 4.7 N s (median per step) against 1.2 to 5.4 N s at 0.6.
+GUIDE_FOOT_FROM = 0.8
+
 
 @dataclass(frozen=True)
 class IntegrationOptions:

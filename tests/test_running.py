@@ -234,19 +234,104 @@ def test_flight_going_on_after_the_slip_landed_does_not_fail(parallel):
     assert "slip_touchdown" not in [e.name for e in fl.events]
 
 
-def test_foot_guidance_lets_a_wrong_model_run(parallel):
-    """With a 5 % heavier hip in the controller's model, guiding the landing foot along its planned
-    world path over the last 40 % of each flight lets the parallel robot run 20 steps (the shape
-    plan alone: 13), with the feedback on; on the exact model the guidance changes next to nothing."""
+def test_wrong_model_runs_twenty_steps_heavier_or_lighter(parallel):
+    """A controller whose hip is 5 % off runs 20 steps either way with the defaults: believed
+    heavier, its landing foot is below its predicted path and lands early with an impulse (which
+    keeps H_G bounded); believed lighter, the foot is above its path and would land late (the next
+    flight then fails), so it is guided along the path and lands softly."""
     b, g = parallel
-    guided = RunOptions(guide_foot_from=0.6)
-    r = run(b, steps=20, model_error=0.05, robot_gait=g, options=guided)
-    assert r.end == "completed" and r.steps_completed == 20
-    assert max(s["sync_error"] for s in r.steps) < 1e-2  # bounded: the controller's CoM estimate is a few mm off
-    exact = run(b, steps=2, robot_gait=g, options=guided)
-    assert exact.end == "completed"
-    assert max(s["landing_foot_speed"] for s in exact.steps) <= 1e-6 and max(s["impulse"] for s in exact.steps) == 0.0
+    heavy = run(b, steps=20, model_error=0.05, robot_gait=g)
+    assert heavy.end == "completed" and heavy.steps_completed == 20
+    assert max(s["sync_error"] for s in heavy.steps) < 1e-2  # bounded: the controller's CoM estimate is mm off
+    assert all(s["foot_path_offset"][1] < -1e-4 and not s["foot_guided"] for s in heavy.steps)
+    assert min(s["impulse"] for s in heavy.steps) > 1.0
+    light = run(b, steps=20, model_error=-0.05, robot_gait=g)
+    assert light.end == "completed" and light.steps_completed == 20
+    assert all(s["foot_path_offset"][1] > 1e-4 and s["foot_guided"] for s in light.steps)
+    assert max(s["landing_foot_speed"] for s in light.steps) < 0.5  # 0.36 m/s at most (1 to 2 m/s heavier)
+    assert max(s["impulse"] for s in light.steps) < 0.25 * np.median([s["impulse"] for s in heavy.steps])
+    unguided = run(b, steps=3, model_error=-0.05, robot_gait=g, options=RunOptions(guide_foot="never"))
+    assert unguided.end != "completed"  # what the guidance is for
+
+
+def test_exact_model_is_not_guided(parallel):
+    """On the exact model the measured foot is on its predicted path (to the prediction's error), so
+    the default guidance never acts and the run is the shape plan's."""
+    b, g = parallel
+    late, never = (run(b, steps=2, robot_gait=g, options=RunOptions(guide_foot=m)) for m in ("late", "never"))
+    assert late.end == never.end == "completed"
+    for s, t in zip(late.steps, never.steps):
+        assert s["foot_path_deviation"] < 1e-7 and not s["foot_guided"]
+        assert t["foot_path_deviation"] is None
+        assert s["landing_foot_speed"] <= 1e-6 and s["impulse"] == 0.0
+        assert s["sync_error"] == pytest.approx(t["sync_error"], abs=1e-9)
+    always = run(b, steps=2, robot_gait=g, options=RunOptions(guide_foot="always"))
+    assert always.end == "completed" and all(s["foot_guided"] for s in always.steps)
+    # guided on an exact model, the foot follows the predicted path's spline: 8e-6 m/s at landing
+    # (a sub-mN s impulse), against 6e-8 m/s on the shape plan, hence "late" rather than "always"
+    assert max(s["landing_foot_speed"] for s in always.steps) <= 1e-4
+
+
+def test_controller_plans_toward_its_own_com_estimate(parallel):
+    """The touchdown posture a wrong-model controller aims at puts its own CoM estimate at
+    (l0, alpha_td); the true model's posture would put it millimetres off."""
+    from biped_slip.com_polar import com_polar
+    from biped_slip.sim.running import controller_touchdown_posture
+
+    b, g = parallel
+    wrong = with_hip_mass_error(b, 0.05)
+
+    def polar(model_of, q):
+        p = com_polar(model_of.model, model_of.model.createData(), *model_of.to_pinocchio(q, np.zeros(4)))
+        return np.array([p.rho, p.gamma])
+
+    target = controller_touchdown_posture(wrong, g.gait)
+    l0, alpha = g.gait.params.leg_length, g.gait.touchdown_angle
+    assert np.allclose(polar(wrong, target), [l0, alpha], atol=1e-9)
+    assert np.allclose(polar(b, g.posture), [l0, alpha], atol=1e-9)
+    assert np.max(np.abs(polar(wrong, g.posture) - [l0, alpha])) > 1e-3
+    assert np.allclose(controller_touchdown_posture(b, g.gait), g.posture, atol=1e-8)
+
+
+def test_anchored_foot_path_starts_at_the_measured_foot_and_ends_on_the_prediction(parallel, rng):
+    """FootGuidedTracking.anchor: the target equals the foot's measured position, velocity and
+    acceleration at the switch, and the predicted path from the planned touchdown on."""
+    from scipy.interpolate import make_interp_spline
+
+    from biped_slip.control.flight import FootGuidedTracking
+
+    b, g = parallel
+    T = 0.12
+    plan = QuinticPlan.between(T, (np.zeros(3), np.zeros(3), np.zeros(3)), (np.ones(3), np.zeros(3), np.zeros(3)))
+    grid = np.linspace(0.05, T, 30)
+    path = make_interp_spline(grid, np.c_[1.0 + 2.0 * grid, 0.3 * (T - grid) ** 2], k=5)
+    law = FootGuidedTracking(b, plan, path, t_switch=0.05, t0=0.0)
+    m = b.flight_model
+    q = pin.neutral(m)
+    q[:3] = (0.1, 0.8, 0.2)
+    q[3:] = rng.uniform(-0.5, 0.5, m.nq - 3)
+    v, a = rng.normal(size=m.nv), rng.normal(size=m.nv)
+    law.anchor(q, v, a)
+    p_meas, J, drift = law._foot_kinematics(q, v)
+    p0, v0, a0 = law._target(0.05)
+    assert np.allclose(p0, p_meas, atol=1e-12)
+    assert np.allclose(v0, J @ v, atol=1e-12)
+    assert np.allclose(a0, J @ a + drift, atol=1e-9)
+    pT, vT, _ = law._target(T)
+    assert np.allclose(pT, path(T), atol=1e-12) and np.allclose(vT, path.derivative(1)(T), atol=1e-12)
+    late, v_late, _ = law._target(T + 0.01)  # a foot still up after the planned touchdown is lowered
+    assert late[1] == pytest.approx(pT[1] - 0.01 * law.descent_speed)
+    assert v_late[1] == pytest.approx(vT[1] - law.descent_speed)
+
+
+def test_guidance_options_are_checked():
     from biped_slip.errors import ParameterError
 
     with pytest.raises(ParameterError, match="guide_foot_from"):
         RunOptions(guide_foot_from=1.5)
+    with pytest.raises(ParameterError, match="guide_foot_from"):
+        RunOptions(guide_foot_from=0.0)
+    with pytest.raises(ParameterError, match="late, off_path, always, never"):
+        RunOptions(guide_foot="sometimes")
+    with pytest.raises(ParameterError, match="guide_foot_tolerance"):
+        RunOptions(guide_foot_tolerance=float("nan"))

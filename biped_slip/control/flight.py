@@ -26,6 +26,8 @@ from .plant import CoMFromLastEvaluation, actuated_rows_torque
 #: Default shape feedback: natural frequency [rad/s] and damping ratio of the tracking error.
 SHAPE_FREQUENCY = 60.0
 SHAPE_DAMPING = 1.0
+#: [m/s] How fast a guided landing foot still above the ground after the planned touchdown is lowered.
+LATE_DESCENT_SPEED = 0.1
 
 
 def actuated_joints(biped: Biped) -> np.ndarray:
@@ -117,13 +119,19 @@ def _gauss_legendre(nodes: int):
 
 
 def flight_orientation(
-    biped: Biped, plan: QuinticPlan, theta0: float, H: float, nodes: int = ORIENTATION_NODES
+    biped: Biped,
+    plan: QuinticPlan,
+    theta0: float,
+    H: float,
+    nodes: int = ORIENTATION_NODES,
+    until: float | None = None,
 ) -> float:
     """The base orientation (stance-shank angle, Pinocchio's root rotation [rad]) at the end of
-    ``plan``, from H_G conservation: theta_dot = (H - A_s . sigma_dot) / A_theta along the plan,
-    integrated by Gauss-Legendre quadrature (the integrand does not depend on theta itself)."""
+    ``plan`` (or at ``until`` [s] from take-off), from H_G conservation: theta_dot = (H - A_s .
+    sigma_dot) / A_theta along the plan, integrated by Gauss-Legendre quadrature (the integrand
+    does not depend on theta itself)."""
     s = actuated_joints(biped)
-    T = plan.duration
+    T = plan.duration if until is None else float(until)
     x, w = _gauss_legendre(nodes)
     m = biped.flight_model
     d = m.createData()
@@ -176,6 +184,42 @@ def close_orientation(
 
 
 # ---------------------------------------------------------------------------- the landing foot, guided
+class _PredictedFlight:
+    """The flight ``plan`` predicts on the controller's model from the take-off state (qf, vf):
+    the CoM ballistic, H_G constant, the shape the plan's."""
+
+    def __init__(self, controller: Biped, plan: QuinticPlan, qf, vf):
+        self.controller, self.plan = controller, plan
+        self.m = m = controller.flight_model
+        self.d = m.createData()
+        self.s = actuated_joints(controller)
+        self.H = float(angular_momentum_row(controller, qf) @ vf)
+        pin.centerOfMass(m, self.d, qf, vf)
+        self.c0, self.vc0 = self.d.com[0][:2].copy(), self.d.vcom[0][:2].copy()
+        self.g = -m.gravity.linear[1]
+        self.theta0 = float(qf[2])
+        self.foot = controller.frame_id("swing_foot", flight=True)
+
+    def foot_at(self, t: float, theta: float) -> np.ndarray:
+        """The landing foot's world position [m] at ``t`` [s] from take-off, base orientation ``theta``."""
+        m, d = self.m, self.d
+        qi = pin.neutral(m)
+        qi[self.s] = self.plan(t)[0]
+        qi[2] = theta
+        rel = pin.centerOfMass(m, d, qi)[:2]  # the CoM with the foot A at the origin
+        qi[:2] = self.c0 + self.vc0 * t - np.array([0.0, 0.5 * self.g * t * t]) - rel
+        pin.framesForwardKinematics(m, d, qi)
+        return d.oMf[self.foot].translation[:2].copy()
+
+
+def predict_foot_position(controller: Biped, plan: QuinticPlan, qf, vf, t: float) -> np.ndarray:
+    """The landing foot's world position [m] that ``plan`` predicts at ``t`` [s] from take-off (see
+    :func:`predict_foot_path`; the orientation by Gauss-Legendre quadrature)."""
+    flight = _PredictedFlight(controller, plan, qf, vf)
+    theta = flight_orientation(controller, plan, flight.theta0, flight.H, until=t)
+    return flight.foot_at(t, theta)
+
+
 def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: float, samples: int = 240):
     """The world path of the landing (swing) foot that ``plan`` predicts on the controller's model,
     from the take-off state (qf, vf), for t in [``t_from``, plan.duration] [s] from take-off: the CoM
@@ -184,13 +228,8 @@ def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: floa
     from scipy.integrate import cumulative_simpson
     from scipy.interpolate import make_interp_spline
 
-    m = controller.flight_model
-    d = m.createData()
-    s = actuated_joints(controller)
-    H = float(angular_momentum_row(controller, qf) @ vf)
-    pin.centerOfMass(m, d, qf, vf)
-    c0, vc0 = d.com[0][:2].copy(), d.vcom[0][:2].copy()
-    g = -m.gravity.linear[1]
+    flight = _PredictedFlight(controller, plan, qf, vf)
+    m, d, s = flight.m, flight.d, flight.s
     q = pin.neutral(m)
     T = plan.duration
     # the orientation: theta_dot = (H - A_s . s_dot) / A_theta on a fine grid, integrated by Simpson
@@ -200,19 +239,10 @@ def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: floa
         sig, sig_dot, _ = plan(t)
         q[s] = sig
         row = pin.computeCentroidalMap(m, d, q)[5]
-        rate[i] = (H - row[s] @ sig_dot) / row[2]
-    theta = make_interp_spline(fine, float(qf[2]) + cumulative_simpson(rate, x=fine, initial=0.0), k=5)
-    fid = controller.frame_id("swing_foot", flight=True)
+        rate[i] = (flight.H - row[s] @ sig_dot) / row[2]
+    theta = make_interp_spline(fine, flight.theta0 + cumulative_simpson(rate, x=fine, initial=0.0), k=5)
     grid = np.linspace(t_from, T, samples)
-    feet = np.empty((samples, 2))
-    for i, t in enumerate(grid):
-        qi = pin.neutral(m)
-        qi[s] = plan(t)[0]
-        qi[2] = theta(t)
-        rel = pin.centerOfMass(m, d, qi)[:2]  # the CoM with the foot A at the origin
-        qi[:2] = c0 + vc0 * t - np.array([0.0, 0.5 * g * t * t]) - rel
-        pin.framesForwardKinematics(m, d, qi)
-        feet[i] = d.oMf[fid].translation[:2]
+    feet = np.array([flight.foot_at(t, float(theta(t))) for t in grid])
     return make_interp_spline(grid, feet, k=5)
 
 
@@ -220,7 +250,18 @@ class FootGuidedTracking(ShapeTracking):
     """:class:`ShapeTracking` until ``t_switch`` [s]; from then on the landing foot follows the world
     path ``foot_path`` (a spline of t - t0) with PD feedback, and the trailing knee (shape
     coordinate 0) its plan. On an exact model the foot is on that path anyway; on a wrong one the
-    foot still lands where and when the plan put it, at rest, and the posture absorbs the error."""
+    foot still lands where and when the plan put it, at rest, and the posture absorbs the error.
+
+    :meth:`anchor` starts the path from the foot's measured state instead: the difference to the
+    predicted path (position, velocity, acceleration) at ``t_switch`` is blended to zero at the
+    planned touchdown by a quintic, so the feedback starts without an error and the foot ends
+    on the predicted touchdown point, at rest.
+
+    descent_speed [m/s] : a foot still above the ground after the planned touchdown (a wrong model
+        leaves it a fraction of a mm up) is lowered at this speed; held at the touchdown point, a
+        critically damped PD would only creep toward the ground while the body falls (0.13 mm
+        took 46 ms, and the next stance started 3.6 cm low).
+    """
 
     def __init__(
         self,
@@ -231,8 +272,10 @@ class FootGuidedTracking(ShapeTracking):
         t0: float = 0.0,
         frequency: float = SHAPE_FREQUENCY,
         damping: float = SHAPE_DAMPING,
+        descent_speed: float = LATE_DESCENT_SPEED,
     ):
         super().__init__(biped, plan, t0, frequency, damping)
+        self.descent_speed = float(descent_speed)
         self.foot_path, self.foot_velocity, self.foot_acceleration = (
             foot_path,
             foot_path.derivative(1),
@@ -240,28 +283,57 @@ class FootGuidedTracking(ShapeTracking):
         )
         self.t_switch = float(t_switch)
         self._foot = biped.frame_id("swing_foot", flight=True)
+        self._offset = None
 
-    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
-        if t < self.t_switch:
-            return super().__call__(q, v, t)
-        m, d, s = self.model, self.data, self.s
-        tau_rel = min(t - self.t0, self.plan.duration)
-        sd, vd, ad = self.plan(t - self.t0)
-        Minv = pin.computeMinverse(m, d, q)
-        if self._symmetrize:
-            Minv = symmetric_from_upper(Minv)
-        Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q))
+    def _foot_kinematics(self, q, v):
+        m, d = self.model, self.data
         pin.forwardKinematics(m, d, q, v, np.zeros(m.nv))
         pin.computeJointJacobians(m, d, q)
         pin.updateFramePlacements(m, d)
         J = pin.getFrameJacobian(m, d, self._foot, pin.LOCAL_WORLD_ALIGNED)[:2]
         drift = pin.getFrameClassicalAcceleration(m, d, self._foot, pin.LOCAL_WORLD_ALIGNED).linear[:2]
-        p, pv = d.oMf[self._foot].translation[:2], J @ v
-        a_foot = (
-            self.foot_acceleration(tau_rel)
-            + self.kp * (self.foot_path(tau_rel) - p)
-            + self.kd * (self.foot_velocity(tau_rel) - pv)
-        )
+        return d.oMf[self._foot].translation[:2].copy(), J, drift
+
+    def anchor(self, q, v, qdd) -> np.ndarray:
+        """Start the path at the foot's state at ``t_switch`` from the flight state (q, v) and the
+        accelerations ``qdd`` the controller commanded there (Pinocchio flight coordinates).
+        Returns the foot's offset from the predicted path there [m]."""
+        p, J, drift = self._foot_kinematics(q, v)
+        tau = self.t_switch - self.t0
+        e = p - self.foot_path(tau)
+        e_dot = J @ v - self.foot_velocity(tau)
+        e_ddot = J @ qdd + drift - self.foot_acceleration(tau)
+        remaining = self.plan.duration - tau
+        if remaining > 0:
+            self._offset = QuinticPlan.between(remaining, (e, e_dot, e_ddot), (np.zeros(2),) * 3)
+        return e
+
+    def _target(self, tau: float):
+        """The foot's target (position, velocity, acceleration) at ``tau`` [s] from take-off."""
+        T = self.plan.duration
+        late = max(tau - T, 0.0)
+        tau = min(tau, T)
+        p, v, a = self.foot_path(tau), self.foot_velocity(tau), self.foot_acceleration(tau)
+        if self._offset is not None:
+            dp, dv, da = self._offset(tau - (self.t_switch - self.t0))
+            p, v, a = p + dp, v + dv, a + da
+        if late > 0:
+            p, v = p + (0.0, -self.descent_speed * late), v + (0.0, -self.descent_speed)
+        return p, v, a
+
+    def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
+        if t < self.t_switch:
+            return super().__call__(q, v, t)
+        s = self.s
+        tau_rel = t - self.t0
+        sd, vd, ad = self.plan(tau_rel)
+        Minv = pin.computeMinverse(self.model, self.data, q)
+        if self._symmetrize:
+            Minv = symmetric_from_upper(Minv)
+        Minv_h = Minv @ (pin.nonLinearEffects(self.model, self.data, q, v) - self.biped.flight_springs.torque(q))
+        p, J, drift = self._foot_kinematics(q, v)
+        p_d, v_d, a_d = self._target(tau_rel)
+        a_foot = a_d + self.kp * (p_d - p) + self.kd * (v_d - J @ v)
         k = s[0]  # the trailing knee keeps its plan
         a_k = ad[0] + self.kp * (sd[0] - q[k]) + self.kd * (vd[0] - v[k])
         A = np.vstack([J @ Minv[:, s], Minv[k, s]])

@@ -33,13 +33,17 @@ from ..control import biped_law
 from ..control.flight import (
     SHAPE_DAMPING,
     SHAPE_FREQUENCY,
+    FootGuidedTracking,
     ShapeTracking,
     actuated_joints,
     angular_momentum_row,
     close_orientation,
+    predict_foot_path,
+    predict_foot_position,
 )
 from ..control.plans import QuinticPlan
 from ..control.plant import OnPlant
+from ..defaults import GUIDE_FOOT, GUIDE_FOOT_FROM, GUIDE_FOOT_MODES
 from ..errors import OutputError, ParameterError, SlipFallError
 from ..gait import PeriodicGait, find_periodic_gait
 from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
@@ -52,11 +56,10 @@ from .stance import simulate_robot_stance
 from .step import ballistic, stance_outputs
 from .touchdown import Touchdown, landing_foot_state, relabel, touch_down
 
-#: From this fraction of the flight on, the landing foot follows the world path the plan predicts
-#: for it (0, the default: never). With a 5 % hip-mass error, 0.6 lets the parallel robot run 20
-#: steps (13 without); on an exact model it costs twice the run time and lands the foot at 2e-7
-#: instead of 6e-8 m/s, so it is off unless asked for (``run --guide-foot-from 0.6``).
-GUIDE_FOOT_FROM = 0.0
+#: [m] How far off its predicted path the landing foot may be before it is guided. On an exact
+#: model it is 1.2e-9 m off (the prediction's own error at rtol 1e-8); with a 2 % hip-mass error
+#: about 0.8 mm, with 5 % 1.3 to 3.3 mm: the threshold sits between, orders from each.
+GUIDE_FOOT_TOLERANCE = 1e-5
 #: Integration tolerance of a run (rtol = atol); the paper's one-step study keeps 1e-9.
 RUN_TOLERANCE = 1e-8
 #: Stance synchronization feedback of a run [rad/s] (the paper's study runs without: 0). An
@@ -78,11 +81,27 @@ class RunOptions:
     shape_frequency [rad/s], shape_damping : the flight's PD on the shape error.
     impact_speed_tolerance [m/s] : a landing foot slower than this lands without an impulse.
     contact_tolerance [m] : at the planned touchdown time a landing foot this close to the ground
-        has landed; higher, the flight goes on until it touches (reported "landing_foot_late").
+        has landed; higher, the flight goes on, the foot lowered at
+        :data:`~biped_slip.control.flight.LATE_DESCENT_SPEED` until it touches (reported
+        "landing_foot_late").
     orientation_coordinate : the shape coordinate whose bump closes the orientation (1: hip).
-    guide_foot_from : from this fraction of the planned flight on, the landing foot follows the
-        world path the plan predicts for it, with the trailing knee on its plan (0: the shape plan
-        to the end). A controller whose model is wrong then still lands the foot on time.
+    guide_foot : when, from ``guide_foot_from`` of the planned flight on, the landing foot follows
+        the world path the plan predicts for it (the CoM ballistic, H_G constant, the plan's shape,
+        all on the controller's model), with the trailing knee on its plan, instead of the shape
+        plan; the path starts from the foot's measured state and ends at the predicted touchdown
+        point, at rest. The decision compares the measured foot (joint angles and base: no masses
+        needed) with the model's prediction at ``guide_foot_from``, which only a wrong model makes
+        disagree, so on an exact model every mode but "always" is the shape plan, at its cost.
+        "late" (default): guide when the foot is more than ``guide_foot_tolerance`` [m] *above* its
+        path. A controller that believes its hip lighter than it is would land late: the stance
+        would start low and the next flight fail (no_flight at step 1 for -2 and -5 %); guided, it
+        lands at 0.001 to 0.36 m/s (0.03 to 8 N s). A foot below its path (a heavier believed hip) lands early with an
+        impulse of 20 to 40 N s, and those impulses keep H_G bounded; guided, nothing bounds H_G's
+        drift (the neutral direction of the step map) and the nospring robot at +5 % scuffs at
+        step 11. "off_path": guide when more than the tolerance off the path in any direction;
+        "always"; "never".
+    guide_foot_from : the fraction of the flight, in (0, 1), where guidance may begin.
+    guide_foot_tolerance [m] : see ``guide_foot``.
     swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
         negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
         0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
@@ -102,7 +121,9 @@ class RunOptions:
     contact_tolerance: float = 1e-6
     orientation_coordinate: int = 1
     swing_fold: float = -0.3
+    guide_foot: str = GUIDE_FOOT
     guide_foot_from: float = GUIDE_FOOT_FROM
+    guide_foot_tolerance: float = GUIDE_FOOT_TOLERANCE
     simulation: SimulationOptions = field(
         default_factory=lambda: SimulationOptions(rtol=RUN_TOLERANCE, atol=RUN_TOLERANCE, takeoff_tolerance=1e-2)
     )
@@ -115,14 +136,17 @@ class RunOptions:
             "shape_damping",
             "impact_speed_tolerance",
             "contact_tolerance",
+            "guide_foot_tolerance",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
         if not math.isfinite(self.swing_fold):
             raise ParameterError(f"swing_fold = {self.swing_fold!r} rad: it must be finite")
-        if not 0 <= self.guide_foot_from < 1:
-            raise ParameterError(f"guide_foot_from = {self.guide_foot_from!r}: a fraction of the flight in [0, 1)")
+        if self.guide_foot not in GUIDE_FOOT_MODES:
+            raise ParameterError(f"guide_foot = {self.guide_foot!r}: one of {', '.join(GUIDE_FOOT_MODES)}")
+        if not 0 < self.guide_foot_from < 1:
+            raise ParameterError(f"guide_foot_from = {self.guide_foot_from!r}: a fraction of the flight in (0, 1)")
         if self.orientation_coordinate not in (0, 1, 2):
             raise ParameterError(f"orientation_coordinate = {self.orientation_coordinate}: 0, 1 or 2")
 
@@ -211,6 +235,32 @@ class _SlipBeside:
         return self.state.tolist()
 
 
+def _on_plant(biped: Biped, controller: Biped, law):
+    """``law`` (on the controller's model) as the torques it applies to the simulated robot."""
+    if controller is biped:
+        return law
+    return OnPlant(
+        law,
+        biped.flight_model,
+        biped.flight_springs.torque,
+        actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio),
+    )
+
+
+def _lowering(controller: Biped, shape: QuinticPlan, y, t: float, t0: float, options: RunOptions):
+    """The law that lowers a landing foot still above the ground at the planned touchdown (time
+    ``t``, flight state ``y``): it holds the foot's position and lowers it at
+    :data:`~biped_slip.control.flight.LATE_DESCENT_SPEED` (a shape plan would hold it in the air
+    while the body falls)."""
+    from scipy.interpolate import make_interp_spline
+
+    nf = controller.flight_model.nv
+    foot = landing_foot_state(controller, y[:nf], y[nf : 2 * nf])[0]
+    tau = t - t0
+    hold = make_interp_spline(np.linspace(tau - 1e-2, tau, 4), np.tile(foot, (4, 1)), k=3)
+    return FootGuidedTracking(controller, shape, hold, t, t0, options.shape_frequency, options.shape_damping)
+
+
 def _fly(
     biped: Biped,
     controller: Biped,
@@ -224,66 +274,66 @@ def _fly(
     options: RunOptions,
 ):
     """The flight along ``plan`` until the planned touchdown (or the swing foot's contact); a foot
-    still above the ground then flies on until it touches. Returns the pieces (FlightSolution),
-    the law of each and how the flight ended."""
+    still above the ground then flies on until it touches. From ``options.guide_foot_from`` of the
+    flight on, the landing foot may be guided (``options.guide_foot``). Returns the pieces
+    (FlightSolution), the law of each, how the flight ended, and the guidance: the measured foot
+    minus its predicted position at the check point, "foot_path_offset" [m] (x, y) and its norm
+    "foot_path_deviation" (None when not checked), and "foot_guided"."""
     sim = options.simulation
     nf = biped.flight_model.nv
-    if options.guide_foot_from > 0:  # the last part of the flight guides the landing foot itself
-        from ..control.flight import FootGuidedTracking, predict_foot_path
+    tracking = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
+    shape = _on_plant(biped, controller, tracking)
+    common = dict(trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance, record=True)
+    t_plan = t0 + plan.duration
+    guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
+    pieces, laws = [], []
 
-        start = options.guide_foot_from * plan.duration
-        path = predict_foot_path(controller, plan.shape, qf, vf, start)
-        law = FootGuidedTracking(
-            controller, plan.shape, path, t0 + start, t0, options.shape_frequency, options.shape_damping
+    def fly(y, t, law, t_end=None, **kw):
+        fl = simulate_robot_flight(
+            biped, y[:nf], y[nf : 2 * nf], y[2 * nf :], slip, touchdown_angle, sim, t, law, t_end=t_end, **kw
         )
+        pieces.append(fl)
+        laws.append(law)
+        return fl.y[:, -1], float(fl.t[-1]), fl.end
+
+    y, t = np.concatenate([qf, vf, slip_c]), t0
+    law = shape
+    if options.guide_foot == "never":
+        y, t, end = fly(y, t, law, t_plan, **common)
     else:
-        law = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
-    if controller is not biped:
-        law = OnPlant(
-            law,
-            biped.flight_model,
-            biped.flight_springs.torque,
-            actuation_matrix(biped.flight_model, biped.motor_joints, biped.gear_ratio),
-        )
-    fl = simulate_robot_flight(
-        biped,
-        qf,
-        vf,
-        slip_c,
-        slip,
-        touchdown_angle,
-        sim,
-        t0,
-        law,
-        t_end=t0 + plan.duration,
-        trailing_foot_terminal=True,
-        touchdown_margin=options.contact_tolerance,
-        record=True,
-    )
-    pieces, laws, end = [fl], [law], fl.end
-    if end == "planned_touchdown":
-        y, t = fl.y[:, -1], float(fl.t[-1])
-        height = landing_foot_state(biped, y[:nf], y[nf : 2 * nf])[0][1]
-        if height > options.contact_tolerance:  # late: go on until the foot touches
-            more = simulate_robot_flight(
-                biped,
-                y[:nf],
-                y[nf : 2 * nf],
-                y[2 * nf :],
-                slip,
-                touchdown_angle,
-                sim,
-                t,
-                law,
-                trailing_foot_terminal=True,
-                record=True,
+        start = options.guide_foot_from * plan.duration
+        y, t, end = fly(y, t, law, t0 + start, **common)
+        if end != "planned_touchdown":
+            return pieces, laws, end, guidance
+        foot = landing_foot_state(biped, y[:nf], y[nf : 2 * nf])[0]
+        offset = foot - predict_foot_position(controller, plan.shape, qf, vf, start)
+        deviation = float(np.linalg.norm(offset))
+        guidance["foot_path_offset"] = offset.tolist()
+        guide = {
+            "always": True,
+            "off_path": deviation > options.guide_foot_tolerance,
+            "late": offset[1] > options.guide_foot_tolerance,
+        }[options.guide_foot]
+        guidance.update(foot_path_deviation=deviation, foot_guided=bool(guide))
+        if guide:
+            path = predict_foot_path(controller, plan.shape, qf, vf, start)
+            guided = FootGuidedTracking(
+                controller, plan.shape, path, t0 + start, t0, options.shape_frequency, options.shape_damping
             )
-            pieces.append(more)
-            laws.append(law)
-            end = "landing_foot_late" if more.end == "robot_touchdown" else more.end
+            q, v = y[:nf], y[nf : 2 * nf]
+            guided.anchor(q, v, tracking(q, v, t))  # from the foot's state and commanded acceleration
+            law = _on_plant(biped, controller, guided)
+        y, t, end = fly(y, t, law, t_plan, **common)
+    if end == "planned_touchdown":
+        height = landing_foot_state(biped, y[:nf], y[nf : 2 * nf])[0][1]
+        if height > options.contact_tolerance:  # late: lower the foot until it touches
+            if not guidance["foot_guided"]:
+                law = _on_plant(biped, controller, _lowering(controller, plan.shape, y, t, t0, options))
+            y, t, more = fly(y, t, law, trailing_foot_terminal=True, record=True)
+            end = "landing_foot_late" if more == "robot_touchdown" else more
         else:
             end = "robot_touchdown"
-    return pieces, laws, end
+    return pieces, laws, end, guidance
 
 
 def _swing_clearance(biped: Biped, q_pin_samples) -> float:
@@ -410,7 +460,7 @@ def simulate_running_step(
     t0 = float(ts[-1])
     slip_c = ballistic(polar_to_cartesian(*stance.slip_takeoff_state), t0 - stance.slip_takeoff_time, slip.gravity)
     slip_c[0] += foot_x
-    pieces, laws, end = _fly(biped, controller, slip, touchdown_angle, plan, qf0, vf0, slip_c, t0, options)
+    pieces, laws, end, guidance = _fly(biped, controller, slip, touchdown_angle, plan, qf0, vf0, slip_c, t0, options)
     nf = biped.flight_model.nv
     mdl, dat = biped.flight_model, biped.flight_model.createData()
     Bf = actuation_matrix(mdl, biped.motor_joints, biped.gear_ratio)
@@ -470,6 +520,7 @@ def simulate_running_step(
             "peak_torque_flight": np.max(np.abs(u_f), axis=0).tolist(),
             "peak_power_flight": np.max(np.abs(pw_f), axis=0).tolist(),
             "min_trailing_foot_height": float(np.min(foot_f[:, 1])),
+            **guidance,
         }
     )
     summary["peak_torque"] = np.maximum(summary["peak_torque_stance"], summary["peak_torque_flight"]).tolist()
@@ -577,7 +628,7 @@ def find_robot_gait(
     gait = gait or find_periodic_gait()
     # the gait is the pure shape plan's fixed point (the foot guidance follows the same path)
     options = replace(
-        options, guide_foot_from=0.0, simulation=replace(options.simulation, rtol=tolerance, atol=tolerance)
+        options, guide_foot="never", simulation=replace(options.simulation, rtol=tolerance, atol=tolerance)
     )
     x, v = _touchdown(gait)
     posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=options.posture))
@@ -755,6 +806,16 @@ def perturbed_touchdown(gait: PeriodicGait, apex_rise: float) -> np.ndarray:
     return touchdown_state(p, gait.touchdown_angle, math.sqrt(2 * kinetic), -math.sqrt(2 * p.gravity * (h_apex - h_td)))
 
 
+def controller_touchdown_posture(controller: Biped, gait: PeriodicGait, options: RunOptions = RunOptions()):
+    """The touchdown posture (paper coordinates) a controller plans toward: the one that puts *its
+    model's* CoM at (l0, alpha_td) from the landing foot, nearest the SRDF posture
+    ``options.posture``. On the exact model it is the robot gait's posture; a controller with a
+    5 % heavier hip aiming at the true model's posture would plan its foot 2.8 mm below the ground."""
+    return solve_touchdown_posture(
+        controller, gait.params.leg_length, gait.touchdown_angle, InitialStateOptions(posture=options.posture)
+    )
+
+
 def run(
     biped: Biped,
     gait: PeriodicGait | None = None,
@@ -795,12 +856,11 @@ def run(
         qd = touchdown_velocity(biped, q, v, angular_momentum=robot_gait.angular_momentum)
     else:
         qd = robot_gait.rates
+    target = robot_gait.posture if controller is biped else controller_touchdown_posture(controller, gait, options)
     foot_x, t = 0.0, 0.0
     records, pieces, end = [], [], "completed"
     for k in range(steps):
-        s = simulate_running_step(
-            biped, controller, slip, gait.touchdown_angle, q, qd, foot_x, t, k, robot_gait.posture, options
-        )
+        s = simulate_running_step(biped, controller, slip, gait.touchdown_angle, q, qd, foot_x, t, k, target, options)
         pieces.append(s.arrays)
         if s.touchdown is None:
             end = s.end
