@@ -95,7 +95,7 @@ class RunOptions:
         "late" (default): guide when the foot is more than ``guide_foot_tolerance`` [m] *above* its
         path. A controller that believes its hip lighter than it is would land late: the stance
         would start low and the next flight fail (no_flight at step 1 for -2 and -5 %); guided, it
-        lands at 0.001 to 0.36 m/s (0.03 to 8 N s). A foot below its path (a heavier believed hip) lands early with an
+        lands at up to 0.41 m/s (up to 9 N s). A foot below its path (a heavier believed hip) lands early with an
         impulse of 20 to 40 N s, and those impulses keep H_G bounded; guided, nothing bounds H_G's
         drift (the neutral direction of the step map) and the nospring robot at +5 % scuffs at
         step 11. "off_path": guide when more than the tolerance off the path in any direction;
