@@ -204,7 +204,7 @@ def bench_running(quick: bool) -> dict:
     """The robot's periodic gait search and a 20-step run on it (parallel, 10 m/s, 0.33 rad)."""
     from biped_slip.gait import find_periodic_gait
     from biped_slip.model import build_biped
-    from biped_slip.sim.running import find_robot_gait, run
+    from biped_slip.sim.running import RunOptions, find_robot_gait, run
 
     biped, gait = build_biped("parallel"), find_periodic_gait()
     repeat = 1 if quick else 3
@@ -214,9 +214,19 @@ def bench_running(quick: bool) -> dict:
     result = run(biped, gait, steps=steps, robot_gait=robot_gait)
     assert result.end == "completed", result.end
     runs = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait), repeat))
+    # the default foot guidance ("late") checks every flight at 0.8 of it; on the exact model it never
+    # guides, so it should cost what the shape plan alone ("never") costs
+    never = RunOptions(guide_foot="never")
+    unchecked = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait, options=never), repeat))
+    lighter = run(biped, gait, steps=steps, robot_gait=robot_gait, model_error=-0.05)
+    assert lighter.end == "completed", lighter.end
+    guided = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait, model_error=-0.05), repeat))
     return {
         "find_robot_gait_s": search,
         f"run_{steps}_steps_s": runs,
+        f"run_{steps}_steps_guide_foot_never_s": unchecked,
+        "run_guidance_check_cost_ratio": runs["median"] / unchecked["median"],
+        f"run_{steps}_steps_model_error_-0.05_guided_s": guided,
         "run_steps": steps,
         "periodic_residual": robot_gait.residual,
     }

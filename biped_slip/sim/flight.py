@@ -103,6 +103,7 @@ def simulate_robot_flight(
     trailing_foot_terminal: bool = False,
     touchdown_margin: float = 0.0,
     record: bool = False,
+    complete_slip: bool = True,
 ) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
     :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
@@ -115,6 +116,9 @@ def simulate_robot_flight(
         landing arrives at zero height with zero speed, a tangency the event must not catch early).
     record : keep the law's u at every evaluation (``FlightSolution.u``), so outputs need not
         evaluate the law again.
+    complete_slip : a SLIP still in the air when the robot's phase ends is flown on alone to its
+        touchdown (``slip_t``, ``slip_y``); False keeps only what was integrated beside the robot
+        (a piece of a flight that another piece continues).
     """
     system = FlightSystem(biped, slip, law)
     system.torques = {} if record else None
@@ -143,6 +147,8 @@ def simulate_robot_flight(
         slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m :]])
     elif slip_rows[1, -1] < h_td and slip_rows[3, -1] < 0:
         # the SLIP is already below its touchdown height (it landed before this piece of flight)
+        slip_t, slip_y = sol.t, slip_rows
+    elif not complete_slip:
         slip_t, slip_y = sol.t, slip_rows
     else:
         t_rest, y_rest, _ = simulate_slip_flight(slip, slip_rows[:, -1], touchdown_angle, options)

@@ -283,7 +283,10 @@ def _fly(
     nf = biped.flight_model.nv
     tracking = ShapeTracking(controller, plan.shape, t0, options.shape_frequency, options.shape_damping)
     shape = _on_plant(biped, controller, tracking)
-    common = dict(trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance, record=True)
+    # the run reads the SLIP from the pieces' states: none is flown on alone
+    common = dict(
+        trailing_foot_terminal=True, touchdown_margin=options.contact_tolerance, record=True, complete_slip=False
+    )
     t_plan = t0 + plan.duration
     guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
     pieces, laws = [], []
@@ -329,7 +332,7 @@ def _fly(
         if height > options.contact_tolerance:  # late: lower the foot until it touches
             if not guidance["foot_guided"]:
                 law = _on_plant(biped, controller, _lowering(controller, plan.shape, y, t, t0, options))
-            y, t, more = fly(y, t, law, trailing_foot_terminal=True, record=True)
+            y, t, more = fly(y, t, law, trailing_foot_terminal=True, record=True, complete_slip=False)
             end = "landing_foot_late" if more == "robot_touchdown" else more
         else:
             end = "robot_touchdown"
