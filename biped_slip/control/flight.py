@@ -77,6 +77,10 @@ class ShapeTracking(CoMFromLastEvaluation):
         self.data = self.model.createData()
         B = actuation_matrix(self.model, biped.motor_joints, biped.gear_ratio)
         self.s = actuated_joints(biped)
+        # the shape as a slice where it is contiguous (it is: the three joints after the base), so
+        # the right-hand side indexes without fancy indexing (about 5 us of its 50 per call)
+        contiguous = np.array_equal(self.s, np.arange(self.s[0], self.s[-1] + 1))
+        self._rows = slice(int(self.s[0]), int(self.s[-1]) + 1) if contiguous else self.s
         self.Bs = B[self.s]  # square, invertible (gear ratio times joint sense)
         self._Bs_inv = np.linalg.inv(self.Bs)
         M = pin.computeMinverse(self.model, self.data, pin.neutral(self.model))
@@ -87,7 +91,7 @@ class ShapeTracking(CoMFromLastEvaluation):
         self._state = None
 
     def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
-        m, d, s = self.model, self.data, self.s
+        m, d, s = self.model, self.data, self._rows
         sd, vd, ad = self.plan(t - self.t0)
         a_s = ad + self.kp * (sd - q[s]) + self.kd * (vd - v[s])
         # qdd = M^-1 (tau - h) with tau zero on the base: the actuated rows fix tau_s
@@ -95,7 +99,7 @@ class ShapeTracking(CoMFromLastEvaluation):
         if self._symmetrize:
             Minv = symmetric_from_upper(Minv)
         Minv_h = Minv @ (pin.nonLinearEffects(m, d, q, v) - self.biped.flight_springs.torque(q))
-        tau_s, qdd = actuated_rows_torque(Minv, Minv_h, s, a_s, _solve3 if len(s) == 3 else np.linalg.solve)
+        tau_s, qdd = actuated_rows_torque(Minv, Minv_h, s, a_s, _solve3 if len(self.s) == 3 else np.linalg.solve)
         self.u = self._Bs_inv @ tau_s
         self.qdd, self._state = qdd, (q, v)
         return qdd

@@ -32,8 +32,10 @@ class CoMFromLastEvaluation:
 
 def actuated_rows_torque(Minv: np.ndarray, Minv_h: np.ndarray, rows, accelerations, solve=np.linalg.solve):
     """Computed torque when only ``rows`` carry torque: the generalized forces tau on those rows
-    that give them ``accelerations``, and every coordinate's qdd, from qdd = M^-1 (tau - h)."""
-    tau = solve(Minv[np.ix_(rows, rows)], accelerations + Minv_h[rows])
+    that give them ``accelerations``, and every coordinate's qdd, from qdd = M^-1 (tau - h).
+    ``rows``: an index array, or a slice where they are contiguous (faster)."""
+    block = Minv[rows, rows] if isinstance(rows, slice) else Minv[np.ix_(rows, rows)]
+    tau = solve(block, accelerations + Minv_h[rows])
     return tau, Minv[:, rows] @ tau - Minv_h
 
 
