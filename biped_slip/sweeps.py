@@ -49,6 +49,7 @@ PARAMETERS = {
     "knee_stiffness_swing": "N m/rad",
     "series_stiffness": "N m/rad",
     "steps": "1",
+    "model_error": "1",
 }
 CONTROLLERS = ("paper", "dynamic-extension", "run")
 
@@ -59,6 +60,7 @@ class CaseSpec:
 
     controller : "paper" (one step, the paper's law), "dynamic-extension" (series springs) or
         "run" (``steps`` running steps).
+    model_error : (runs only) the controller's hip mass is off by this fraction from the robot's.
     """
 
     variant: str = "parallel"
@@ -72,6 +74,7 @@ class CaseSpec:
     series_stiffness: float = math.nan
     controller: str = "paper"
     steps: int = 1
+    model_error: float = 0.0
     urdf: str = ""  # a user's kneed-biped URDF (its SRDF beside it) instead of the variant's files
 
     def __post_init__(self):
@@ -102,10 +105,17 @@ class CaseSpec:
         if not (isinstance(self.steps, int) and self.steps >= 1):
             raise ParameterError(f"steps = {self.steps!r}: an integer >= 1")
         object.__setattr__(self, "steps", int(self.steps))
+        if not (math.isfinite(self.model_error) and self.model_error > -1):
+            raise ParameterError(f"model_error = {self.model_error!r}: the hip mass fraction must be finite and > -1")
+        if self.model_error and self.controller != "run":
+            raise ParameterError(f"model_error = {self.model_error!r}: only a run (--controller run) has a model error")
 
     def key(self) -> str:
         """A stable identity of the case (its fields as JSON, hashed): what a resumed sweep skips."""
-        return hashlib.sha1(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+        fields_ = asdict(self)
+        if not fields_["model_error"]:  # added later: keys of cases without one stay what they were
+            del fields_["model_error"]
+        return hashlib.sha1(json.dumps(fields_, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _values(name: str, text: str) -> list:
@@ -184,10 +194,19 @@ def _gait(speed, touchdown_angle):
     return find_periodic_gait(speed, touchdown_angle=touchdown_angle, with_stability=False)
 
 
+@functools.lru_cache(maxsize=16)
+def _robot_gait(model_key: tuple, gait_key: tuple):
+    """The robot's periodic gait of a model and a SLIP gait (the same whatever the model error or
+    the number of steps, so a sweep over those searches it once per worker)."""
+    from .sim.running import find_robot_gait
+
+    return find_robot_gait(_model(*model_key), _gait(*gait_key))
+
+
 def _summarize(spec: CaseSpec):
     import numpy as np
 
-    biped = _model(
+    model_key = (
         spec.variant,
         spec.gear_ratio,
         spec.rotor_inertia,
@@ -197,12 +216,19 @@ def _summarize(spec: CaseSpec):
         spec.series_stiffness,
         spec.urdf,
     )
+    biped = _model(*model_key)
     gait = _gait(spec.speed, spec.touchdown_angle)
     weight = biped.total_mass * defaults.GRAVITY
     if spec.controller == "run":
         from .sim.running import run
 
-        r = run(biped, gait, steps=spec.steps)
+        r = run(
+            biped,
+            gait,
+            steps=spec.steps,
+            model_error=spec.model_error,
+            robot_gait=_robot_gait(model_key, (spec.speed, spec.touchdown_angle)),
+        )
         steps = r.steps
         if not steps:
             return {"end": r.end}

@@ -136,3 +136,19 @@ def test_a_dead_worker_loses_no_finished_row(tmp_path, monkeypatch):
     monkeypatch.setattr(sweeps, "evaluate_case", sweeps._original_evaluate)
     again = run_sweep(cases, out, workers=1, progress=False)
     assert again.skipped == len(kept) and len(pd.read_parquet(out)) == 6
+
+
+def test_model_error_is_a_run_parameter():
+    """A run case can carry a model error (the controller's hip mass off by a fraction): the row's
+    sync error is then the CoM estimate's mm bias, against 1e-10 on the exact model. A case without
+    one keeps the key it had before the field existed, so old sweep files resume."""
+    with pytest.raises(ParameterError, match="only a run"):
+        CaseSpec(model_error=0.05)
+    with pytest.raises(ParameterError, match="model_error"):
+        grid(dict([parse_param("model_error=-1.5,0")]), controller="run")
+    assert CaseSpec(controller="run", steps=3).key() == "75639790c3ed237c"  # the key before model_error
+    assert CaseSpec(controller="run", steps=3, model_error=0.05).key() != CaseSpec(controller="run", steps=3).key()
+    exact, wrong = (evaluate_case(CaseSpec(controller="run", steps=2, model_error=e)) for e in (0.0, 0.05))
+    assert exact["end"] == wrong["end"] == "completed"
+    assert exact["sync_error"] < 1e-8 < 1e-4 < wrong["sync_error"] < 1e-2
+    assert wrong["model_error"] == 0.05
