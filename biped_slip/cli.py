@@ -577,6 +577,7 @@ def cmd_check(args) -> int:
 # ---------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     from . import defaults
+    from .sweeps import PARAMETERS as SWEEP_PARAMETERS
 
     parser = _Parser(prog="biped-slip", description="Synchronize kneed biped robots with the SLIP template.")
     from . import __version__
@@ -738,9 +739,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME=START:STOP:COUNT",
-        help="a swept parameter, as start:stop:count or v1,v2,...; repeat for a grid. Names: speed, "
-        "touchdown_angle, gear_ratio, rotor_inertia, hip_stiffness, knee_stiffness_stance, "
-        "knee_stiffness_swing, series_stiffness, steps",
+        help="a swept parameter, as start:stop:count or v1,v2,...; repeat for a grid. Names: "
+        + ", ".join(SWEEP_PARAMETERS)
+        + " (model_error: runs only)",
     )
     p.add_argument("--variant", default="parallel", help="variants, comma-separated (default parallel)")
     p.add_argument("--urdf", default=None, metavar="FILE", help="your own kneed-biped URDF (SRDF beside it)")
