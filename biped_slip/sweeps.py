@@ -60,6 +60,7 @@ class CaseSpec:
 
     controller : "paper" (one step, the paper's law), "dynamic-extension" (series springs) or
         "run" (``steps`` running steps).
+
     model_error : (runs only) the controller's hip mass is off by this fraction from the robot's.
     """
 

@@ -74,42 +74,59 @@ class RunOptions:
 
     Attributes
     ----------
-    posture : SRDF posture the touchdown posture is searched near ("running": q = 0.3, -0.9,
-        -0.6, -2.2 rad, the swing leg folded).
-    feedback_frequency [rad/s], feedback_damping : the stance's PD on the synchronization error
-        (0: off, the paper's law alone).
-    shape_frequency [rad/s], shape_damping : the flight's PD on the shape error.
-    impact_speed_tolerance [m/s] : a landing foot slower than this lands without an impulse.
-    contact_tolerance [m] : at the planned touchdown time a landing foot this close to the ground
-        has landed; higher, the flight goes on, the foot lowered at
+    posture : str
+        SRDF posture the touchdown posture is searched near ("running": q = 0.3, -0.9, -0.6,
+        -2.2 rad, the swing leg folded).
+    feedback_frequency : float
+        [rad/s] natural frequency of the stance's PD on the synchronization error (0: off, the
+        paper's law alone).
+    feedback_damping : float
+        its damping ratio.
+    shape_frequency : float
+        [rad/s] natural frequency of the flight's PD on the shape error.
+    shape_damping : float
+        its damping ratio.
+    impact_speed_tolerance : float
+        [m/s] a landing foot slower than this lands without an impulse.
+    contact_tolerance : float
+        [m] at the planned touchdown time a landing foot this close to the ground has landed;
+        higher, the flight goes on, the foot lowered at
         :data:`~biped_slip.control.flight.LATE_DESCENT_SPEED` until it touches (reported
         "landing_foot_late").
-    orientation_coordinate : the shape coordinate whose bump closes the orientation (1: hip).
-    guide_foot : when, from ``guide_foot_from`` of the planned flight on, the landing foot follows
-        the world path the plan predicts for it (the CoM ballistic, H_G constant, the plan's shape,
-        all on the controller's model), with the trailing knee on its plan, instead of the shape
-        plan; the path starts from the foot's measured state and ends at the predicted touchdown
-        point, at rest. The decision compares the measured foot (joint angles and base: no masses
-        needed) with the model's prediction at ``guide_foot_from``, which only a wrong model makes
+    orientation_coordinate : int
+        the shape coordinate whose bump closes the orientation (1: hip).
+    swing_fold : float
+        [rad] extra flexion of the landing leg's knee at mid-flight (a bump in its plan; negative
+        flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s, 0.28 rad
+        scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
+    guide_foot : str
+        when, from ``guide_foot_from`` of the planned flight on, the landing foot follows the world
+        path the plan predicts for it (the CoM ballistic, H_G constant, the plan's shape, all on the
+        controller's model), with the trailing knee on its plan, instead of the shape plan. The
+        path starts from the foot's measured state and ends at the predicted touchdown point, at
+        rest. The decision compares the measured foot (joint angles and base: no masses needed)
+        with the model's prediction at ``guide_foot_from``, which only a wrong model makes
         disagree, so on an exact model every mode but "always" is the shape plan, at its cost.
-        "late" (default): guide when the foot is more than ``guide_foot_tolerance`` [m] *above* its
-        path. A controller that believes its hip lighter than it is would land late: the stance
-        would start low and the next flight fail (no_flight at step 1 for -2 and -5 %); guided, it
-        lands at up to 0.41 m/s (up to 9 N s). A foot below its path (a heavier believed hip) lands early with an
-        impulse of 20 to 40 N s, and those impulses keep H_G bounded; guided, nothing bounds H_G's
-        drift (the neutral direction of the step map) and the nospring robot at +5 % scuffs at
-        step 11. "off_path": guide when more than the tolerance off the path in any direction;
-        "always"; "never".
-    guide_foot_from : the fraction of the flight, in (0, 1), where guidance may begin.
-    guide_foot_tolerance [m] : see ``guide_foot``.
-    swing_fold [rad] : extra flexion of the landing leg's knee at mid-flight (a bump in its plan;
-        negative flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s,
-        0.28 rad scuffs mid-flight without it; at 10 m/s it changes the peak torque by 1 %).
-    simulation : integration and event options: rtol = atol = 1e-8 (:data:`RUN_TOLERANCE`; the sync
-        error stays near 1e-10 and the landing foot below 1e-7 m/s, four orders inside what a run
-        must show, at two thirds of the cost of 1e-9). A take-off is accepted within 1 cm of l0: with a
-        model error the controller synchronizes its own estimate of the CoM, which is a few mm
-        off the true one, so the true normal force vanishes where the true rho is a few mm from l0.
+
+        - "late" (default): guide when the foot is more than ``guide_foot_tolerance`` *above* its
+          path. A controller that believes its hip lighter than it is would land late: the stance
+          would start low and the next flight fail (no_flight at step 1 for -2 and -5 %); guided,
+          it lands at up to 0.41 m/s (up to 9 N s). A foot below its path (a heavier believed
+          hip) lands early with an impulse of 20 to 40 N s, and those impulses keep H_G bounded.
+        - "off_path": guide when more than the tolerance off the path in any direction. Nothing
+          then bounds H_G's drift (the neutral direction of the step map): the no-spring robot at
+          +5 % with feedback scuffs at step 11.
+        - "always", "never".
+    guide_foot_from : float
+        the fraction of the flight, in (0, 1), where the foot is checked and guidance may begin.
+    guide_foot_tolerance : float
+        [m] how far off its predicted path the foot may be before it is guided.
+    simulation : SimulationOptions
+        integration and event options: rtol = atol = 1e-8 (:data:`RUN_TOLERANCE`; the sync error
+        stays near 1e-10 and the landing foot below 1e-6 m/s, well inside what a run must show, at
+        two thirds of the cost of 1e-9). A take-off is accepted within 1 cm of l0: with a model
+        error the controller synchronizes its own estimate of the CoM, which is a few mm off the
+        true one, so the true normal force vanishes where the true rho is a few mm from l0.
     """
 
     posture: str = "running"
