@@ -344,9 +344,12 @@ def read_rows(path) -> list[dict]:
     if not path.is_file():
         return []
     try:
-        return pd.read_parquet(path).to_dict("records")
+        rows = pd.read_parquet(path).to_dict("records")
     except Exception as exc:  # noqa: BLE001 - pyarrow raises several types on a broken file
         raise OutputError(f"{path} is not a readable sweep file ({type(exc).__name__}: {exc}); move it away") from None
+    # a file from before a field existed (model_error): its rows had the field's default
+    defaults_ = {f.name: f.default for f in fields(CaseSpec)}
+    return [{**{k: v for k, v in defaults_.items() if k not in row}, **row} for row in rows]
 
 
 def write_rows(path, rows, command: str = "") -> Path:

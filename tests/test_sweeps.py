@@ -152,3 +152,20 @@ def test_model_error_is_a_run_parameter():
     assert exact["end"] == wrong["end"] == "completed"
     assert exact["sync_error"] < 1e-8 < 1e-4 < wrong["sync_error"] < 1e-2
     assert wrong["model_error"] == 0.05
+
+
+def test_a_file_from_before_model_error_resumes_with_its_default(tmp_path):
+    """Rows written before CaseSpec had model_error read back with model_error = 0, keep their
+    keys, and are skipped by a resumed sweep."""
+    import pandas as pd
+
+    from biped_slip.sweeps import read_rows
+
+    row = evaluate_case(CaseSpec(speed=5.0, touchdown_angle=0.45))  # a fast (failing) case
+    old = {k: v for k, v in row.items() if k != "model_error"}
+    path = tmp_path / "old.parquet"
+    pd.DataFrame([old]).to_parquet(path)
+    (back,) = read_rows(path)
+    assert back["model_error"] == 0.0 and back["key"] == CaseSpec(speed=5.0, touchdown_angle=0.45).key()
+    r = run_sweep([CaseSpec(speed=5.0, touchdown_angle=0.45)], path, workers=1, progress=False)
+    assert r.skipped == 1 and r.computed == 0
