@@ -224,6 +224,16 @@ def _phase_shading(ax, t, phase):
 
 
 @_styled
+def _run_conditions(summary: dict) -> str:
+    """ ", model error -5 %, apex +10 mm": what set the run apart from the periodic gait, for titles."""
+    out = ""
+    if summary.get("model_error"):
+        out += f", model error {100 * summary['model_error']:+g} %"
+    if summary.get("perturb_apex"):
+        out += f", apex {1e3 * summary['perturb_apex']:+g} mm"
+    return out
+
+
 def run_com(summary: dict, arrays: dict, title=None):
     """The CoM of the robot (thick) and the SLIP (thin) over a whole run, the stance feet marked."""
     fig = _figure(figsize=(10, 3.6))
@@ -241,7 +251,8 @@ def run_com(summary: dict, arrays: dict, title=None):
     n = summary["steps_completed"]
     ax.set_title(
         title
-        or f"Running: {n} steps at {summary['gait']['speed']:g} m/s, {summary['variant']} (end: {summary['end']})",
+        or f"Running: {n} steps at {summary['gait']['speed']:g} m/s, {summary['variant']}{_run_conditions(summary)} "
+        f"(end: {summary['end']})",
         fontsize=10,
     )
     fig.tight_layout()
@@ -338,7 +349,10 @@ def run_steps(summary: dict, title=None):
     axes[2].legend(fontsize=7, loc="lower right")
     for ax in axes:
         ax.set_xlabel("step")
-    fig.suptitle(title or f"Step by step ({summary['variant']}, {summary['gait']['speed']:g} m/s)", fontsize=10)
+    fig.suptitle(
+        title or f"Step by step ({summary['variant']}, {summary['gait']['speed']:g} m/s{_run_conditions(summary)})",
+        fontsize=10,
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
 
