@@ -252,6 +252,11 @@ def test_wrong_model_runs_twenty_steps_heavier_or_lighter(parallel):
     assert max(s["impulse"] for s in light.steps) < 0.25 * np.median([s["impulse"] for s in heavy.steps])
     unguided = run(b, steps=3, model_error=-0.05, robot_gait=g, options=RunOptions(guide_foot="never"))
     assert unguided.end != "completed"  # what the guidance is for
+    # unguided, the first foot is still up at the planned touchdown: it is lowered (0.1 m/s) and
+    # lands, late (45 ms here) and with the lowering speed, not hovering while the body falls
+    first = unguided.steps[0]
+    assert first["flight_end"] == "landing_foot_late" and first["flight_time"] > first["planned_flight_time"]
+    assert first["landing_foot_speed"] < 0.2
 
 
 def test_exact_model_is_not_guided(parallel):
