@@ -223,7 +223,6 @@ def _phase_shading(ax, t, phase):
         ax.axvspan(t[a], t[min(b, t.size - 1)], color="0.9", lw=0)
 
 
-@_styled
 def _run_conditions(summary: dict) -> str:
     """ ", model error -5 %, apex +10 mm": what set the run apart from the periodic gait, for titles."""
     out = ""
@@ -234,6 +233,7 @@ def _run_conditions(summary: dict) -> str:
     return out
 
 
+@_styled
 def run_com(summary: dict, arrays: dict, title=None):
     """The CoM of the robot (thick) and the SLIP (thin) over a whole run, the stance feet marked."""
     fig = _figure(figsize=(10, 3.6))

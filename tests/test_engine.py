@@ -206,3 +206,20 @@ def test_figures_leave_matplotlib_global_state_alone(default_gait):
     import matplotlib.pyplot as plt
 
     assert plt.get_fignums() == []  # no figure was registered with pyplot either
+
+
+def test_every_figure_function_draws_in_the_package_style():
+    """Every public figure function of plots runs inside the style's rc_context (the test above
+    calls only three of them; run_com once lost its decorator to a helper put above it)."""
+    import inspect
+
+    from biped_slip import plots
+
+    figures = [
+        name
+        for name, fn in inspect.getmembers(plots, inspect.isfunction)
+        if fn.__module__ == plots.__name__ and not name.startswith("_") and name != "save"
+    ]
+    assert len(figures) >= 15
+    unstyled = [name for name in figures if not hasattr(getattr(plots, name), "__wrapped__")]
+    assert not unstyled, unstyled
