@@ -41,8 +41,8 @@ NEUTRAL_TOLERANCE = 1e-3
 # running: the landing foot's guidance (biped_slip.sim.running.RunOptions)
 #: When the landing foot is guided along the world path the plan predicts for it, judged at
 #: :data:`GUIDE_FOOT_FROM` of the flight from the measured foot: "late" (the default: when it is
-#: more than :data:`~biped_slip.sim.running.GUIDE_FOOT_TOLERANCE` above that path, so it would land late), "off_path" (more
-#: than that off it in any direction), "always" or "never".
+#: more than :data:`~biped_slip.sim.running.GUIDE_FOOT_TOLERANCE` above that path, so it would
+#: land late), "off_path" (more than that off it in any direction), "always" or "never".
 GUIDE_FOOT = "late"
 GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
 #: The fraction of the flight where the landing foot is checked against its predicted path, and

@@ -145,10 +145,9 @@ def simulate_robot_flight(
         keep = sol.t < t_td
         slip_t = np.append(sol.t[keep], t_td)
         slip_y = np.column_stack([slip_rows[:, keep], y_td[2 * m :]])
-    elif slip_rows[1, -1] < h_td and slip_rows[3, -1] < 0:
-        # the SLIP is already below its touchdown height (it landed before this piece of flight)
-        slip_t, slip_y = sol.t, slip_rows
-    elif not complete_slip:
+    elif not complete_slip or (slip_rows[1, -1] < h_td and slip_rows[3, -1] < 0):
+        # not asked for, or the SLIP is already below its touchdown height (it landed before this
+        # piece of flight): only what was integrated beside the robot
         slip_t, slip_y = sol.t, slip_rows
     else:
         t_rest, y_rest, _ = simulate_slip_flight(slip, slip_rows[:, -1], touchdown_angle, options)

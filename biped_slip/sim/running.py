@@ -349,7 +349,7 @@ def _fly(
         if height > options.contact_tolerance:  # late: lower the foot until it touches
             if not guidance["foot_guided"]:
                 law = _on_plant(biped, controller, _lowering(controller, plan.shape, y, t, t0, options))
-            y, t, more = fly(y, t, law, trailing_foot_terminal=True, record=True, complete_slip=False)
+            y, t, more = fly(y, t, law, **dict(common, touchdown_margin=0.0))  # now any contact lands it
             end = "landing_foot_late" if more == "robot_touchdown" else more
         else:
             end = "robot_touchdown"
