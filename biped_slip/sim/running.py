@@ -252,10 +252,13 @@ class _SlipBeside:
         return self.state.tolist()
 
 
-def _on_plant(biped: Biped, controller: Biped, law):
-    """``law`` (on the controller's model) as the torques it applies to the simulated robot."""
+def _on_plant(biped: Biped, controller: Biped, law, flight: bool = True):
+    """``law`` (on the controller's model) as the torques it applies to the simulated robot, in
+    flight or in stance (the law itself when the controller's model is the robot's)."""
     if controller is biped:
         return law
+    if not flight:
+        return OnPlant(law, biped.model, biped.springs.torque, biped.B)
     return OnPlant(
         law,
         biped.flight_model,
@@ -409,9 +412,7 @@ def simulate_running_step(
             feedback_frequency=options.feedback_frequency,
             feedback_damping=options.feedback_damping,
         )
-    law = biped_law(controller, slip, **feedback)
-    if controller is not biped:
-        law = OnPlant(law, biped.model, biped.springs.torque, biped.B)
+    law = _on_plant(biped, controller, biped_law(controller, slip, **feedback), flight=False)
     stance = simulate_robot_stance(biped, q, qd, slip0, slip, sim, law, on_slip_state=reference.update, record=True)
     # the synchronization error is the true CoM's against a SLIP started from the true CoM state
     true_slip = None if controller is biped else slip_stance_reference(slip, true0)
