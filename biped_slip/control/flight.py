@@ -15,6 +15,7 @@ give the base accelerations a_b and the motor torques u in closed form (h includ
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -27,6 +28,7 @@ from ..dynamics import (
     minv_and_bias,
     orientation_rate,
 )
+from ..errors import ParameterError
 from ..model import Biped
 from .plans import QuinticPlan
 from .plant import CoMFromLastEvaluation
@@ -305,6 +307,11 @@ class FootGuidedTracking(ShapeTracking):
         leaves it a fraction of a mm up) is lowered at this speed; held at the touchdown point, a
         critically damped PD would only creep toward the ground while the body falls (0.13 mm
         took 46 ms, and the next stance started 3.6 cm low).
+    landing_speed [m/s] : the anchored path's foot reaches the touchdown point at the planned
+        touchdown moving down at this speed (and goes on down at it) instead of at rest: a foot
+        that approaches the ground tangentially turns an error of a few hundredths of a mm
+        (a controller sampled at 1 kHz) into ms of timing; one that arrives moving down
+        lands within error / speed of the planned time. 0 (the default): at rest.
     """
 
     def __init__(
@@ -317,9 +324,13 @@ class FootGuidedTracking(ShapeTracking):
         frequency: float = SHAPE_FREQUENCY,
         damping: float = SHAPE_DAMPING,
         descent_speed: float = LATE_DESCENT_SPEED,
+        landing_speed: float = 0.0,
     ):
         super().__init__(biped, plan, t0, frequency, damping)
-        self.descent_speed = float(descent_speed)
+        if not (math.isfinite(landing_speed) and landing_speed >= 0.0):
+            raise ParameterError(f"landing speed {landing_speed!r} m/s: it must be finite and >= 0")
+        self.landing_speed = float(landing_speed)
+        self.descent_speed = max(float(descent_speed), self.landing_speed)
         self.foot_path, self.foot_velocity, self.foot_acceleration = (
             foot_path,
             foot_path.derivative(1),
@@ -344,7 +355,8 @@ class FootGuidedTracking(ShapeTracking):
         e_ddot = J @ qdd + drift - self.foot_acceleration(tau)
         remaining = self.plan.duration - tau
         if remaining > 0:
-            self._offset = QuinticPlan.between(remaining, (e, e_dot, e_ddot), (np.zeros(2),) * 3)
+            end = (np.zeros(2), np.array([0.0, -self.landing_speed]), np.zeros(2))
+            self._offset = QuinticPlan.between(remaining, (e, e_dot, e_ddot), end)
         return e
 
     def _target(self, tau: float):
@@ -356,7 +368,9 @@ class FootGuidedTracking(ShapeTracking):
         if self._offset is not None:
             dp, dv, da = self._offset(tau - (self.t_switch - self.t0))
             p, v, a = p + dp, v + dv, a + da
-        if late > 0:
+        # late: lowered at the descent speed (an anchored offset with a landing speed goes on
+        # down at that speed by itself: a quintic plan continues linearly past its end)
+        if late > 0 and not (self._offset is not None and self.landing_speed > 0.0):
             p, v = p + (0.0, -self.descent_speed * late), v + (0.0, -self.descent_speed)
         return p, v, a
 

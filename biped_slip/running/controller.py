@@ -114,10 +114,12 @@ class Controller:
             return OnPlant(law, robot.model, robot.springs.torque, robot.B)
         return OnPlant(law, robot.flight_model, robot.flight_springs.torque, robot.flight_B)
 
-    def stance_law(self, robot: Biped, shift_profile=None):
+    def stance_law(self, robot: Biped, shift_profile=None, slip: SlipParams | None = None):
         """(the stance law applied to ``robot``, the callback that gives it the SLIP's state or None);
-        ``shift_profile``: the planned null-space shift of "minimax-planned"."""
+        ``shift_profile``: the planned null-space shift of "minimax-planned"; ``slip``: the SLIP the
+        stance synchronizes with (default: the controller's)."""
         o = self.options
+        slip = slip or self.slip
         if not isinstance(self.law, str):
             return self.law, None
         if self.law == "dynamic-extension":
@@ -131,11 +133,11 @@ class Controller:
             reference = SlipBeside()
             law = biped_law(
                 self.model,
-                self.slip,
+                slip,
                 reference=reference,
                 feedback_frequency=o.feedback_frequency,
                 feedback_damping=o.feedback_damping,
                 **kwargs,
             )
             return self.on_robot(robot, law, flight=False), reference.update
-        return self.on_robot(robot, biped_law(self.model, self.slip, **kwargs), flight=False), None
+        return self.on_robot(robot, biped_law(self.model, slip, **kwargs), flight=False), None
