@@ -227,3 +227,9 @@ class IntegrationOptions:
 
 #: Integration options of SLIP fixed points.
 GAIT_OPTIONS = IntegrationOptions(rtol=GAIT_RTOL, atol=GAIT_ATOL, max_step=math.inf)
+
+#: [Hz] the control rate of ``run --plant mujoco`` when none is given (ATRIAS and Cassie run their
+#: controllers at 1 to 2 kHz).
+CONTROL_RATE = 1000.0
+#: The plant a run drives: "pinocchio" (the project's engine) or "mujoco".
+PLANT = "pinocchio"

@@ -84,6 +84,22 @@ def add_parser(sub) -> None:
         help="the fraction of each flight where the foot is checked and guidance may start (default %(default)g)",
     )
     p.add_argument(
+        "--control-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="sample the controller at HZ from the measured state, its torques held between ticks "
+        f"(default: continuous on the project's engine, {defaults.CONTROL_RATE:g} Hz on MuJoCo)",
+    )
+    option(
+        p,
+        "--plant",
+        source=defaults,
+        field="PLANT",
+        choices=("pinocchio", "mujoco"),
+        help="the physics the controller drives (default %(default)s; mujoco: MuJoCo's soft, frictional contact)",
+    )
+    p.add_argument(
         "--replay",
         default=None,
         metavar="DIR",
@@ -121,15 +137,33 @@ def run(args) -> int:
             allocation=args.allocation,
             friction=args.friction,
         )
-        result = run_steps(
-            biped,
-            find_gait(args),
-            steps=args.steps,
-            options=options,
-            perturb_apex=args.perturb_apex,
-            model_error=args.model_error,
-            law=args.law,
-        )
+        rate = args.control_rate
+        if rate is None and args.plant == "mujoco":
+            rate = defaults.CONTROL_RATE
+        if rate is None:
+            result = run_steps(
+                biped,
+                find_gait(args),
+                steps=args.steps,
+                options=options,
+                perturb_apex=args.perturb_apex,
+                model_error=args.model_error,
+                law=args.law,
+            )
+        else:
+            from ..plant import run_sampled
+
+            if args.perturb_apex or args.model_error:
+                raise ParameterError("--perturb-apex and --model-error: not with a sampled controller (--control-rate)")
+            result = run_sampled(
+                biped,
+                find_gait(args),
+                steps=args.steps,
+                options=options,
+                control_rate=rate,
+                plant=args.plant,
+                law=args.law,
+            )
     out = writable(args.out)
     figures = [] if args.no_figures else write_figures(result, biped, out)
     path = result.save(out / "run.npz", extra={"figures": [str(f) for f in figures]})
@@ -143,9 +177,11 @@ def run(args) -> int:
             f"{summary['periodic_residual']:.1e}"
         )
         for st in result.completed_steps:
+            clearance = "-" if st.min_swing_clearance is None else f"{100 * st.min_swing_clearance:.1f} cm"
+            impulse = "-" if st.impulse is None else f"{st.impulse:.2g} N s"
             print(
                 f"  step {st.index:2d}: sync {st.largest_sync_error:.1e}, landing foot {st.landing_foot_speed:.1e} m/s, "
-                f"impulse {st.impulse:.2g} N s, clearance {100 * st.min_swing_clearance:.1f} cm, "
+                f"impulse {impulse}, clearance {clearance}, "
                 f"apex {st.apex_height:.4f} m, peak torque {max(st.peak_torque):.1f} N m"
                 + (f", at a bound {1e3 * max(st.saturated_time):.1f} ms" if any(st.saturated_time) else "")
             )

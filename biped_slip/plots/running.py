@@ -16,12 +16,17 @@ def _phase_shading(ax, t, phase):
 
 
 def _run_conditions(result) -> str:
-    """ ", model error -5 %, apex +10 mm": what set the run apart from the periodic gait, for titles."""
+    """ ", model error -5 %, apex +10 mm, MuJoCo, control at 1 kHz": what set the run apart from the periodic gait, for titles."""
     out = ""
     if result.extra.get("model_error"):
         out += f", model error {100 * result.extra['model_error']:+g} %"
     if result.extra.get("perturb_apex"):
         out += f", apex {1e3 * result.extra['perturb_apex']:+g} mm"
+    if result.extra.get("control_rate"):
+        plant = {"mujoco": "MuJoCo", "pinocchio": "own engine"}.get(
+            result.extra.get("plant"), result.extra.get("plant")
+        )
+        out += f", {plant}, control at {result.extra['control_rate'] / 1e3:g} kHz"
     return out
 
 

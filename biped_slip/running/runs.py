@@ -127,6 +127,21 @@ def replay(inputs: dict) -> Result:
         raise ParameterError('replay needs a run\'s inputs (run.json\'s "inputs", kind "run")')
     try:
         robot, gait = build_robot(inputs["robot"]), build_gait(inputs["gait"])
+        if inputs.get("control_rate") is not None:  # a sampled run (biped_slip.plant)
+            from ..plant import MujocoOptions, run_sampled
+
+            return run_sampled(
+                robot,
+                gait,
+                steps=int(inputs["steps"]),
+                options=RunOptions.from_dict(inputs["options"]),
+                control_rate=float(inputs["control_rate"]),
+                plant=inputs["plant"],
+                mujoco=MujocoOptions(**inputs["mujoco"]) if inputs.get("mujoco") else None,
+                law=inputs.get("law", defaults.LAW),
+                hold=inputs.get("hold", "midpoint"),
+                landing_speed=float(inputs.get("landing_speed", 0.0)),
+            )
         return run(
             robot,
             gait,

@@ -83,6 +83,10 @@ class StepSummary:
         [s] per motor, how long its rotor turned faster than its ``max_speed``.
     null_space_shift : tuple
         [N m] "minimax-planned": the planned shift's knot values over the stance (None otherwise).
+    foot_slip, penetration_peak, contact_force_peak : float
+        A sampled run's (:mod:`biped_slip.plant`): how far the measured stance foot travelled [m],
+        the deepest foot below the ground [m] and the largest normal contact force [N] (None
+        elsewhere).
     spring_deflection_peak : tuple
         [rad] per spring.
     spring_energy_peak : float
@@ -146,6 +150,9 @@ class StepSummary:
     saturated_time_flight: tuple | None = None
     over_speed_time: tuple = ()
     null_space_shift: tuple | None = None
+    foot_slip: float | None = None
+    penetration_peak: float | None = None
+    contact_force_peak: float | None = None
     spring_deflection_peak: tuple = ()
     spring_energy_peak: float | None = None
     spring_preload: tuple = ()

@@ -1,0 +1,277 @@
+"""MuJoCo as the plant: the robot from its description, a ground plane, soft frictional contact.
+
+The MJCF is built from the same URDF (MuJoCo's own URDF import, through ``MjSpec``), changed so that
+the robot is free in the sagittal plane: the root body (the stance shank of foot 1) gets two slide
+joints, x and y, before its hinge, so that MuJoCo's coordinates are the flight model's rooted at
+foot 1 (x, y of the foot, the shank's angle, then the joints). Each foot is a small sphere at the end
+of its shank, the ground a plane with its normal along +y (gravity along -y). Only the feet and the
+ground collide. The motors are MuJoCo joint motors with gear Kg x sense (the torque u is the
+control), the rotors' inertia is the joints' ``armature`` (both from the description, as the
+project's model has them), the parallel springs are joint springs (stiffness, ``springref`` the
+free angle), and the knees' stiffness follows the leg roles: the knee of the leg that last touched
+down carries the stance stiffness (the paper's convention).
+
+A trap of the import: the URDF's placeholder joint ``effort`` (1000 N m) becomes MuJoCo's joint
+``actuatorfrcrange`` and clamps the motor torque at the joint (Kg x 20 N m); it is switched off here.
+Two traps the issue's probe met, and how this avoids them: MuJoCo mixes the two geoms' ``solref``
+(a stiff foot on a default ground stays soft), so both get the same; and a sphere fixed to a shank
+rolls on the ground as the shank turns (a 1 cm sphere moves 8 to 14 mm over a stance). Here the
+sphere is small (:attr:`MujocoOptions.foot_radius`, 0.5 mm: it rolls at most r x 0.7 rad = 0.35 mm
+per stance), so the foot's travel stays below the 1 mm the run must show.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import BipedSlipError, ParameterError
+from ..model import Biped
+from .frames import LegFrames, Measurement
+
+
+@dataclass(frozen=True)
+class MujocoOptions:
+    """MuJoCo's world (SI units).
+
+    Attributes
+    ----------
+    timestep : float
+        [s] MuJoCo's step.
+    contact_time_constant, contact_damping_ratio : float
+        The contact's ``solref`` (stiffer: a smaller time constant; MuJoCo wants it above twice
+        the timestep), on both the feet and the ground.
+    friction : float
+        The sliding friction coefficient of feet and ground.
+    foot_radius : float
+        [m] the foot spheres' radius.
+    cone : str
+        "elliptic" or "pyramidal" friction cone.
+    integrator : str
+        "RK4" (default), "Euler" or "implicitfast". At 0.1 ms, semi-implicit Euler leaves the
+        first stance 2.7e-4 m off the SLIP (RK4: 8.5e-5 m) and a landing foot 0.05 mm low.
+    """
+
+    timestep: float = 1e-4
+    contact_time_constant: float = 1e-3
+    contact_damping_ratio: float = 1.0
+    friction: float = 1.0
+    foot_radius: float = 5e-4
+    cone: str = "elliptic"
+    integrator: str = "RK4"
+
+    def __post_init__(self):
+        for name in ("timestep", "contact_time_constant", "contact_damping_ratio", "friction", "foot_radius"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"MuJoCo option {name} = {value!r}: it must be finite and > 0")
+        if self.contact_time_constant < 2 * self.timestep:
+            raise ParameterError(
+                f"contact_time_constant {self.contact_time_constant} s: MuJoCo needs at least twice the timestep "
+                f"({2 * self.timestep} s)"
+            )
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise ParameterError(f"cone = {self.cone!r}: elliptic or pyramidal")
+        if self.integrator not in ("Euler", "RK4", "implicitfast"):
+            raise ParameterError(f"integrator = {self.integrator!r}: Euler, RK4 or implicitfast")
+
+
+def build_mujoco_robot(biped: Biped, options: MujocoOptions = MujocoOptions()):
+    """(MjModel, foot geom ids (2,), qpos/dof addresses of the flight model's coordinates rooted at
+    foot 1 (nv,), knee joints' stiffness for a stance on foot 1 and on foot 2)."""
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - mujoco is an extra
+        raise BipedSlipError(f"--plant mujoco needs the mujoco package ({exc}): pip install mujoco") from None
+    from ..crosscheck import mujoco_urdf_text
+
+    if biped.is_series:
+        raise ParameterError("the MuJoCo plant runs the parallel and no-spring robots (the series one cannot run)")
+    d = biped.description
+    spec = mujoco.MjSpec.from_string(mujoco_urdf_text(d))
+    spec.option.gravity = [0.0, -float(-biped.model.gravity.linear[1]), 0.0]
+    spec.option.timestep = options.timestep
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if options.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
+    spec.option.integrator = {
+        "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    }[options.integrator]
+    root = spec.joint(d.root_joint)
+    body = root.parent
+    # the root hinge becomes the x slide; then the y slide and the hinge again, in that order
+    root.name, root.type, root.axis = "root_x", mujoco.mjtJoint.mjJNT_SLIDE, [1.0, 0.0, 0.0]
+    root.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    body.add_joint(name="root_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 1.0, 0.0])
+    body.add_joint(name=d.root_joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
+    contact = dict(
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[options.foot_radius, 0.0, 0.0],
+        solref=[options.contact_time_constant, options.contact_damping_ratio],
+        friction=[options.friction, 0.0, 0.0],
+        condim=3,
+        contype=1,
+        conaffinity=2,
+        density=0.0,  # contact only: the masses are the description's
+    )
+    body.add_geom(name="foot_1", pos=[0.0, 0.0, 0.0], **contact)
+    fm = biped.flight_model
+    swing = fm.frames[biped.frame_id("swing_foot", flight=True)]
+    spec.body(swing.name).add_geom(name="foot_2", pos=[0.0, 0.0, 0.0], **contact)
+    half = math.sqrt(0.5)
+    spec.worldbody.add_geom(
+        name="ground",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.0, 0.0, 1.0],
+        quat=[half, -half, 0.0, 0.0],  # its normal (local z) along world +y
+        solref=[options.contact_time_constant, options.contact_damping_ratio],
+        friction=[options.friction, 0.0, 0.0],
+        contype=2,
+        conaffinity=1,
+    )
+    # rotors and motors, as the project's flight model has them
+    for jid in range(2, fm.njoints):
+        j = spec.joint(fm.names[jid])
+        j.armature = float(fm.armature[fm.joints[jid].idx_v])
+        # the URDF's placeholder <limit effort="1000"> would clamp the joint's actuator force at
+        # 1000 N m (MuJoCo's actuatorfrcrange), and its +-2 pi range is no limit the robot has
+        j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+    for m in biped.motors:
+        act = spec.add_actuator(name=m.name, target=m.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.gear = [float(m.gear_ratio * m.sense), 0, 0, 0, 0, 0]
+        act.gaintype, act.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_NONE
+        act.gainprm = [1.0] + [0.0] * 9
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    # parallel springs: stiffness for a stance on foot 1, then with the knees' roles swapped
+    k1 = {s.joint: (float(k), float(s.free_angle)) for s, k in zip(d.springs, biped.springs.k)}
+    roles = {s.role: s.joint for s in d.springs if getattr(s, "role", None) in ("stance", "swing")}
+    k2 = dict(k1)
+    if len(roles) == 2:
+        a, b = roles["stance"], roles["swing"]
+        k2[a], k2[b] = (k1[b][0], k1[a][1]), (k1[a][0], k1[b][1])
+    for joint, (k, free) in k1.items():
+        j = spec.joint(joint)
+        j.stiffness, j.springref = [k, 0.0, 0.0], free  # MuJoCo 4: polynomial stiffness, linear term first
+    model = spec.compile()
+    geoms = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in ("foot_1", "foot_2")])
+    names = ["root_x", "root_y", d.root_joint] + [fm.names[j] for j in range(2, fm.njoints)]
+    jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+    qadr = np.array([model.jnt_qposadr[j] for j in jids])
+    dadr = np.array([model.jnt_dofadr[j] for j in jids])
+    stiffness = {}
+    for foot, table in ((1, k1), (2, k2)):
+        stiffness[foot] = [
+            (model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)], k) for j, (k, _) in table.items()
+        ]
+    return model, geoms, qadr, dadr, stiffness
+
+
+class MujocoPlant:
+    """The robot in MuJoCo (see the module's docstring), started from a stance on foot 1.
+
+    Parameters
+    ----------
+    biped : the robot (its description, rotors, gear ratios, springs).
+    q, qd : paper coordinates of the stance on foot 1 at ``t0`` [s], foot 1 at ``foot`` [m].
+    options : the MuJoCo world.
+    """
+
+    def __init__(self, biped: Biped, q, qd, foot=(0.0, 0.0), t0: float = 0.0, options: MujocoOptions = MujocoOptions()):
+        import mujoco
+
+        self._mj = mujoco
+        self.biped, self.options = biped, options
+        self.frames = LegFrames(biped)
+        self.model, self.geoms, self.qadr, self.dadr, self._stiffness = build_mujoco_robot(biped, options)
+        self.data = mujoco.MjData(self.model)
+        qs, vs = biped.to_pinocchio(q, qd)
+        # the foot sphere's centre sits its radius above the ground
+        qf, vf = biped.stance_to_flight(qs, vs, (foot[0], foot[1] + options.foot_radius), (0.0, 0.0))
+        self.data.qpos[self.qadr] = qf
+        self.data.qvel[self.dadr] = vf
+        self.data.time = float(t0)
+        mujoco.mj_forward(self.model, self.data)
+        self.stance_foot = 1  # whose knee carries the stance stiffness
+        self._set_springs(1)
+        self.events: list = []
+        self.fallen: str | None = None
+        self._contact = [True, False]
+        self._peak_force = np.zeros(2)
+        self._peak_penetration = np.zeros(2)
+        self._f6 = np.zeros(6)
+
+    @property
+    def t(self) -> float:
+        return float(self.data.time)
+
+    def _set_springs(self, foot: int) -> None:
+        stiff = self.model.jnt_stiffness
+        for dof, k in self._stiffness[foot]:
+            jid = self.model.dof_jntid[dof]
+            if stiff.ndim == 2:
+                stiff[jid, 0] = k
+            else:
+                stiff[jid] = k
+        self.stance_foot = foot
+
+    def _contacts(self):
+        """(force (2, 2) on each foot [N], penetration (2,) [m], contact flags)."""
+        mj, m, d = self._mj, self.model, self.data
+        force, pen = np.zeros((2, 2)), np.zeros(2)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for k, g in enumerate(self.geoms):
+                if g in (c.geom1, c.geom2):
+                    mj.mj_contactForce(m, d, i, self._f6)
+                    frame = c.frame.reshape(3, 3)
+                    f = frame.T @ self._f6[:3]  # on geom2, in world axes
+                    if c.geom1 == g:
+                        f = -f
+                    force[k] += f[:2]
+                    pen[k] = max(pen[k], -c.dist)
+        flags = [bool(force[k, 1] > 0.0) for k in range(2)]
+        return force, pen, flags
+
+    def advance(self, u, dt: float, labels: int) -> None:
+        """Hold the torques ``u`` [N m] (labelled for a stance on foot ``labels``) for ``dt`` [s]:
+        MuJoCo's steps, the knees' springs following the contacts."""
+        mj = self._mj
+        self.data.ctrl[:] = self.frames.torques(u, labels, 1)
+        steps = max(int(round(dt / self.options.timestep)), 1)
+        for _ in range(steps):
+            mj.mj_step(self.model, self.data)
+            force, pen, flags = self._contacts()
+            self._peak_force = np.maximum(self._peak_force, force[:, 1])
+            self._peak_penetration = np.maximum(self._peak_penetration, pen)
+            for k in range(2):
+                if flags[k] and not self._contact[k]:
+                    self.events.append(("touchdown", self.t, k + 1, None))
+                    if k + 1 != self.stance_foot:
+                        self._set_springs(k + 1)
+                elif self._contact[k] and not flags[k]:
+                    self.events.append(("takeoff", self.t, k + 1, None))
+            self._contact = flags
+        if not np.all(np.isfinite(self.data.qpos)):
+            self.fallen = "non_finite_state"
+        elif self.data.qpos[self.qadr[1]] < -0.5:
+            self.fallen = "fell"
+
+    def measure(self, root: int) -> Measurement:
+        """The state rooted at foot ``root`` (the sphere centres lowered by their radius onto the
+        feet's points), the contacts, the ground forces and penetrations."""
+        q = np.array(self.data.qpos[self.qadr], float)
+        v = np.array(self.data.qvel[self.dadr], float)
+        q[1] -= self.options.foot_radius  # the foot point, not the sphere's centre
+        force, pen, flags = self._contacts()
+        q, v = self.frames.rooted(q, v, 1, root)
+        return Measurement(self.t, q, v, tuple(flags), force, pen)
+
+    def take_peaks(self):
+        """(largest normal force (2,) [N], largest penetration (2,) [m]) since the last call."""
+        out = (self._peak_force.copy(), self._peak_penetration.copy())
+        self._peak_force[:] = 0.0
+        self._peak_penetration[:] = 0.0
+        return out

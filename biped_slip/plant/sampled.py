@@ -1,0 +1,445 @@
+"""The running controller sampled at a fixed rate, on a plant: the tick loop.
+
+At each tick (every 1 / ``control_rate`` s) the controller reads the plant's measurement (the
+state rooted at its stance foot, the feet's contacts and forces), decides its phase from what a
+robot can measure, computes the motor torques, and the plant holds them until the next tick:
+
+* **stance** (foot f on the ground): the synchronization law (the paper's, or the QP, with the
+  PD toward the SLIP beside the robot) at the measured state, the stance model rooted at the
+  measured foot. The SLIP beside starts at the controller's estimate of the CoM state at the first
+  stance tick and is integrated by the controller (its stance equations, exact between ticks).
+* **take-off**: the first tick past :data:`TAKEOFF_GATE` of the SLIP's stance at which the plant
+  reports the stance foot out of contact (a
+  contact switch; a force threshold would switch too early: the stance law's last ticks, with the
+  force a few newtons, still push, and the flight law's torques then press a foot that is still
+  down). The flight is planned there, from the measured state, as a run plans it at its take-off.
+* **flight**: the shape tracking of the plan at the measured state; past the plan's end, the
+  landing foot lowered (as in a run).
+* **touchdown**: the first tick at which the plant reports the other foot in contact (a contact
+  switch: a foot landing at rest pushes with no force yet); the legs are relabelled and the next
+  step's stance begins.
+
+The result is a :class:`~biped_slip.running.result.Result` of the usual format, sampled at the
+ticks (``u`` is the torque held from each tick on); each step adds ``foot_slip`` (how far the
+measured stance foot travelled [m]), ``penetration_peak`` [m] and ``contact_force_peak`` [N].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..control.flight import flight_angular_momentum
+from ..errors import ParameterError, SlipFallError
+from ..model import Biped
+from ..running.controller import Controller
+from ..running.stance import polar_state
+from ..slip import polar_to_cartesian, simulate_slip_stance, slip_stance_reference
+
+#: The plants a sampled run can drive.
+PLANTS = ("pinocchio", "mujoco")
+#: How the controller chooses the torque it holds over a period: "midpoint" evaluates the law at
+#: the state its model predicts half a period ahead (under the torques held so far), which makes
+#: the hold's error second order in the period; "sample" evaluates it at the measured state (first
+#: order: at 1 kHz a landing foot then arrives 0.4 mm high and 0.05 m/s off its plan).
+HOLDS = ("midpoint", "sample")
+#: [m/s] the guided landing foot reaches its touchdown point moving down at this speed. 0 (at
+#: rest, as in the continuous run) by default: measured at 1 kHz on the rigid ground, 0.02 m/s
+#: cuts the parallel robot's landing impulses from 1.5-1.9 to 0.5-0.8 N s but makes the
+#: no-spring robot's foot bounce and chatter; 0.05 m/s makes both chatter.
+LANDING_SPEED = 0.0
+#: A stance foot out of contact before this fraction of the SLIP's stance has bounced, not taken
+#: off (a contact estimate gated by the gait's phase, as robots' state machines gate theirs).
+TAKEOFF_GATE = 0.5
+#: A foot that took off and pushes again with more than this fraction of the weight has come
+#: down again (1 %: 7.8 N for 80 kg).
+CONTACT_FORCE_FRACTION = 0.01
+#: [s] a phase that lasts longer than this has failed.
+PHASE_TIME_LIMIT = 1.0
+
+
+@dataclass
+class _Step:
+    """What the controller gathers over one step."""
+
+    index: int
+    foot: int
+    t0: float
+    foot_xy: np.ndarray
+    q0: np.ndarray
+    qd0: np.ndarray
+    slip_start: np.ndarray
+    slip_takeoff_time: float
+    reference: Any
+    rows: list = field(default_factory=list)
+    takeoff_time: float | None = None
+    plan: Any = None
+    flight_start: tuple = ()
+    angular_momentum: list = field(default_factory=list)  # H_G [kg m^2/s] at touchdown, take-off
+    end: str = ""
+    touchdown: dict = field(default_factory=dict)
+    peaks: tuple = (None, None)
+
+
+class SampledRun:
+    """A run of ``robot`` (the plant's model) under ``controller`` sampled at ``control_rate`` Hz
+    on ``plant`` (an :class:`~biped_slip.plant.own.OwnPlant` or a
+    :class:`~biped_slip.plant.mujoco_world.MujocoPlant`, standing on foot 1)."""
+
+    def __init__(
+        self,
+        robot: Biped,
+        controller: Controller,
+        plant,
+        control_rate: float,
+        hold: str = "midpoint",
+        landing_speed: float = LANDING_SPEED,
+    ):
+        if not (math.isfinite(control_rate) and control_rate > 0):
+            raise ParameterError(f"control rate {control_rate!r} Hz: it must be finite and > 0")
+        if hold not in HOLDS:
+            raise ParameterError(f"hold {hold!r}: one of {', '.join(HOLDS)}")
+        self.robot, self.controller, self.plant = robot, controller, plant
+        self.dt = 1.0 / control_rate
+        self.hold = hold
+        if not (math.isfinite(landing_speed) and landing_speed >= 0.0):
+            raise ParameterError(f"landing speed {landing_speed!r} m/s: it must be finite and >= 0")
+        self.landing_speed = float(landing_speed)
+        self.steps: list[_Step] = []
+        self.weight = robot.total_mass * controller.slip.gravity
+        self._law: Any = None
+        self._on_slip: Any = None
+        self._flight_law: Any = None
+        self._lowering = self._guided = None
+        self._foot_speed = math.nan
+        self._u = np.zeros(robot.n_motors)
+
+    # ------------------------------------------------------------------ the tick loop
+    def run(self, steps: int) -> str:
+        """Run until ``steps`` steps are complete or the robot falls; returns how it ended."""
+        meas = self.plant.measure(1)
+        self._start_stance(meas, 1, 0)
+        phase = "stance"
+        while True:
+            step = self.steps[-1]
+            if self.plant.fallen:
+                return self._fail(step, self.plant.fallen)
+            if phase == "stance":
+                if not meas.contact[step.foot - 1] and self._stance_over(meas, step):
+                    phase = self._start_flight(meas, step)
+                    if phase == "failed":
+                        return step.end
+                    continue
+                u = self._stance_torques(meas, step)
+            else:
+                other = 3 - step.foot
+                if meas.contact[other - 1]:
+                    step.end = "touchdown"
+                    self._touchdown(meas, step)
+                    if len(self.steps) >= steps:
+                        return "completed"
+                    meas = self.plant.measure(other)
+                    self._start_stance(meas, other, step.index + 1)
+                    phase = "stance"
+                    continue
+                if self._loaded(meas, step.foot) and meas.t - step.takeoff_time > 5 * self.dt:
+                    return self._fail(step, "stance_foot_below_ground")
+                u = self._flight_torques(meas, step)
+            if meas.t - (step.t0 if phase == "stance" else step.takeoff_time) > PHASE_TIME_LIMIT:
+                return self._fail(step, f"{phase}_time_limit")
+            self._record(meas, step, u, 0 if phase == "stance" else 1)
+            if not np.all(np.isfinite(u)):
+                return self._fail(step, "non_finite_torque")
+            self._u = u
+            self.plant.advance(u, self.dt, step.foot)
+            meas = self.plant.measure(step.foot)
+
+    def _stance_over(self, meas, step: _Step) -> bool:
+        """Whether a stance foot out of contact means take-off: only past
+        :data:`TAKEOFF_GATE` of the SLIP's stance (earlier, the foot bounced on landing and the
+        stance law presses it down again)."""
+        t_slip = step.slip_takeoff_time if math.isfinite(step.slip_takeoff_time) else 0.0
+        return meas.t - step.t0 >= TAKEOFF_GATE * t_slip
+
+    def _loaded(self, meas, foot: int) -> bool:
+        """Whether ``foot`` is in contact and its normal force above the threshold."""
+        return bool(meas.contact[foot - 1]) and meas.force[foot - 1][1] > CONTACT_FORCE_FRACTION * self.weight
+
+    def _fail(self, step: _Step, why: str) -> str:
+        step.end = why
+        step.peaks = self.plant.take_peaks() if hasattr(self.plant, "take_peaks") else (None, None)
+        return why
+
+    # ------------------------------------------------------------------ stance
+    def _stance_coordinates(self, meas):
+        foot, _, qs, vs = self.robot.flight_to_stance(meas.q, meas.v)
+        return np.asarray(foot, float), qs, vs
+
+    def _start_stance(self, meas, foot: int, index: int) -> None:
+        c = self.controller
+        xy, qs, vs = self._stance_coordinates(meas)
+        x0 = polar_state(c.model, qs, vs)
+        # the SLIP touches down where the robot does: a foot that lands early (the CoM farther
+        # than l0 from it) starts a SLIP whose rest length is that distance, else its leg would
+        # pull on the ground and the law lift the foot off again
+        slip = replace(c.slip, leg_length=float(x0[0])) if x0[0] > c.slip.leg_length else c.slip
+        try:
+            stance = simulate_slip_stance(slip, x0)
+            t_slip = float(stance.duration)
+        except SlipFallError:
+            t_slip = math.nan
+        reference = slip_stance_reference(slip, x0, duration=max(0.3, 3 * (t_slip if math.isfinite(t_slip) else 0.1)))
+        q0, qd0 = self.robot.to_paper(qs, vs)
+        self.steps.append(_Step(index, foot, meas.t, xy, q0, qd0, x0, t_slip, reference))
+        self.steps[-1].angular_momentum.append(flight_angular_momentum(self.robot, meas.q, meas.v))
+        self._law, self._on_slip = c.stance_law(self.robot, slip=slip)
+        if hasattr(self.plant, "take_peaks"):
+            self.plant.take_peaks()  # the step's peaks start here
+
+    def _ahead(self, model, springs, B, q, v):
+        """(q, v, h): the state ``model`` predicts h = half a period ahead under the held torques
+        (h = 0 for the "sample" hold)."""
+        if self.hold == "sample":
+            return q, v, 0.0
+        h = 0.5 * self.dt
+        a = pin.aba(model, model.createData(), q, v, springs.torque(q) + B @ self._u)
+        return pin.integrate(model, q, v * h + 0.5 * a * h * h), v + a * h, h
+
+    def _stance_torques(self, meas, step: _Step) -> np.ndarray:
+        _, qs, vs = self._stance_coordinates(meas)
+        r = self.robot
+        qs, vs, h = self._ahead(r.model, r.springs, r.B, qs, vs)
+        tau = meas.t + h - step.t0
+        if self._on_slip is not None:
+            self._on_slip(np.array(step.reference(tau), float))
+        self._law(qs, vs, tau)
+        return np.array(self._law.u, float)
+
+    # ------------------------------------------------------------------ flight
+    def _start_flight(self, meas, step: _Step) -> str:
+        from ..running.planning import plan_flight
+
+        c, robot = self.controller, self.robot
+        step.takeoff_time = meas.t
+        step.angular_momentum.append(flight_angular_momentum(robot, meas.q, meas.v))
+        if c.flight == "none":
+            step.end = "takeoff"
+            return "failed"
+        m = robot.flight_model
+        a = pin.aba(m, m.createData(), meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u)
+        o = c.options
+        try:
+            step.plan = plan_flight(
+                c.model,
+                meas.q,
+                meas.v,
+                c.slip,
+                c.touchdown_angle,
+                c.target_posture,
+                a,
+                o.orientation_motor,
+                o.swing_fold,
+                memory=c.memory,
+                limit_margin=o.limit_margin,
+                fit_iterations=o.plan_fit_iterations,
+            )
+        except SlipFallError:
+            step.end = "no_flight"
+            return "failed"
+        from ..control.flight import ShapeTracking
+
+        self._flight_law = ShapeTracking(c.model, step.plan.shape, meas.t, o.shape_frequency, o.shape_damping)
+        self._lowering = self._guided = None
+        step.flight_start = (np.array(meas.q, float), np.array(meas.v, float))
+        return "flight"
+
+    def _flight_torques(self, meas, step: _Step) -> np.ndarray:
+        c, r = self.controller, self.robot
+        o, plan = c.options, step.plan
+        tau = meas.t - step.takeoff_time
+        if self._guided is None and o.guide_foot != "never" and tau >= o.guide_foot_from * plan.duration:
+            self._guided = self._guide(meas, step, tau)
+        law = self._guided or self._flight_law
+        if self._guided is None and tau > plan.duration:
+            if self._lowering is None:
+                from ..running.flight import _lowering
+
+                y = np.concatenate([meas.q, meas.v])
+                self._lowering = _lowering(c, plan.shape, y, meas.t, step.takeoff_time)
+            law = self._lowering
+        self._foot_speed = float(np.linalg.norm(self.plant.frames.other_foot(meas.q, meas.v)[1]))
+        q, v, h = self._ahead(r.flight_model, r.flight_springs, r.flight_B, meas.q, meas.v)
+        law(q, v, meas.t + h)
+        return np.array(law.u, float)
+
+    def _guide(self, meas, step: _Step, tau: float):
+        """The landing foot guided along its predicted world path from this tick on, the path
+        anchored at the measured foot (:class:`~biped_slip.control.flight.FootGuidedTracking`):
+        sampling leaves the foot a fraction of a mm off its plan, and a foot that approaches
+        the ground tangentially turns that into ms of timing and an impact. Unlike the
+        continuous run's "late" criterion, a sampled run guides the foot whenever it is off
+        the path (early as well as late)."""
+        from ..control.flight import FootGuidedTracking, predict_foot_path
+
+        c, o, plan = self.controller, self.controller.options, step.plan
+        if tau >= plan.duration:
+            return None
+        path = predict_foot_path(c.model, plan.shape, step.flight_start[0], step.flight_start[1], tau)
+        guided = FootGuidedTracking(
+            c.model,
+            plan.shape,
+            path,
+            meas.t,
+            step.takeoff_time,
+            o.shape_frequency,
+            o.shape_damping,
+            landing_speed=self.landing_speed,
+        )
+        guided.anchor(meas.q, meas.v, self._flight_law(meas.q, meas.v, meas.t))
+        return guided
+
+    def _touchdown(self, meas, step: _Step) -> None:
+        other_xy, _ = self.plant.frames.other_foot(meas.q, meas.v)
+        # the first contact since take-off: its impulse and the foot's speed before it (the
+        # plant's, or the foot's speed at the last flight tick); a bounce's re-contact adds to it
+        impulse, speed, first = None, self._foot_speed, True
+        for name, t, foot, detail in getattr(self.plant, "events", []):
+            if name == "touchdown" and foot == 3 - step.foot and t > step.takeoff_time and detail is not None:
+                impulse = np.asarray(detail[0], float) + (0.0 if impulse is None else impulse)
+                if first and detail[2] is not None:
+                    speed = float(np.linalg.norm(detail[2]))
+                first = False
+        step.peaks = self.plant.take_peaks() if hasattr(self.plant, "take_peaks") else (None, None)
+        step.touchdown = {
+            "time": meas.t,
+            "foot": np.asarray(other_xy, float),
+            "foot_speed": speed,
+            "impulse": impulse,
+        }
+
+    # ------------------------------------------------------------------ records
+    def _record(self, meas, step: _Step, u, phase: int) -> None:
+        robot = self.robot
+        m = robot.flight_model
+        d = m.createData()
+        pin.centerOfMass(m, d, meas.q, meas.v)
+        foot, _, qp, qdp = robot.flight_to_paper(meas.q, meas.v)
+        tau = meas.t - step.t0
+        x_ref = np.array(step.reference(tau), float)
+        g = self.controller.slip.gravity
+        if phase == 0 or not math.isfinite(step.slip_takeoff_time) or tau <= step.slip_takeoff_time:
+            slip = polar_to_cartesian(*x_ref) + np.r_[step.foot_xy, 0.0, 0.0]
+            slip_phase = 0
+        else:  # the SLIP is ballistic after its own take-off
+            x_to = np.array(step.reference(step.slip_takeoff_time), float)
+            c = polar_to_cartesian(*x_to) + np.r_[step.foot_xy, 0.0, 0.0]
+            s = tau - step.slip_takeoff_time
+            slip = np.r_[c[:2] + c[2:] * s - np.array([0.0, 0.5 * g * s * s]), c[2], c[3] - g * s]
+            slip_phase = 1
+        omega = robot.flight_B.T @ meas.v
+        step.rows.append(
+            {
+                "t": meas.t,
+                "phase": phase,
+                "step": step.index,
+                "q": qp,
+                "qd": qdp,
+                "u": np.array(u, float),
+                "power": np.array(u, float) * omega,
+                "grf": np.array(meas.force[step.foot - 1], float) if phase == 0 else np.zeros(2),
+                "com": d.com[0][:2].copy(),
+                "com_velocity": d.vcom[0][:2].copy(),
+                "stance_foot": np.asarray(foot, float),
+                "slip_com": slip[:2],
+                "slip": slip,
+                "slip_phase": slip_phase,
+                "rotor_speed": omega,
+                "slip_state": x_ref,
+                "penetration": float(np.max(meas.penetration)),
+            }
+        )
+
+
+def run_sampled(
+    biped: Biped,
+    gait=None,
+    steps: int = 20,
+    options=None,
+    control_rate: float = 1000.0,
+    plant: str = "pinocchio",
+    mujoco=None,
+    robot_gait=None,
+    law: str = "paper",
+    hold: str = "midpoint",
+    landing_speed: float = LANDING_SPEED,
+):
+    """Run ``biped`` for ``steps`` steps with the running controller sampled at ``control_rate``
+    [Hz], on ``plant`` ("pinocchio": the project's engine with the torques held between ticks;
+    "mujoco": MuJoCo with :class:`~biped_slip.plant.mujoco_world.MujocoOptions` ``mujoco``), from
+    the robot's periodic gait (default: :func:`~biped_slip.running.find_robot_gait`). Returns a
+    :class:`~biped_slip.running.result.Result` of kind "run"."""
+    from ..gait import find_periodic_gait
+    from ..running.gait import find_robot_gait
+    from ..running.inputs import gait_inputs, robot_inputs
+    from ..running.options import RunOptions
+    from ..running.result import Result
+    from .mujoco_world import MujocoOptions, MujocoPlant
+    from .own import OwnPlant
+
+    if plant not in PLANTS:
+        raise ParameterError(f"plant {plant!r}: one of {', '.join(PLANTS)}")
+    if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+        raise ParameterError(f"steps = {steps!r}: an integer >= 1")
+    if biped.is_series:
+        raise ParameterError("a sampled run needs a robot whose motors act on the links (parallel or nospring)")
+    options = options or RunOptions()
+    mujoco = mujoco or MujocoOptions()
+    gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
+    robot_gait = robot_gait or find_robot_gait(biped, gait, options)
+    controller = Controller(
+        biped, gait.params, gait.touchdown_angle, options, law=law, target_posture=robot_gait.posture
+    )
+    q, qd = robot_gait.posture, robot_gait.rates
+    if plant == "pinocchio":
+        world = OwnPlant(
+            biped, q, qd, options=options.simulation, impact_speed_tolerance=options.impact_speed_tolerance
+        )
+    else:
+        world = MujocoPlant(biped, q, qd, options=mujoco)
+    sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed)
+    end = sampled.run(int(steps))
+    from .records import run_arrays, step_summary
+
+    summaries = [step_summary(sampled, st, st.end == "touchdown") for st in sampled.steps]
+    inputs = {
+        "kind": "run",
+        "robot": robot_inputs(biped),
+        "gait": gait_inputs(gait),
+        "steps": int(steps),
+        "perturb_apex": 0.0,
+        "model_error": 0.0,
+        "law": law,
+        "options": options.to_dict(),
+        "control_rate": float(control_rate),
+        "plant": plant,
+        "hold": hold,
+        "landing_speed": float(landing_speed),
+        "mujoco": {k: getattr(mujoco, k) for k in mujoco.__dataclass_fields__} if plant == "mujoco" else None,
+    }
+    extra = {"perturb_apex": 0.0, "model_error": 0.0, "control_rate": float(control_rate), "plant": plant}
+    return Result(
+        "run",
+        biped.summary(),
+        inputs,
+        gait.to_dict(),
+        summaries,
+        int(steps),
+        end,
+        run_arrays(sampled),
+        robot_gait.to_dict(),
+        extra,
+    )

@@ -1,0 +1,157 @@
+"""The controller sampled at a fixed rate, on the project's engine and on MuJoCo (biped_slip.plant)."""
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import biped_slip as bs
+from biped_slip.cli import main
+from biped_slip.errors import ParameterError
+from biped_slip.plant import run_sampled
+from biped_slip.plant.frames import LegFrames
+from biped_slip.running.gait import find_robot_gait
+from biped_slip.running.options import RunOptions
+
+mujoco = pytest.importorskip("mujoco")
+
+
+def run_catching(capsys, args):
+    try:
+        code = main(args)
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+#: [m] the issue's bound on the CoM's distance from the SLIP's in every stance at 1 kHz
+SAMPLED_SYNC = 2e-4
+
+
+@pytest.fixture(scope="module", params=["parallel", "nospring"])
+def robot_and_gait(request, default_gait):
+    biped = bs.build_biped(request.param)
+    return biped, find_robot_gait(biped, default_gait, RunOptions())
+
+
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_mujoco_robot_is_the_flight_model(variant, rng):
+    """MuJoCo's accelerations (no contact) equal Pinocchio's ABA on the flight model, torques well
+    beyond the URDF's placeholder effort (1000 N m at the joint) included."""
+    from biped_slip.plant.mujoco_world import build_mujoco_robot
+
+    biped = bs.build_biped(variant)
+    model, _, qadr, dadr, _ = build_mujoco_robot(biped)
+    data = mujoco.MjData(model)
+    fm = biped.flight_model
+    fd = fm.createData()
+    for _ in range(10):
+        q = np.r_[0.0, 1.0, rng.uniform(-1, 1, fm.nq - 2)]  # the feet well above the ground
+        v = rng.uniform(-5, 5, fm.nv)
+        u = rng.uniform(-100, 100, biped.n_motors)  # up to 5000 N m at the joints
+        data.qpos[qadr], data.qvel[dadr], data.ctrl[:] = q, v, u
+        mujoco.mj_forward(model, data)
+        assert data.ncon == 0
+        a = pin.aba(fm, fd, q, v, biped.flight_springs.torque(q) + biped.flight_B @ u)
+        assert np.allclose(data.qacc[dadr], a, rtol=1e-9, atol=1e-8 * np.max(np.abs(a)))
+
+
+def test_leg_frames_swap_and_power(rng):
+    """Rooting the state at the other foot twice gives it back; the torques of one labelling in the
+    other's deliver the same power at the same motion."""
+    biped = bs.build_biped("parallel")
+    frames = LegFrames(biped)
+    fm = biped.flight_model
+    q = np.r_[0.1, 0.2, rng.uniform(-1, 1, fm.nq - 2)]
+    v = rng.uniform(-3, 3, fm.nv)
+    q2, v2 = frames.swap_root(q, v)
+    q1, v1 = frames.swap_root(q2, v2)
+    assert np.allclose(q1, q, atol=1e-12) and np.allclose(v1, v, atol=1e-12)
+    u1 = rng.uniform(-50, 50, biped.n_motors)
+    u2 = frames.torques(u1, 1, 2)
+    p1 = u1 @ (biped.flight_B.T @ v)
+    p2 = u2 @ (biped.flight_B.T @ v2)
+    assert p2 == pytest.approx(p1, rel=1e-12, abs=1e-9)
+    assert np.allclose(frames.torques(u2, 2, 1), u1, atol=1e-12)
+
+
+def test_hold_orders(default_gait):
+    """The error of a held torque is first order in the period when the law is evaluated at the
+    sample, second order when at the predicted mid-period state (one stance, parallel robot)."""
+    biped = bs.build_biped("parallel")
+    rg = find_robot_gait(biped, default_gait, RunOptions())
+    err = {}
+    for hold in ("sample", "midpoint"):
+        for rate in (1000.0, 2000.0):
+            r = run_sampled(biped, default_gait, steps=1, control_rate=rate, robot_gait=rg, hold=hold)
+            err[hold, rate] = r.steps[0].sync_error_rho
+    assert 1.6 < err["sample", 1000.0] / err["sample", 2000.0] < 2.5
+    assert err["midpoint", 1000.0] / err["midpoint", 2000.0] > 3.2
+    assert err["midpoint", 1000.0] < err["sample", 1000.0] / 2
+
+
+def test_sampled_run_on_own_engine(robot_and_gait, default_gait, tmp_path):
+    """At 1 kHz the robot runs (4 steps here; 20 in the README's table), the CoM within 2e-4 m of
+    the SLIP in every stance, every apex within 1 cm of the gait's; the saved run replays bit for
+    bit."""
+    biped, rg = robot_and_gait
+    r = run_sampled(biped, default_gait, steps=4, control_rate=1000.0, robot_gait=rg)
+    assert r.end == "completed" and r.steps_completed == 4
+    apex0 = default_gait.to_dict()["apex_height"]
+    for s in r.steps:
+        assert s.sync_error_rho <= SAMPLED_SYNC and s.sync_error_gamma * 0.69 <= SAMPLED_SYNC
+        assert abs(s.apex_height - apex0) <= 0.01
+        assert s.foot_slip == pytest.approx(0.0, abs=1e-12)  # the rigid foot is pinned
+        assert s.landing_foot_speed > 0 and s.impulse > 0  # a sampled landing is not at rest
+        assert np.isfinite(s.angular_momentum_about_com)
+    assert r.extra["control_rate"] == 1000.0 and r.extra["plant"] == "pinocchio"
+    again = bs.running.replay(json.loads(json.dumps(r.inputs)))
+    assert [s.apex_height for s in again.steps] == [s.apex_height for s in r.steps]
+
+
+def test_mujoco_stance(default_gait):
+    """MuJoCo at 1 kHz control: the first stance follows the SLIP within 1 mm, the foot travels
+    less than 1 mm, the contact penetrates less than 0.1 mm."""
+    biped = bs.build_biped("parallel")
+    rg = find_robot_gait(biped, default_gait, RunOptions())
+    r = run_sampled(biped, default_gait, steps=1, control_rate=1000.0, robot_gait=rg, plant="mujoco")
+    s = r.steps[0]
+    assert s.stance_end == "takeoff"
+    assert s.sync_error_rho <= 1e-3 and s.sync_error_gamma * 0.69 <= 1e-3
+    assert 0 < s.foot_slip <= 1e-3 and 0 < s.penetration_peak <= 1e-4
+    assert abs(s.stance_time - s.slip_stance_time) <= 2e-3
+
+
+def test_bad_inputs():
+    biped = bs.build_biped("parallel")
+    with pytest.raises(ParameterError, match="plant 'bullet'"):
+        run_sampled(biped, plant="bullet")
+    with pytest.raises(ParameterError, match="control rate"):
+        run_sampled(biped, control_rate=-5.0)
+    with pytest.raises(ParameterError, match="hold 'linear'"):
+        run_sampled(biped, hold="linear")
+    with pytest.raises(ParameterError, match="series"):
+        from biped_slip.plant.mujoco_world import build_mujoco_robot
+
+        build_mujoco_robot(bs.build_biped("series"))
+
+
+def test_cli_sampled_run(capsys, tmp_path):
+    code, out, _ = run_catching(
+        capsys, ["run", "--control-rate", "1000", "--steps", "2", "--json", "--no-figures", "--out", str(tmp_path)]
+    )
+    d = json.loads(out)
+    assert code == 0 and d["control_rate"] == 1000.0 and d["plant"] == "pinocchio"
+    step = d["steps"][0]
+    for key in ("foot_slip", "penetration_peak", "contact_force_peak", "apex_height"):
+        assert isinstance(step[key], float)
+    assert max(step["sync_error"].values()) <= SAMPLED_SYNC
+    for args, pattern in (
+        (["run", "--plant", "nonsense"], "invalid choice: 'nonsense'"),
+        (["run", "--control-rate", "0", "--no-figures", "--out", str(tmp_path)], "control rate 0.0 Hz"),
+        (["run", "--control-rate", "1000", "--perturb-apex", "0.01", "--out", str(tmp_path)], "--perturb-apex"),
+    ):
+        code, _, err = run_catching(capsys, args)
+        assert code == 2 and len(err.strip().splitlines()) == 1 and pattern in err, err
