@@ -39,6 +39,7 @@ TARGETS = {
     "sweep_1000_local_s": ("<", 30.0),
     "sweep_dask_over_local": ("<", 1.25),
     "qp_rhs_ratio_bound": ("<=", 3.0),
+    "sampled_mujoco_wall_over_simulated": ("<", 1.0),
 }
 
 
@@ -339,6 +340,33 @@ def bench_running(quick: bool) -> dict:
     }
 
 
+def bench_sampled(quick: bool) -> dict:
+    """The controller sampled at 1 kHz (biped_slip.plant): wall time over simulated time for a run
+    on the project's engine (20 steps; 3 quick) and for MuJoCo's first step (the MuJoCo run does
+    not get past its first landing yet: see the README)."""
+    from biped_slip.gait import find_periodic_gait
+    from biped_slip.model import build_biped
+    from biped_slip.plant import run_sampled
+    from biped_slip.running import find_robot_gait
+
+    biped, gait = build_biped("parallel"), find_periodic_gait()
+    robot_gait = find_robot_gait(biped, gait)
+    steps = 3 if quick else 20
+    out = {}
+    for plant, n in (("pinocchio", steps), ("mujoco", 1)):
+        result = None
+
+        def go(plant=plant, n=n):
+            nonlocal result
+            result = run_sampled(biped, gait, steps=n, control_rate=1000.0, plant=plant, robot_gait=robot_gait)
+
+        wall = stats(timed(go, 1 if quick else 3))
+        simulated = float(result.arrays["t"][-1] - result.arrays["t"][0])
+        out[f"sampled_{plant}_{n}_steps_s"] = wall
+        out[f"sampled_{plant}_wall_over_simulated"] = wall["median"] / simulated
+    return out
+
+
 def _import_engine():
     import biped_slip.running.single  # noqa: F401
     import biped_slip.sim.stance  # noqa: F401
@@ -406,6 +434,7 @@ def main(argv=None) -> int:
     results.update(bench_phases(args.quick))
     results.update(bench_map(args.quick))
     results.update(bench_running(args.quick))
+    results.update(bench_sampled(args.quick))
     results.update(bench_sweep(args.quick))
     results.update(bench_reproduce(args.quick))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
@@ -466,6 +495,10 @@ def main(argv=None) -> int:
         f"| run cost, {results['run_steps']} steps, in units of 10000 flight-model crba + nle + CoM Jacobian "
         f"({1e3 * results['cost_unit_s']:.1f} ms) | {units:.1f} | | | {verdict(key, units)} |"
     )
+    for plant in ("pinocchio", "mujoco"):
+        r = results[f"sampled_{plant}_wall_over_simulated"]
+        key = "sampled_mujoco_wall_over_simulated" if plant == "mujoco" else None
+        print(f"| sampled control at 1 kHz on {plant}: wall time / simulated time | {r:.2f} | | | {verdict(key, r)} |")
     dop = results[f"run_{results['run_steps']}_steps_dop853_units"]
     a, b = results["run_rk45"], results["run_dop853"]
     print(
