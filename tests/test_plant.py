@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_cli import run_catching
 
 import biped_slip as bs
-from biped_slip.cli import main
 from biped_slip.errors import ParameterError
 from biped_slip.plant import run_sampled
 from biped_slip.plant.frames import LegFrames
@@ -15,16 +15,6 @@ from biped_slip.running.gait import find_robot_gait
 from biped_slip.running.options import RunOptions
 
 mujoco = pytest.importorskip("mujoco")
-
-
-def run_catching(capsys, args):
-    try:
-        code = main(args)
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
 
 #: [m] the issue's bound on the CoM's distance from the SLIP's in every stance at 1 kHz
 SAMPLED_SYNC = 2e-4

@@ -221,7 +221,7 @@ class SampledRun:
 
     # ------------------------------------------------------------------ flight
     def _start_flight(self, meas, step: _Step) -> str:
-        from ..running.planning import plan_flight
+        from ..running.planning import plan_controller_flight
 
         c, robot = self.controller, self.robot
         step.takeoff_time = meas.t
@@ -231,27 +231,14 @@ class SampledRun:
             return "failed"
         m = robot.flight_model
         a = pin.aba(m, m.createData(), meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u)
-        o = c.options
         try:
-            step.plan = plan_flight(
-                c.model,
-                meas.q,
-                meas.v,
-                c.slip,
-                c.touchdown_angle,
-                c.target_posture,
-                a,
-                o.orientation_motor,
-                o.swing_fold,
-                memory=c.memory,
-                limit_margin=o.limit_margin,
-                fit_iterations=o.plan_fit_iterations,
-            )
+            step.plan = plan_controller_flight(c, meas.q, meas.v, a)
         except SlipFallError:
             step.end = "no_flight"
             return "failed"
         from ..control.flight import ShapeTracking
 
+        o = c.options
         self._flight_law = ShapeTracking(c.model, step.plan.shape, meas.t, o.shape_frequency, o.shape_damping)
         self._lowering = self._guided = None
         step.flight_start = (np.array(meas.q, float), np.array(meas.v, float))

@@ -22,7 +22,7 @@ from ..sim.flight import simulate_robot_flight
 from ..sim.touchdown import landing_foot_state
 from ..slip import polar_to_cartesian
 from .controller import Controller
-from .planning import FlightPlan, plan_flight
+from .planning import FlightPlan, plan_controller_flight
 from .stance import StanceOutcome
 from .state import StepState
 from .summary import limit_quantities, peaks, work
@@ -78,22 +78,8 @@ def simulate_flight(robot: Biped, controller: Controller, stance: StanceOutcome,
         out = FlightOutcome([fl], [fl_law(robot)], fl.end, None)
     else:
         a_takeoff = robot.stance_to_flight(qe, stance.final_accelerations)[1]  # the stance's, at take-off
-        o = controller.options
         try:
-            plan = plan_flight(
-                controller.model,
-                qf0,
-                vf0,
-                slip,
-                controller.touchdown_angle,
-                controller.target_posture,
-                a_takeoff,
-                o.orientation_motor,
-                o.swing_fold,
-                memory=controller.memory,
-                limit_margin=o.limit_margin,
-                fit_iterations=o.plan_fit_iterations,
-            )
+            plan = plan_controller_flight(controller, qf0, vf0, a_takeoff)
         except SlipFallError:
             return FlightOutcome([], [], "no_flight", None)
         out = _fly_plan(robot, controller, plan, qf0, vf0, slip_c, t0)

@@ -71,6 +71,27 @@ def target_in_flight_labels(controller: Biped, slip: SlipParams, q_t, qd_t):
     return flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
 
 
+def plan_controller_flight(controller, qf, vf, accelerations_at_takeoff) -> FlightPlan:
+    """:func:`plan_flight` with everything else from ``controller`` (a
+    :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
+    posture, options and plan memory)."""
+    o = controller.options
+    return plan_flight(
+        controller.model,
+        qf,
+        vf,
+        controller.slip,
+        controller.touchdown_angle,
+        controller.target_posture,
+        accelerations_at_takeoff,
+        o.orientation_motor,
+        o.swing_fold,
+        memory=controller.memory,
+        limit_margin=o.limit_margin,
+        fit_iterations=o.plan_fit_iterations,
+    )
+
+
 def plan_flight(
     controller: Biped,
     qf,
