@@ -11,7 +11,6 @@ relabels the legs: :class:`~biped_slip.plant.frames.LegFrames`).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -154,7 +153,7 @@ class OwnPlant:
     def _take_off(self) -> None:
         self.qf, self.vf = self.biped.stance_to_flight(self.qs, self.vs, self.foot, (0.0, 0.0))
         self.mode = "flight"
-        self.events.append(("takeoff", self.t, self._physical(self.root), None))
+        self.events.append(("takeoff", self.t, self.root, None))
 
     def _flight_until(self, t_end: float) -> None:
         b, nf = self.biped, self.biped.flight_model.nv
@@ -187,7 +186,7 @@ class OwnPlant:
                 (
                     "touchdown",
                     self.t,
-                    self._physical(self.root),
+                    self.root,
                     (td.impulse, td.kinetic_energy_lost, td.landing_foot_velocity),
                 )
             )
@@ -209,16 +208,11 @@ class OwnPlant:
         self.qs, self.vs, self.foot = qs, vs, np.array(foot, float)
         self.mode = "stance"
         self._may_lift = False
-        self.events.append(
-            ("touchdown", self.t, self._physical(self.root), (np.array(self._fd.impulse_c[:2]), 0.0, None))
-        )
+        self.events.append(("touchdown", self.t, self.root, (np.array(self._fd.impulse_c[:2]), 0.0, None)))
 
     def _fall(self, why: str) -> None:
         self.fallen = why
         self.events.append(("fell", self.t, None, why))
-
-    def _physical(self, root: int) -> int:
-        return root
 
     def measure(self, root: int) -> Measurement:
         """The state rooted at foot ``root``, the contacts and the ground forces (the stance foot's
@@ -235,10 +229,7 @@ class OwnPlant:
         q, v = self.frames.rooted(qf, vf, self.root, root)
         return Measurement(self.t, q, v, tuple(contact), force, np.zeros(2))
 
-    @property
-    def total_mass(self) -> float:
-        return self.biped.total_mass
-
-    def is_finite(self) -> bool:
-        x = self.qs if self.mode == "stance" else self.qf
-        return bool(np.all(np.isfinite(x))) and math.isfinite(self.t)
+    def take_peaks(self):
+        """(None, None): a rigid contact has no penetration, and the step's force peak is its
+        sampled ground force's (the plant interface's :meth:`MujocoPlant.take_peaks`)."""
+        return None, None

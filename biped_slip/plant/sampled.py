@@ -27,7 +27,7 @@ measured stance foot travelled [m]), ``penetration_peak`` [m] and ``contact_forc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -106,6 +106,8 @@ class SampledRun:
         self.robot, self.controller, self.plant = robot, controller, plant
         self.dt = 1.0 / control_rate
         self.hold = hold
+        # Pinocchio workspaces of the stance and flight models, made once (not at every tick)
+        self._data = {id(m): m.createData() for m in (robot.model, robot.flight_model)}
         if not (math.isfinite(landing_speed) and landing_speed >= 0.0):
             raise ParameterError(f"landing speed {landing_speed!r} m/s: it must be finite and >= 0")
         self.landing_speed = float(landing_speed)
@@ -171,7 +173,7 @@ class SampledRun:
 
     def _fail(self, step: _Step, why: str) -> str:
         step.end = why
-        step.peaks = self.plant.take_peaks() if hasattr(self.plant, "take_peaks") else (None, None)
+        step.peaks = self.plant.take_peaks()
         return why
 
     # ------------------------------------------------------------------ stance
@@ -197,8 +199,7 @@ class SampledRun:
         self.steps.append(_Step(index, foot, meas.t, xy, q0, qd0, x0, t_slip, reference))
         self.steps[-1].angular_momentum.append(flight_angular_momentum(self.robot, meas.q, meas.v))
         self._law, self._on_slip = c.stance_law(self.robot, slip=slip)
-        if hasattr(self.plant, "take_peaks"):
-            self.plant.take_peaks()  # the step's peaks start here
+        self.plant.take_peaks()  # the step's peaks start here
 
     def _ahead(self, model, springs, B, q, v):
         """(q, v, h): the state ``model`` predicts h = half a period ahead under the held torques
@@ -206,7 +207,7 @@ class SampledRun:
         if self.hold == "sample":
             return q, v, 0.0
         h = 0.5 * self.dt
-        a = pin.aba(model, model.createData(), q, v, springs.torque(q) + B @ self._u)
+        a = pin.aba(model, self._data[id(model)], q, v, springs.torque(q) + B @ self._u)
         return pin.integrate(model, q, v * h + 0.5 * a * h * h), v + a * h, h
 
     def _stance_torques(self, meas, step: _Step) -> np.ndarray:
@@ -230,7 +231,9 @@ class SampledRun:
             step.end = "takeoff"
             return "failed"
         m = robot.flight_model
-        a = pin.aba(m, m.createData(), meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u)
+        a = pin.aba(
+            m, self._data[id(m)], meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u
+        )
         try:
             step.plan = plan_controller_flight(c, meas.q, meas.v, a)
         except SlipFallError:
@@ -294,13 +297,13 @@ class SampledRun:
         # the first contact since take-off: its impulse and the foot's speed before it (the
         # plant's, or the foot's speed at the last flight tick); a bounce's re-contact adds to it
         impulse, speed, first = None, self._foot_speed, True
-        for name, t, foot, detail in getattr(self.plant, "events", []):
+        for name, t, foot, detail in self.plant.events:
             if name == "touchdown" and foot == 3 - step.foot and t > step.takeoff_time and detail is not None:
                 impulse = np.asarray(detail[0], float) + (0.0 if impulse is None else impulse)
                 if first and detail[2] is not None:
                     speed = float(np.linalg.norm(detail[2]))
                 first = False
-        step.peaks = self.plant.take_peaks() if hasattr(self.plant, "take_peaks") else (None, None)
+        step.peaks = self.plant.take_peaks()
         step.touchdown = {
             "time": meas.t,
             "foot": np.asarray(other_xy, float),
@@ -312,7 +315,7 @@ class SampledRun:
     def _record(self, meas, step: _Step, u, phase: int) -> None:
         robot = self.robot
         m = robot.flight_model
-        d = m.createData()
+        d = self._data[id(m)]
         pin.centerOfMass(m, d, meas.q, meas.v)
         foot, _, qp, qdp = robot.flight_to_paper(meas.q, meas.v)
         tau = meas.t - step.t0
@@ -415,7 +418,7 @@ def run_sampled(
         "plant": plant,
         "hold": hold,
         "landing_speed": float(landing_speed),
-        "mujoco": {k: getattr(mujoco, k) for k in mujoco.__dataclass_fields__} if plant == "mujoco" else None,
+        "mujoco": asdict(mujoco) if plant == "mujoco" else None,
     }
     extra = {"perturb_apex": 0.0, "model_error": 0.0, "control_rate": float(control_rate), "plant": plant}
     return Result(
