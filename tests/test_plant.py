@@ -97,6 +97,9 @@ def test_sampled_run_on_own_engine(robot_and_gait, default_gait, tmp_path):
         assert s.landing_foot_speed > 0 and s.impulse > 0  # a sampled landing is not at rest
         assert np.isfinite(s.angular_momentum_about_com)
     assert r.extra["control_rate"] == 1000.0 and r.extra["plant"] == "pinocchio"
+    # each step counts its own right-hand sides: the first step's are those of a one-step run
+    one = run_sampled(biped, default_gait, steps=1, control_rate=1000.0, robot_gait=rg)
+    assert 0 < r.steps[0].rhs_evaluations == one.steps[0].rhs_evaluations < sum(s.rhs_evaluations for s in r.steps)
     again = bs.running.replay(json.loads(json.dumps(r.inputs)))
     assert [s.apex_height for s in again.steps] == [s.apex_height for s in r.steps]
 

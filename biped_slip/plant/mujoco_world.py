@@ -198,6 +198,7 @@ class MujocoPlant:
         self._set_springs(1)
         self.events: list = []
         self.fallen: str | None = None
+        self.nfev = 0  # right-hand sides evaluated outside MuJoCo (none: the plant interface's count)
         self._contact = [True, False]
         self._peak_force = np.zeros(2)
         self._peak_penetration = np.zeros(2)

@@ -120,7 +120,8 @@ def step_summary(run, step, completed: bool) -> StepSummary:
             step.angular_momentum[1] - step.angular_momentum[0] if len(step.angular_momentum) > 1 else None
         ),
         events=tuple(events),
-        rhs_evaluations=int(getattr(run.plant, "nfev", 0)),
+        # the plant's count over this step (a step the run ended in has no end count: the plant's now)
+        rhs_evaluations=int((step.rhs_evaluations[1:] or [run.plant.nfev])[0] - step.rhs_evaluations[0]),
         **{k: v for k, v in q.items() if k in StepSummary.__dataclass_fields__},
     )
 

@@ -79,6 +79,7 @@ class _Step:
     takeoff_time: float | None = None
     plan: Any = None
     flight_start: tuple = ()
+    rhs_evaluations: list = field(default_factory=list)  # the plant's count at the start, at the end
     angular_momentum: list = field(default_factory=list)  # H_G [kg m^2/s] at touchdown, take-off
     end: str = ""
     touchdown: dict = field(default_factory=dict)
@@ -174,6 +175,7 @@ class SampledRun:
     def _fail(self, step: _Step, why: str) -> str:
         step.end = why
         step.peaks = self.plant.take_peaks()
+        step.rhs_evaluations.append(self.plant.nfev)
         return why
 
     # ------------------------------------------------------------------ stance
@@ -200,6 +202,7 @@ class SampledRun:
         self.steps[-1].angular_momentum.append(flight_angular_momentum(self.robot, meas.q, meas.v))
         self._law, self._on_slip = c.stance_law(self.robot, slip=slip)
         self.plant.take_peaks()  # the step's peaks start here
+        self.steps[-1].rhs_evaluations.append(self.plant.nfev)
 
     def _ahead(self, model, springs, B, q, v):
         """(q, v, h): the state ``model`` predicts h = half a period ahead under the held torques
@@ -304,6 +307,7 @@ class SampledRun:
                     speed = float(np.linalg.norm(detail[2]))
                 first = False
         step.peaks = self.plant.take_peaks()
+        step.rhs_evaluations.append(self.plant.nfev)
         step.touchdown = {
             "time": meas.t,
             "foot": np.asarray(other_xy, float),
