@@ -25,6 +25,8 @@ GRAVITY = 9.81
 SLIP_MASS = 80.0
 SLIP_LEG_LENGTH = 0.69
 SLIP_STIFFNESS = 100e3
+#: [m/s] the leg speed over which a hysteretic SLIP's stiffness changes (SlipParams.hysteresis)
+HYSTERESIS_SPEED = 0.05
 #: The SLIP's touchdown-angle policies: "fixed" (the same angle every step) or "mirror" (minus the
 #: last take-off angle, ref. [17]).
 SLIP_POLICIES = ("fixed", "mirror")
@@ -133,6 +135,16 @@ PLAN_FIT_ITERATIONS = 150
 TRAILING_KNEE_MOTOR = "stance_knee"
 #: [m/s] How fast a landing foot still above the ground after the planned touchdown is lowered.
 LATE_DESCENT_SPEED = 0.1
+#: the seed of a random ground (``run --ground-random``)
+GROUND_SEED = 0
+#: the terrain policy's share of the energy gap corrected per stance (1: all of it, within the bound)
+ENERGY_GAIN = 1.0
+#: the largest SLIP hysteresis the energy regulation uses (stiffness k (1 +- 0.3) in decompression)
+MAX_HYSTERESIS = 0.3
+#: [N m] the largest SLIP hip torque amplitude the terrain policy uses to bring H_G back
+MAX_HIP_TORQUE = 1500.0
+#: [s] a reaching leg's shape goes from its planned-touchdown state to the touchdown posture in this time
+REACH_TRANSITION = 0.03
 #: Gauss-Legendre nodes of the flight planner's orientation quadrature.
 ORIENTATION_NODES = 48
 #: When the landing foot is guided along the world path the plan predicts for it, judged at

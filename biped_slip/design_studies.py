@@ -8,7 +8,9 @@
 * :func:`springs_study` - "by optimizing springs stiffness the energy efficiency can be improved":
   the parallel stiffnesses that minimize peak torque, and separately positive motor work;
 * :func:`paper_posture_study` - which touchdown posture reproduces both of the paper's no-spring
-  peaks (74 N m with rotor inertia, 27 N m without) at once.
+  peaks (74 N m with rotor inertia, 27 N m without) at once;
+* ``robustness`` (:func:`~biped_slip.terrain.robustness.robustness_study`) - the largest single step
+  down and up the robot survives, blind and with the ground known.
 
 Every study runs its cases through :mod:`biped_slip.sweeps` (one row per case, failures as rows).
 """
@@ -405,7 +407,7 @@ def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2)
 
 # ---------------------------------------------------------------------------- the studies by name
 #: The design studies ``biped-slip study NAME`` runs.
-STUDIES = ("gear-ratio", "speed", "springs", "paper-posture")
+STUDIES = ("gear-ratio", "speed", "springs", "paper-posture", "robustness")
 
 
 def design_study(
@@ -413,7 +415,8 @@ def design_study(
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
-    grid). ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`)."""
+    grid; the robustness study at 10 m/s, 5 steps past the step, rungs up to 3 % of the leg).
+    ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`)."""
     motor = motor or paper_motor()
     if name == "gear-ratio":
         return gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=workers, motor=motor)
@@ -428,6 +431,12 @@ def design_study(
         return {"studies": [springs_study(o, maxiter=10 if small else 400) for o in ("peak_torque", "positive_work")]}
     if name == "paper-posture":
         return paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1))
+    if name == "robustness":
+        from .terrain.robustness import RUNGS, robustness_study
+
+        if small:
+            return robustness_study(speeds=(10.0,), rungs=RUNGS[:2], steps_after=5, workers=workers)
+        return robustness_study(workers=workers)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 
@@ -440,6 +449,7 @@ def study_figure(name: str, d: dict):
         "speed": plots.speed_study,
         "springs": lambda x: plots.springs_study(x["studies"]),
         "paper-posture": plots.paper_posture_study,
+        "robustness": plots.robustness_study,
     }[name](d)
 
 
@@ -462,6 +472,10 @@ def describe_study(name: str, d: dict) -> str:
             f"(unsaturated {r['fastest_unsaturated_speed'] or 'none'})"
             for v, r in d["variants"].items()
         )
+    if name == "robustness":
+        from .terrain.robustness import describe
+
+        return describe(d)
     if name == "springs":
         return "; ".join(
             f"min {r['objective']}: {[round(k) for k in r['optimal_stiffness']]} N m/rad" for r in d["studies"]

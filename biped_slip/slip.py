@@ -36,14 +36,42 @@ class SlipParams:
     ----------
     mass : [kg]            leg_length : free leg length l0 [m]
     stiffness : k [N/m]    gravity : g [m/s^2], acting along -y
+    hysteresis : epsilon, in (-1, 1): the leg's stiffness is k (1 + epsilon tanh(l_dot / v_h)), so
+        it is softer in compression and stiffer in decompression for epsilon > 0 and the stance
+        gains about epsilon k (l0 - l_min)^2 of energy (loses it for epsilon < 0); 0: the
+        conservative SLIP (:mod:`biped_slip.terrain.policy` regulates the energy with it)
+    hysteresis_speed : v_h [m/s], the leg speed over which the stiffness changes (the force stays
+        continuous through the bottom of the stance)
+    hip_torque : A [N m], a torque between the leg and the body, A sin^2(pi t / T_h) for
+        t < T_h from touchdown (``hip_torque_time``), then 0: it adds A sin^2(..) / (m l^2) to
+        alpha_ddot, the ground force then leaves the CoM line, and a multibody robot that follows
+        this SLIP changes its angular momentum about its CoM by -A T_h / 2 over the stance
+        (:mod:`biped_slip.terrain.policy` regulates H_G with it); 0: the SLIP of the paper
+    hip_torque_time : T_h [s]
     """
 
     mass: float = defaults.SLIP_MASS
     leg_length: float = defaults.SLIP_LEG_LENGTH
     stiffness: float = defaults.SLIP_STIFFNESS
     gravity: float = defaults.GRAVITY
+    hysteresis: float = 0.0
+    hysteresis_speed: float = defaults.HYSTERESIS_SPEED
+    hip_torque: float = 0.0
+    hip_torque_time: float = 0.05
 
     def __post_init__(self):
+        if not (isinstance(self.hip_torque, numbers.Real) and math.isfinite(self.hip_torque)):
+            raise ParameterError(f"SLIP hip_torque = {self.hip_torque!r} N m: it must be finite")
+        if not (isinstance(self.hip_torque_time, numbers.Real) and 0 < self.hip_torque_time < math.inf):
+            raise ParameterError(f"SLIP hip_torque_time = {self.hip_torque_time!r} s: it must be finite and > 0")
+        object.__setattr__(self, "hip_torque", float(self.hip_torque))
+        object.__setattr__(self, "hip_torque_time", float(self.hip_torque_time))
+        if not (isinstance(self.hysteresis, numbers.Real) and -1 < self.hysteresis < 1):
+            raise ParameterError(f"SLIP hysteresis = {self.hysteresis!r}: it must be in (-1, 1)")
+        object.__setattr__(self, "hysteresis", float(self.hysteresis))
+        if not (isinstance(self.hysteresis_speed, numbers.Real) and 0 < self.hysteresis_speed < math.inf):
+            raise ParameterError(f"SLIP hysteresis_speed = {self.hysteresis_speed!r} m/s: it must be finite and > 0")
+        object.__setattr__(self, "hysteresis_speed", float(self.hysteresis_speed))
         for name, unit in (("mass", "kg"), ("leg_length", "m"), ("stiffness", "N/m"), ("gravity", "m/s^2")):
             value = getattr(self, name)
             # any real number (numpy integers and float32 too), stored as a Python float
@@ -82,18 +110,37 @@ def slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, l0, g):
     return l * alpha_dot * alpha_dot - g * c - k_over_m * (l - l0), (g * s - 2.0 * l_dot * alpha_dot) / l
 
 
-def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot):
-    """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2]."""
-    return slip_accelerations(
-        l, alpha, l_dot, alpha_dot, params.stiffness / params.mass, params.leg_length, params.gravity
-    )
+def hysteresis_factor(epsilon: float, speed: float, l_dot: float) -> float:
+    """The leg's stiffness over k at leg speed ``l_dot`` [m/s]: 1 + epsilon tanh(l_dot / speed)
+    (:class:`SlipParams`' ``hysteresis``)."""
+    return 1.0 + epsilon * math.tanh(l_dot / speed)
+
+
+def hip_torque_at(params: SlipParams, t: float) -> float:
+    """[N m] :class:`SlipParams`' hip torque at ``t`` [s] from touchdown."""
+    if not params.hip_torque or not 0.0 <= t < params.hip_torque_time:
+        return 0.0
+    s = math.sin(math.pi * t / params.hip_torque_time)
+    return params.hip_torque * s * s
+
+
+def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot, t: float = 0.0):
+    """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2] (``t`` [s] from
+    touchdown: the hip torque's time)."""
+    k_over_m = params.stiffness / params.mass
+    if params.hysteresis:
+        k_over_m *= hysteresis_factor(params.hysteresis, params.hysteresis_speed, l_dot)
+    l_ddot, alpha_ddot = slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, params.leg_length, params.gravity)
+    if params.hip_torque:
+        alpha_ddot += hip_torque_at(params, t) / (params.mass * l * l)
+    return l_ddot, alpha_ddot
 
 
 def stance_rhs(params: SlipParams):
     """Right-hand side f(t, [l, alpha, l_dot, alpha_dot]) of the stance phase."""
 
     def f(t, x):
-        l_ddot, alpha_ddot = stance_accelerations(params, x[0], x[1], x[2], x[3])
+        l_ddot, alpha_ddot = stance_accelerations(params, x[0], x[1], x[2], x[3], t)
         return [x[2], x[3], l_ddot, alpha_ddot]
 
     return f
@@ -229,7 +276,7 @@ def slip_stance_reference(
         raise SlipFallError(f"the SLIP reference could not be integrated: {sol.message}")
     f = stance_rhs(params)
     X = sol.y.T.tolist()
-    D = [f(0.0, x) for x in sol.y.T]
+    D = [f(float(t), x) for t, x in zip(grid, sol.y.T)]
     h = grid[1] - grid[0]
 
     def reference(t: float):

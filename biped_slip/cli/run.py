@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .. import defaults
 from ..defaults import GUIDE_FOOT_MODES
-from ..running.options import RunOptions
+from ..running.options import TOUCHDOWN_POLICIES, RunOptions
 from .common import (
     add_gait_args,
     add_law_arg,
@@ -99,6 +99,7 @@ def add_parser(sub) -> None:
         choices=("pinocchio", "mujoco"),
         help="the physics the controller drives (default %(default)s; mujoco: MuJoCo's soft, frictional contact)",
     )
+    add_world_args(p, o)
     p.add_argument(
         "--replay",
         default=None,
@@ -110,6 +111,60 @@ def add_parser(sub) -> None:
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
+
+
+def add_world_args(p, o: RunOptions) -> None:
+    """The world's options: the ground (a profile, random, a file; known or blind), the pushes and
+    the touchdown policy."""
+    terrain = p.add_mutually_exclusive_group()
+    terrain.add_argument(
+        "--ground",
+        default=None,
+        metavar="X1:H1,...",
+        help="the ground's height becomes Hi [m] from x = Xi [m] on (piecewise flat; default: flat at 0 m)",
+    )
+    terrain.add_argument(
+        "--ground-random",
+        type=float,
+        default=None,
+        metavar="H",
+        help="a new ground height, uniform in [-H, H] [m], every stride length (with --seed)",
+    )
+    terrain.add_argument(
+        "--ground-file",
+        default=None,
+        metavar="PATH",
+        help='a ground file: JSON {"edges": [x, ...], "heights": [h, ...]}',
+    )
+    option(
+        p,
+        "--seed",
+        source=defaults,
+        field="GROUND_SEED",
+        type=int,
+        help="the random ground's seed (default %(default)s)",
+    )
+    p.add_argument(
+        "--ground-known",
+        action="store_true",
+        help="the planner reads the ground and plans each landing on it (default: blind, as a robot without vision)",
+    )
+    p.add_argument(
+        "--push",
+        action="append",
+        default=None,
+        metavar="T:IMPULSE",
+        help="a horizontal impulse [N s] (positive forward) on the hip at time T [s]; repeat for several",
+    )
+    option(
+        p,
+        "--touchdown-policy",
+        source=o,
+        field="touchdown_policy",
+        choices=TOUCHDOWN_POLICIES,
+        help="each flight's touchdown angle: fixed (the gait's), deadbeat (next apex the gait's, the SLIP's energy "
+        "and H_G regulated in stance) or auto (deadbeat on rough ground or with pushes; default %(default)s)",
+    )
 
 
 def run(args) -> int:
@@ -130,6 +185,7 @@ def run(args) -> int:
             raise ParameterError(f"--steps {args.steps}: it must be >= 1")
         biped = build_robot(args)
         options = RunOptions(
+            touchdown_policy=args.touchdown_policy,
             feedback_frequency=0.0 if args.no_feedback else args.feedback_frequency,
             swing_fold=args.swing_fold,
             guide_foot=args.guide_foot,
@@ -140,24 +196,34 @@ def run(args) -> int:
         rate = args.control_rate
         if rate is None and args.plant == "mujoco":
             rate = defaults.CONTROL_RATE
+        gait = find_gait(args)
+        ground, pushes = world_args(args, gait)
         if rate is None:
             result = run_steps(
                 biped,
-                find_gait(args),
+                gait,
                 steps=args.steps,
                 options=options,
                 perturb_apex=args.perturb_apex,
                 model_error=args.model_error,
                 law=args.law,
+                ground=ground,
+                pushes=pushes,
+                ground_known=args.ground_known,
             )
         else:
             from ..plant import run_sampled
 
             if args.perturb_apex or args.model_error:
                 raise ParameterError("--perturb-apex and --model-error: not with a sampled controller (--control-rate)")
+            if not ground.flat or pushes or args.ground_known:
+                raise ParameterError(
+                    "--ground, --ground-random, --ground-file, --ground-known and --push: not with a sampled "
+                    "controller (--control-rate, --plant mujoco) yet; they run on the project's engine"
+                )
             result = run_sampled(
                 biped,
-                find_gait(args),
+                gait,
                 steps=args.steps,
                 options=options,
                 control_rate=rate,
@@ -182,11 +248,29 @@ def run(args) -> int:
             print(
                 f"  step {st.index:2d}: sync {st.largest_sync_error:.1e}, landing foot {st.landing_foot_speed:.1e} m/s, "
                 f"impulse {impulse}, clearance {clearance}, "
-                f"apex {st.apex_height:.4f} m, peak torque {max(st.peak_torque):.1f} N m"
+                f"apex {st.apex_height:.4f} m, speed {st.apex_speed:.3f} m/s, ground {st.ground_height:+.3f} m, "
+                f"peak torque {max(st.peak_torque):.1f} N m"
                 + (f", at a bound {1e3 * max(st.saturated_time):.1f} ms" if any(st.saturated_time) else "")
             )
         print(f"  wrote {path} and {len(figures)} figures")
     return 0 if result.end == "completed" else 1
+
+
+def world_args(args, gait):
+    """(ground, pushes) from the command line: ``--ground``, ``--ground-random`` (a new height every
+    stride length of ``gait``, far enough for the run), ``--ground-file``; ``--push``."""
+    from ..terrain import FLAT, load_ground, parse_ground, parse_pushes, random_ground
+
+    if args.ground is not None:
+        ground = parse_ground(args.ground)
+    elif args.ground_random is not None:
+        stride = gait.vx * (gait.stance_time + gait.flight_time)
+        ground = random_ground(args.ground_random, args.seed, stride, stride * (args.steps + 2))
+    elif args.ground_file is not None:
+        ground = load_ground(args.ground_file)
+    else:
+        ground = FLAT
+    return ground, parse_pushes(args.push)
 
 
 def write_figures(result, biped, out: Path) -> list:

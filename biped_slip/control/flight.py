@@ -443,3 +443,43 @@ def predict_flight_torques(controller: Biped, plan: QuinticPlan, qf, vf, samples
         u[k] = law.u
         omega[k] = B.T @ v
     return t_out, u, omega
+
+
+class ReachingTracking(FootGuidedTracking):
+    """The landing foot held at ``reach`` = l (sin alpha, -cos alpha) [m] from the ballistic CoM
+    (a reaching leg waiting for a ground that is lower than planned), from ``t_start`` [s] on.
+
+    The CoM in flight is ballistic, so the foot's target is a parabola: ``com_state`` = [x, y, vx, vy]
+    at ``t_start`` carried along under ``gravity``, plus ``reach``. :meth:`anchor` blends the foot's
+    state at ``t_start`` into that target over ``hold``'s duration (a quintic); ``hold`` also
+    brings the trailing knee to rest (its plan). The leg's angle from the vertical is then held in
+    the world, whatever the body's rotation (the trailing leg takes up H_G), so the contact, when
+    it comes, is at the angle the policy chose.
+    """
+
+    def __init__(
+        self,
+        biped: Biped,
+        hold: QuinticPlan,
+        com_state,
+        reach,
+        t_start: float,
+        gravity: float,
+        frequency: float = SHAPE_FREQUENCY,
+        damping: float = SHAPE_DAMPING,
+        horizon: float = 2.0,
+    ):
+        from scipy.interpolate import make_interp_spline
+
+        x, y, vx, vy = (float(c) for c in com_state)
+        tau = np.linspace(0.0, horizon, 5)
+        points = np.column_stack([x + vx * tau + reach[0], y + vy * tau - 0.5 * gravity * tau**2 + reach[1]])
+        path = make_interp_spline(tau, points, k=3)  # a parabola, exactly, and beyond the horizon too
+        super().__init__(biped, hold, path, t_start, t_start, frequency, damping, descent_speed=0.0)
+
+    def _target(self, tau: float):
+        p, v, a = self.foot_path(tau), self.foot_velocity(tau), self.foot_acceleration(tau)
+        if self._offset is not None and tau < self.plan.duration:
+            dp, dv, da = self._offset(tau)
+            p, v, a = p + dp, v + dv, a + da
+        return p, v, a

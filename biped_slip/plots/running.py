@@ -27,7 +27,33 @@ def _run_conditions(result) -> str:
             result.extra.get("plant"), result.extra.get("plant")
         )
         out += f", {plant}, control at {result.extra['control_rate'] / 1e3:g} kHz"
+    ground = _ground(result)
+    if ground is not None:
+        out += ", ground known" if result.extra.get("ground_known") else ", blind on rough ground"
+    pushes = result.extra.get("pushes") or []
+    if pushes:
+        out += ", pushes " + ", ".join(f"{p['impulse']:+g} N s at {p['time']:g} s" for p in pushes)
     return out
+
+
+def _ground(result):
+    """The run's ground (:class:`~biped_slip.terrain.ground.Ground`), or None when flat."""
+    from ..terrain.ground import Ground
+
+    data = result.extra.get("ground")
+    ground = Ground.from_dict(data) if data else None
+    return None if ground is None or ground.flat else ground
+
+
+def _draw_ground(ax, result, x_min: float, x_max: float) -> None:
+    """The ground's outline (flat: the line y = 0), filled below."""
+    ground = _ground(result)
+    if ground is None:
+        ax.axhline(0.0, color="k", lw=0.8)
+        return
+    x, y = ground.outline(x_min, x_max)
+    ax.plot(x, y, color="k", lw=1.0, label="ground")
+    ax.fill_between(x, y, min(float(np.min(y)), 0.0) - 1.0, color="0.85", lw=0, zorder=0)
 
 
 @_styled
@@ -40,9 +66,13 @@ def run_com(result, title=None):
     ax.plot(com[:, 0], com[:, 1], color=ROBOT_COLOR, lw=3.0, label="robot CoM (thick)")
     ax.plot(slip[:, 0], slip[:, 1], color=SLIP_COLOR, lw=1.1, label="SLIP CoM (thin)")
     feet = arrays["stance_foot"][arrays["phase"] == 0]
-    ax.plot(np.unique(feet[:, 0]), np.zeros(np.unique(feet[:, 0]).size), "^", color="k", ms=5, label="stance feet")
-    ax.axhline(0.0, color="k", lw=0.8)
-    ax.set_ylim(-0.05, max(1.0, float(np.max(com[:, 1])) + 0.25))
+    _, first = np.unique(feet[:, 0], return_index=True)
+    ax.plot(feet[first, 0], feet[first, 1], "^", color="k", ms=5, label="stance feet")
+    span = (float(np.min(com[:, 0])) - 0.5, float(np.max(com[:, 0])) + 0.5)
+    _draw_ground(ax, result, *span)
+    ax.set_xlim(*span)
+    low = min(0.0, float(np.min(feet[:, 1]))) if feet.size else 0.0
+    ax.set_ylim(low - 0.05, max(1.0, float(np.max(com[:, 1])) + 0.25))
     ax.set_xlabel("x [m] (from the first stance foot)")
     ax.set_ylabel("CoM height y [m]")
     ax.legend(loc="upper right", fontsize=8, ncol=3)
@@ -115,7 +145,8 @@ def run_stride(result, biped, step: int = 1, n_frames: int = 14, title=None):
     ax.plot(arrays["com"][sel, 0], arrays["com"][sel, 1], ":", color="k", lw=1.2, label="CoM path")
     sm = ScalarMappable(cmap=cmap, norm=Normalize(0.0, 1e3 * (t1 - t0)))
     fig.colorbar(sm, ax=ax, label="time from touchdown [ms]", shrink=0.8)
-    ax.axhline(0.0, color="k", lw=0.8)
+    xs = arrays["com"][sel, 0]
+    _draw_ground(ax, result, float(np.min(xs)) - 0.6, float(np.max(xs)) + 0.6)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

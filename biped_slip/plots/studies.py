@@ -286,3 +286,49 @@ def springs_study(results: list, title=None):
     )
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     return fig
+
+
+@_styled
+def robustness_study(d: dict, title=None):
+    """The largest blind and sighted step down and up each robot survived, in % of the leg length,
+    against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines."""
+    fig = _figure(figsize=(9, 4.2))
+    axes = fig.subplots(1, 2, sharey=True)
+    styles = {("parallel", "blind"): ("C0", "o", "-"), ("parallel", "known"): ("C0", "s", ":")}
+    styles.update({("nospring", "blind"): ("C3", "o", "-"), ("nospring", "known"): ("C3", "s", ":")})
+    rows = d["largest"]
+    top = max([100 * a["share"] for a in d["anchors"]] + [100 * r["share_of_leg"] for r in rows] + [1.0])
+    for ax, direction in zip(axes, ("down", "up")):
+        for (variant, ground), (color, marker, ls) in styles.items():
+            sel = sorted(
+                (r for r in rows if r["variant"] == variant and r["ground"] == ground and r["direction"] == direction),
+                key=lambda r: r["speed"],
+            )
+            if sel:
+                label = f"{variant}, {'blind' if ground == 'blind' else 'ground known'}"
+                ax.plot(
+                    [r["speed"] for r in sel],
+                    [100 * r["share_of_leg"] for r in sel],
+                    ls,
+                    marker=marker,
+                    color=color,
+                    label=label,
+                )
+        for a in d["anchors"]:
+            ax.axhline(100 * a["share"], color="0.4", lw=0.9, ls="--")
+            ax.text(
+                min(d["speeds"]), 100 * a["share"], " " + a["label"], fontsize=7, va="bottom", ha="left", color="0.3"
+            )
+        ax.set_xlabel("speed [m/s]")
+        ax.set_title(f"step {direction}", fontsize=10)
+        ax.set_ylim(0, 1.15 * top)
+        if len(d["speeds"]) == 1:
+            ax.set_xlim(d["speeds"][0] - 1, d["speeds"][0] + 1)
+    axes[0].set_ylabel("largest step survived [% of leg length l0]")
+    axes[1].legend(loc="center right", fontsize=8)
+    fig.suptitle(
+        title or f"Robustness: the largest single step survived ({d['steps_after']} steps after it, back on the gait)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig

@@ -66,6 +66,15 @@ class Controller:
     memory : dict
         What the controller carries from one flight to the next (the last plan's reshaping under
         motor limits, so a periodic run reshapes once).
+    policy : TerrainPolicy or None
+        The terrain policy (:class:`~biped_slip.terrain.policy.TerrainPolicy`): each flight's
+        touchdown angle and each stance's SLIP (rest length, energy regulation); None: the gait's
+        angle and SLIP always.
+    late_landing : str
+        "lower" or "reach" (:attr:`~biped_slip.running.options.RunOptions.late_landing`).
+    known_ground : Ground or None
+        The ground the planner may read (sighted: it plans each landing on the ground under the
+        predicted landing point); None (default): blind, it plans on the ground it stands on.
     """
 
     model: Biped
@@ -78,8 +87,13 @@ class Controller:
     target_posture: np.ndarray | None = None
     motor_plan: object = None
     memory: dict = field(default_factory=dict)
+    policy: object = None
+    late_landing: str = "lower"
+    known_ground: object = None
 
     def __post_init__(self):
+        if self.late_landing not in ("lower", "reach"):
+            raise ParameterError(f"late_landing = {self.late_landing!r}: lower or reach")
         if isinstance(self.law, str) and self.law not in LAWS:
             raise ParameterError(f"law = {self.law!r}: one of {', '.join(LAWS)}, or a ControlLaw")
         if not isinstance(self.law, str) and not callable(self.law):
@@ -94,6 +108,22 @@ class Controller:
             if self.target_posture is None:
                 raise ParameterError("a planned flight needs the touchdown posture it lands in (target_posture=...)")
             self.model.motor_index(self.options.orientation_motor)  # names the motors if unknown
+
+    def posture_for(self, alpha: float):
+        """The touchdown posture (paper coordinates) with the model's CoM at (l0, ``alpha`` [rad])
+        from the landing foot, nearest the SRDF posture ``options.posture`` (the last few kept)."""
+        if alpha == self.touchdown_angle and self.target_posture is not None:
+            return self.target_posture
+        cache = self.memory.setdefault("postures", {})
+        if alpha not in cache:
+            from ..initial_state import InitialStateOptions, solve_touchdown_posture
+
+            if len(cache) > 8:
+                cache.clear()
+            cache[alpha] = solve_touchdown_posture(
+                self.model, self.slip.leg_length, alpha, InitialStateOptions(posture=self.options.posture)
+            )
+        return cache[alpha]
 
     @property
     def law_name(self) -> str:

@@ -14,13 +14,21 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import FootGuidedTracking, ShapeTracking, predict_foot_path, predict_foot_position
+from ..control.flight import (
+    FootGuidedTracking,
+    ReachingTracking,
+    ShapeTracking,
+    predict_foot_path,
+    predict_foot_position,
+)
 from ..control.plans import QuinticPlan
 from ..errors import SlipFallError
 from ..model import Biped
 from ..sim.flight import simulate_robot_flight
 from ..sim.touchdown import landing_foot_state
-from ..slip import polar_to_cartesian
+from ..slip import flight_time_to_height, polar_to_cartesian
+from ..terrain.ground import FLAT, Ground
+from ..terrain.pushes import pushed_velocity
 from .controller import Controller
 from .planning import FlightPlan, plan_controller_flight
 from .stance import StanceOutcome
@@ -61,8 +69,14 @@ def ballistic(state, dt: float, gravity: float) -> np.ndarray:
     return np.array([x + vx * dt, y + vy * dt - 0.5 * gravity * dt * dt, vx, vy - gravity * dt])
 
 
-def simulate_flight(robot: Biped, controller: Controller, stance: StanceOutcome, state: StepState) -> FlightOutcome:
-    """The flight after ``stance`` took off (stance foot at ``state.foot``)."""
+def simulate_flight(
+    robot: Biped, controller: Controller, stance: StanceOutcome, state: StepState, ground: Ground = FLAT, pushes=()
+) -> FlightOutcome:
+    """The flight after ``stance`` took off (stance foot at ``state.foot``) over the world's
+    ``ground``. A controller with a terrain policy plans its landing on the ground it stands on
+    (it is blind to any other) at the angle the policy chooses. A push (``pushes``, run times)
+    during a planned flight changes the robot's velocity; the controller, which measures its
+    state, plans the rest of the flight anew from there."""
     n, st = robot.n, stance.solution
     qe, ve = st.y[:n, -1], st.y[n : 2 * n, -1]
     qf0, vf0 = robot.stance_to_flight(qe, ve, state.foot, (0.0, 0.0))
@@ -78,13 +92,83 @@ def simulate_flight(robot: Biped, controller: Controller, stance: StanceOutcome,
         out = FlightOutcome([fl], [fl_law(robot)], fl.end, None)
     else:
         a_takeoff = robot.stance_to_flight(qe, stance.final_accelerations)[1]  # the stance's, at take-off
-        try:
-            plan = plan_controller_flight(controller, qf0, vf0, a_takeoff)
-        except SlipFallError:
-            return FlightOutcome([], [], "no_flight", None)
-        out = _fly_plan(robot, controller, plan, qf0, vf0, slip_c, t0)
-    _outputs(robot, controller, out, state, t0)
+        out = _fly_with_pushes(robot, controller, state, qf0, vf0, a_takeoff, slip_c, t0, ground, pushes)
+        if out.landed and not ground.flat and _tripped(robot, out.pieces[-1].y[:, -1], ground):
+            out.end = "landing_foot_tripped"
+    _outputs(robot, controller, out, state, t0, ground)
     return out
+
+
+class _Pushed(Exception):
+    """A flight piece reached a push: the state ``y`` at time ``t`` and the law that flew it."""
+
+    def __init__(self, y, t: float, law):
+        super().__init__()
+        self.y, self.t, self.law = y, t, law
+
+
+def _fly_with_pushes(robot, controller, state, qf, vf, a, slip_c, t0, ground, pushes) -> FlightOutcome:
+    """The planned flight from (qf, vf) at ``t0`` [s, step time], planned anew after each push."""
+    nf = robot.flight_model.nv
+    pieces, laws, felt = [], [], []
+    local = [p for p in pushes if p.time >= state.time + t0]
+    hip = robot.frame_id("hip_mass", flight=True)
+    while True:
+        aim = _aim(controller, qf, vf, state)
+        try:
+            plan = plan_controller_flight(controller, qf, vf, a, *aim)
+        except SlipFallError:
+            return FlightOutcome(pieces, laws, "no_flight", None, quantities={"pushes_felt": tuple(felt)})
+        stop = local[0].time - state.time if local else None
+        try:
+            out = _fly_plan(robot, controller, plan, qf, vf, slip_c, t0, ground, aim, stop, pieces, laws)
+        except _Pushed as hit:
+            push = local.pop(0)
+            q, v = hit.y[:nf], hit.y[nf : 2 * nf]
+            a = np.asarray(hit.law(q, v, hit.t), float)  # the accelerations the new plan starts from
+            vf = pushed_velocity(robot.flight_model, q, v, hip, push.impulse)
+            qf, t0 = q, hit.t
+            m, d = robot.flight_model, robot.flight_model.createData()
+            pin.centerOfMass(m, d, qf, vf)
+            slip_c = np.r_[d.com[0][:2], d.vcom[0][:2]]  # the SLIP beside flies on from the measured CoM
+            felt.append(push.impulse)
+            continue
+        out.quantities["touchdown_angle"] = aim[0]
+        out.quantities["pushes_felt"] = tuple(felt)
+        return out
+
+
+def _aim(controller: Controller, qf, vf, state: StepState):
+    """(touchdown angle [rad], its posture, the ground height [m] the landing is planned on): the
+    controller's, or its terrain policy's choice for the CoM state at take-off above the ground the
+    landing is planned on: the one it stands on (blind), or, with ``controller.known_ground``, the
+    ground under the predicted landing point (a few fixed-point passes: the landing point moves
+    with the ground's height)."""
+    policy = controller.policy
+    if policy is None:
+        return controller.touchdown_angle, controller.target_posture, 0.0
+    m = controller.model.flight_model
+    d = m.createData()
+    pin.centerOfMass(m, d, qf, vf)
+    com = np.r_[d.com[0][:2], d.vcom[0][:2]]
+    slip, height = controller.slip, state.foot_y
+    alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
+    known = controller.known_ground
+    for _ in range(SIGHTED_PASSES if known is not None else 0):
+        try:
+            T = flight_time_to_height(com[1] - height, com[3], slip.leg_length * np.cos(alpha), slip.gravity)
+        except SlipFallError:
+            break
+        landing = known.height(float(com[0] + com[2] * T + slip.leg_length * np.sin(alpha)))
+        if landing == height:
+            break
+        height = landing
+        alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
+    return alpha, controller.posture_for(alpha), height
+
+
+#: Fixed-point passes of a sighted controller's landing height (each a deadbeat search).
+SIGHTED_PASSES = 4
 
 
 def fl_law(robot: Biped):
@@ -109,27 +193,53 @@ def _lowering(controller: Controller, shape: QuinticPlan, y, t: float, t0: float
     return FootGuidedTracking(model, shape, hold, t, t0, o.shape_frequency, o.shape_damping)
 
 
-def _fly_plan(robot: Biped, controller: Controller, plan: FlightPlan, qf, vf, slip_c, t0: float) -> FlightOutcome:
-    """The planned flight, in pieces: until ``guide_foot_from`` of it, guided or not from there to the
-    planned touchdown, then lowered while the foot is still up."""
+def _fly_plan(
+    robot: Biped,
+    controller: Controller,
+    plan: FlightPlan,
+    qf,
+    vf,
+    slip_c,
+    t0: float,
+    ground: Ground,
+    aim,
+    stop: float | None = None,
+    pieces: list | None = None,
+    laws: list | None = None,
+) -> FlightOutcome:
+    """The planned flight, in pieces (appended to ``pieces`` and ``laws``): until ``guide_foot_from``
+    of it, guided or not from there to the planned touchdown, then, while the foot is still up,
+    lowered or reaching (``late_landing``). A flight that reaches ``stop`` [s] (a push) raises
+    :class:`_Pushed` there."""
     o, model = controller.options, controller.model
     sim, nf = o.simulation, robot.flight_model.nv
     tracking = ShapeTracking(model, plan.shape, t0, o.shape_frequency, o.shape_damping)
     shape = controller.on_robot(robot, tracking)
     # the run reads the SLIP from the pieces' states: none is flown on alone
-    common = dict(trailing_foot_terminal=True, touchdown_margin=o.contact_tolerance, record=True, complete_slip=False)
+    common = dict(
+        trailing_foot_terminal=True,
+        touchdown_margin=o.contact_tolerance,
+        record=True,
+        complete_slip=False,
+        ground=ground,
+        slip_ground=aim[2],
+    )
     t_plan = t0 + plan.duration
     guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
-    pieces, laws = [], []
+    pieces = [] if pieces is None else pieces
+    laws = [] if laws is None else laws
 
     def fly(y, t, law, t_end=None, **kw):
+        pushed = stop is not None and t <= stop and (t_end is None or stop < t_end)
+        if pushed:
+            t_end = stop
         fl = simulate_robot_flight(
             robot,
             y[:nf],
             y[nf : 2 * nf],
             y[2 * nf :],
             controller.slip,
-            controller.touchdown_angle,
+            aim[0],
             sim,
             t,
             law,
@@ -138,6 +248,8 @@ def _fly_plan(robot: Biped, controller: Controller, plan: FlightPlan, qf, vf, sl
         )
         pieces.append(fl)
         laws.append(law)
+        if pushed and fl.end == "planned_touchdown":
+            raise _Pushed(fl.y[:, -1], float(fl.t[-1]), law)
         return fl.y[:, -1], float(fl.t[-1]), fl.end
 
     y, t = np.concatenate([qf, vf, slip_c]), t0
@@ -167,9 +279,11 @@ def _fly_plan(robot: Biped, controller: Controller, plan: FlightPlan, qf, vf, sl
             law = controller.on_robot(robot, guided)
         y, t, end = fly(y, t, law, t_plan, **common)
     if end == "planned_touchdown":
-        height = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0][1]
-        if height > o.contact_tolerance:  # late: lower the foot until it touches
-            if not guidance["foot_guided"]:
+        foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
+        if foot[1] - ground.height(foot[0]) > o.contact_tolerance:  # late: lower the foot until it touches
+            if controller.late_landing == "reach":
+                law = controller.on_robot(robot, _reaching(controller, plan, y, t, law, aim[0]))
+            elif not guidance["foot_guided"]:
                 law = controller.on_robot(robot, _lowering(controller, plan.shape, y, t, t0))
             y, t, more = fly(y, t, law, **dict(common, touchdown_margin=0.0))  # now any contact lands it
             end = "landing_foot_late" if more == "robot_touchdown" else more
@@ -178,7 +292,40 @@ def _fly_plan(robot: Biped, controller: Controller, plan: FlightPlan, qf, vf, sl
     return FlightOutcome(pieces, laws, end, plan, quantities=guidance)
 
 
-def _outputs(robot: Biped, controller: Controller, out: FlightOutcome, state: StepState, t0: float) -> None:
+def _reaching(controller: Controller, plan: FlightPlan, y, t: float, law, alpha: float):
+    """The law that holds the landing leg at the angle ``alpha`` [rad] while the ground is not there
+    yet (``late_landing`` "reach"): the landing foot goes from its state at the planned touchdown
+    (time ``t``, flight state ``y``, the last law's acceleration) to l0 (sin alpha, -cos alpha)
+    from the ballistic CoM in ``reach_transition`` seconds and stays there
+    (:class:`~biped_slip.control.flight.ReachingTracking`); the trailing knee comes to rest on its
+    touchdown angle."""
+    model, o, slip = controller.model, controller.options, controller.slip
+    nf, s = model.flight_model.nv, model.shape_joints
+    q, v = y[:nf], y[nf : 2 * nf]
+    a = np.asarray(law(q, v, t), float)
+    end = plan.shape(plan.duration)[0]
+    hold = QuinticPlan.between(o.reach_transition, (q[s], v[s], a[s]), (end, 0.0 * end, 0.0 * end))
+    m, d = model.flight_model, model.flight_model.createData()
+    pin.centerOfMass(m, d, q, v)
+    com = np.r_[d.com[0][:2], d.vcom[0][:2]]
+    reach = slip.leg_length * np.array([np.sin(alpha), -np.cos(alpha)])
+    reaching = ReachingTracking(model, hold, com, reach, t, slip.gravity, o.shape_frequency, o.shape_damping)
+    reaching.anchor(q, v, a)
+    return reaching
+
+
+def _tripped(robot: Biped, y, ground: Ground) -> bool:
+    """Whether the landing foot's contact is on a step's face: the ground just ahead of or behind
+    the foot is more than 1 mm above it (the contact event found a height jump, not a floor)."""
+    nf = robot.flight_model.nv
+    foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
+    top = max(ground.height(foot[0] - 1e-6), ground.height(foot[0] + 1e-6))
+    return bool(foot[1] < top - 1e-3)
+
+
+def _outputs(
+    robot: Biped, controller: Controller, out: FlightOutcome, state: StepState, t0: float, ground: Ground = FLAT
+) -> None:
     """The flight's samples (world frame), its SLIP track and its summary fields, into ``out``."""
     nf = robot.flight_model.nv
     mdl, dat = robot.flight_model, robot.flight_model.createData()
@@ -237,12 +384,15 @@ def _outputs(robot: Biped, controller: Controller, out: FlightOutcome, state: St
     plan = out.plan
     c0, v0 = com[0], comv[0]
     g = controller.slip.gravity
+    rise = max(v0[1], 0.0) / g  # [s] to the apex
+    apex_ground = ground.height(float(c0[0] + v0[0] * rise))
     out.quantities.update(
         {
             "flight_end": out.end,
             "flight_time": float(tf[-1] - t0),
             "planned_flight_time": None if plan is None else plan.duration,
-            "apex_height": float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * g)),
+            "apex_height": float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * g)) - apex_ground,
+            "apex_speed": float(v0[0]),
             "orientation_miss": None if plan is None else plan.orientation_miss,
             "plan_bump": None if plan is None else float(np.max(np.abs(plan.shape.bump))),
             "peak_torque_flight": peak_u,

@@ -19,6 +19,12 @@ def run_simulation_options() -> SimulationOptions:
     )
 
 
+#: The touchdown policies of a run (:attr:`RunOptions.touchdown_policy`).
+TOUCHDOWN_POLICIES = ("auto", "fixed", "deadbeat")
+#: What a late landing foot does (:attr:`RunOptions.late_landing`).
+LATE_LANDINGS = ("auto", "lower", "reach")
+
+
 @dataclass(frozen=True)
 class RunOptions:
     """Options of a run (SI units). Every default is :mod:`biped_slip.defaults`'.
@@ -90,6 +96,28 @@ class RunOptions:
     plan_fit_iterations : int
         the reshaping's Nelder-Mead iterations at most (a plan that cannot fit, because an end
         state's torque is beyond a bound, costs about 1.5 evaluations per iteration, 25 ms each).
+    touchdown_policy : str
+        the touchdown angle of each flight: "fixed" (the gait's), "deadbeat" (chosen at each
+        take-off so the next apex is the gait's, with the SLIP's energy regulated in each stance:
+        :class:`~biped_slip.terrain.policy.TerrainPolicy`), or "auto" (default): "deadbeat" where
+        the run has a ground that is not flat or pushes, "fixed" otherwise (the flat run's numbers
+        stay what they were).
+    energy_gain : float
+        the deadbeat policy's share of the energy gap corrected per stance, in [0, 1].
+    max_hysteresis : float
+        the largest SLIP hysteresis the energy regulation uses, in [0, 1).
+    max_hip_torque : float
+        [N m] the largest SLIP hip torque amplitude the deadbeat policy uses to bring H_G back to
+        the gait's after an impact changed it (0: no H_G regulation).
+    late_landing : str
+        what a landing foot still above the ground at the planned touchdown does: "lower" (holds
+        its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's
+        millimetres), "reach" (the leg held in its touchdown posture while the body falls: a ground
+        lower than the plan's), or "auto" (default): "reach" on a ground that is not flat, else
+        "lower".
+    reach_transition : float
+        [s] "reach": how long the shape takes from its planned-touchdown state to the touchdown
+        posture at rest.
     simulation : SimulationOptions
         integration and event options: rtol = atol = 1e-8 (:data:`~biped_slip.defaults.RUN_TOLERANCE`;
         the sync error stays near 1e-10 and the landing foot below 1e-6 m/s, well inside what a run
@@ -117,6 +145,12 @@ class RunOptions:
     qp_regularization: float = defaults.QP_REGULARIZATION
     limit_margin: float = defaults.LIMIT_MARGIN
     plan_fit_iterations: int = defaults.PLAN_FIT_ITERATIONS
+    touchdown_policy: str = "auto"
+    energy_gain: float = defaults.ENERGY_GAIN
+    max_hysteresis: float = defaults.MAX_HYSTERESIS
+    max_hip_torque: float = defaults.MAX_HIP_TORQUE
+    late_landing: str = "auto"
+    reach_transition: float = defaults.REACH_TRANSITION
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
 
     def __post_init__(self):
@@ -155,8 +189,31 @@ class RunOptions:
             raise ParameterError(f"limit_margin = {self.limit_margin!r}: a share of the bound in (0, 1]")
         if not (isinstance(self.plan_fit_iterations, int) and self.plan_fit_iterations >= 0):
             raise ParameterError(f"plan_fit_iterations = {self.plan_fit_iterations!r}: an integer >= 0")
+        if self.touchdown_policy not in TOUCHDOWN_POLICIES:
+            raise ParameterError(
+                f"touchdown_policy = {self.touchdown_policy!r}: one of {', '.join(TOUCHDOWN_POLICIES)}"
+            )
+        if self.late_landing not in LATE_LANDINGS:
+            raise ParameterError(f"late_landing = {self.late_landing!r}: one of {', '.join(LATE_LANDINGS)}")
+        if not (isinstance(self.energy_gain, (int, float)) and 0 <= self.energy_gain <= 1):
+            raise ParameterError(f"energy_gain = {self.energy_gain!r}: a share of the energy gap in [0, 1]")
+        if not (isinstance(self.max_hysteresis, (int, float)) and 0 <= self.max_hysteresis < 1):
+            raise ParameterError(f"max_hysteresis = {self.max_hysteresis!r}: it must be in [0, 1)")
+        if not (isinstance(self.max_hip_torque, (int, float)) and 0 <= self.max_hip_torque < math.inf):
+            raise ParameterError(f"max_hip_torque = {self.max_hip_torque!r} N m: it must be finite and >= 0")
+        if not (isinstance(self.reach_transition, (int, float)) and 0 < self.reach_transition < math.inf):
+            raise ParameterError(f"reach_transition = {self.reach_transition!r} s: it must be finite and > 0")
         if not isinstance(self.simulation, SimulationOptions):
             raise ParameterError(f"simulation = {self.simulation!r}: a SimulationOptions")
+
+    def for_world(self, rough: bool) -> "RunOptions":
+        """The options with "auto" resolved for a world that is ``rough`` (a ground that is not
+        flat, or pushes) or not."""
+        from dataclasses import replace
+
+        policy = self.touchdown_policy if self.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
+        late = self.late_landing if self.late_landing != "auto" else ("reach" if rough else "lower")
+        return replace(self, touchdown_policy=policy, late_landing=late)
 
     def to_dict(self) -> dict:
         """Every option, nested ones included, as JSON (what :meth:`from_dict` reads back)."""

@@ -71,24 +71,28 @@ def target_in_flight_labels(controller: Biped, slip: SlipParams, q_t, qd_t):
     return flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
 
 
-def plan_controller_flight(controller, qf, vf, accelerations_at_takeoff) -> FlightPlan:
+def plan_controller_flight(
+    controller, qf, vf, accelerations_at_takeoff, touchdown_angle=None, target_posture=None, ground_height=0.0
+) -> FlightPlan:
     """:func:`plan_flight` with everything else from ``controller`` (a
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
-    posture, options and plan memory)."""
+    posture, options and plan memory); a policy's ``touchdown_angle`` [rad] and ``target_posture``
+    replace the controller's, and ``ground_height`` [m] is the ground the plan lands on."""
     o = controller.options
     return plan_flight(
         controller.model,
         qf,
         vf,
         controller.slip,
-        controller.touchdown_angle,
-        controller.target_posture,
+        controller.touchdown_angle if touchdown_angle is None else touchdown_angle,
+        controller.target_posture if target_posture is None else target_posture,
         accelerations_at_takeoff,
         o.orientation_motor,
         o.swing_fold,
         memory=controller.memory,
         limit_margin=o.limit_margin,
         fit_iterations=o.plan_fit_iterations,
+        ground_height=ground_height,
     )
 
 
@@ -106,6 +110,7 @@ def plan_flight(
     limit_margin: float = 0.98,
     fit_to_limits: bool = True,
     fit_iterations: int = 150,
+    ground_height: float = 0.0,
 ) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
 
@@ -118,7 +123,8 @@ def plan_flight(
     Under motor limits, a plan whose predicted torques take more than ``limit_margin`` of a bound
     is reshaped (:func:`fit_plan_to_limits`; ``memory`` carries the last reshaping to the next
     flight); ``fit_to_limits`` False keeps the plain plan (the periodic gait's search: its fixed
-    point is the plain plan's, and a reshaping keeps the end states).
+    point is the plain plan's, and a reshaping keeps the end states). ``ground_height`` [m]: the
+    ground the landing is planned on (a blind controller: the one it stands on).
 
     Raises
     ------
@@ -129,7 +135,7 @@ def plan_flight(
     pin.centerOfMass(m, d, qf, vf)
     c, vc = d.com[0][:2].copy(), d.vcom[0][:2].copy()
     g, l0 = slip.gravity, slip.leg_length
-    T = flight_time_to_height(c[1], vc[1], l0 * math.cos(touchdown_angle), g)
+    T = flight_time_to_height(c[1] - ground_height, vc[1], l0 * math.cos(touchdown_angle), g)
     v_land = np.array([vc[0], vc[1] - g * T])
     H = flight_angular_momentum(controller, qf, vf)
     q_t = np.asarray(target_posture, float)

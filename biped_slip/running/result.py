@@ -261,4 +261,15 @@ def load_result(path) -> Result:
 
 
 #: Header fields a result may carry beyond the common ones (a run's perturbations, the series law's).
-_EXTRA = ("perturb_apex", "model_error", "series_stiffness", "friction", "allocation", "control_rate", "plant")
+_EXTRA = (
+    "perturb_apex",
+    "model_error",
+    "series_stiffness",
+    "friction",
+    "allocation",
+    "control_rate",
+    "plant",
+    "ground",
+    "pushes",
+    "ground_known",
+)

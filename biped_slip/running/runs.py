@@ -20,6 +20,9 @@ from ..initial_state import touchdown_velocity
 from ..model import Biped
 from ..model_variations import with_hip_mass_error
 from ..slip import polar_to_cartesian
+from ..terrain.ground import FLAT, Ground
+from ..terrain.policy import TerrainPolicy
+from ..terrain.pushes import Push
 from .controller import Controller
 from .gait import RobotGait, find_robot_gait
 from .inputs import build_gait, build_robot, gait_inputs, robot_inputs
@@ -39,6 +42,9 @@ def run(
     model_error: float = defaults.MODEL_ERROR,
     robot_gait: RobotGait | None = None,
     law: str = defaults.LAW,
+    ground: Ground = FLAT,
+    pushes=(),
+    ground_known: bool = False,
 ) -> Result:
     """Run ``biped`` for ``steps`` steps on the SLIP gait ``gait`` (default 10 m/s, 0.33 rad).
 
@@ -51,20 +57,21 @@ def run(
     law : the stance law, "paper" (its torques clipped to the motors' bounds) or "qp" (within the
         bounds and ``options.friction``'s cone). The motors' limits are ``biped``'s
         (``build_biped(limits=...)``); a planned flight keeps within them where its plan can.
+    ground : the world's ground (:class:`~biped_slip.terrain.ground.Ground`, default flat). The
+        controller is blind to it: it plans each landing on the ground it stands on, and a contact
+        that comes early or late is an impact (:func:`~biped_slip.sim.touchdown.touch_down`).
+    pushes : :class:`~biped_slip.terrain.pushes.Push` impulses on the hip.
+    ground_known : the planner reads ``ground`` (sighted): it plans each landing on the ground
+        under the predicted landing point, so a change of height is no impact.
 
+    Notes
+    -----
+    On a ground that is not flat, or with pushes, ``options``' "auto" touchdown policy and late
+    landing are the deadbeat policy and the reaching leg (:meth:`RunOptions.for_world`).
     The run stops at the first step that does not end in a touchdown; ``end`` names the event
     ("completed" when all steps were run).
     """
-    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
-        raise ParameterError(f"steps = {steps!r}: it must be an integer >= 1")
-    if not math.isfinite(perturb_apex):
-        raise ParameterError(f"perturb_apex = {perturb_apex!r} m: it must be finite")
-    if biped.is_series:
-        raise ParameterError(
-            "running needs a robot whose motors act on the links (parallel or nospring); "
-            "the series robot cannot be synchronized by the paper's law"
-        )
-    biped.motor_index(options.orientation_motor)  # an unknown motor is a clear error here
+    _check_run(biped, steps, perturb_apex, options, law, ground)
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
     exact = model_error == 0
@@ -76,8 +83,8 @@ def run(
     else:
         qd = robot_gait.rates
     target = robot_gait.posture if exact else controller_touchdown_posture(model, gait, options.posture)
-    if law not in ("paper", "qp"):
-        raise ParameterError(f"law = {law!r}: a run's stance law is paper or qp")
+    pushes = check_pushes(pushes)
+    options = options.for_world(rough=not ground.flat or bool(pushes))
     controller = Controller(
         model,
         gait.params,
@@ -86,10 +93,13 @@ def run(
         model_error=float(model_error),
         law=law,
         target_posture=target,
+        policy=terrain_policy(gait, options, not ground.flat or bool(pushes), robot_gait.angular_momentum),
+        late_landing=options.late_landing,
+        known_ground=ground if ground_known else None,
     )
     state, summaries, samples, tracks, end = StepState(q, qd), [], [], [], "completed"
     for _ in range(steps):
-        s = run_step(biped, controller, state)
+        s = run_step(biped, controller, state, ground=ground, pushes=pushes)
         summaries.append(s.summary)
         samples.append(s.samples)
         tracks.append(s.slip_track)
@@ -97,8 +107,11 @@ def run(
             end = s.summary.end
             break
         state = s.next_state
+        # the pushes felt: those before the next step, and the one that ended a stance's record there
+        pushes = tuple(p for p in pushes if p.time > state.time or (p.time == state.time and s.summary.end != "push"))
     arrays = {k: np.concatenate([p[k] for p in samples]) for k in TRAJECTORY}
     arrays.update({k: np.concatenate([p[k] for p in tracks if p]) for k in SLIP_TRACK})
+    world = {"ground": ground.to_dict(), "pushes": [p.to_dict() for p in pushes], "ground_known": bool(ground_known)}
     inputs = {
         "kind": "run",
         "robot": robot_inputs(biped),
@@ -108,8 +121,10 @@ def run(
         "model_error": float(model_error),
         "law": law,
         "options": options.to_dict(),
+        **world,
     }
     extra = {
+        **world,
         "perturb_apex": float(perturb_apex),
         "model_error": float(model_error),
         "allocation": options.allocation,
@@ -118,6 +133,52 @@ def run(
     return Result(
         "run", biped.summary(), inputs, gait.to_dict(), summaries, int(steps), end, arrays, robot_gait.to_dict(), extra
     )
+
+
+def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:
+    """A clear error for a run that cannot be: its steps, perturbation, robot, law or ground."""
+    if law not in ("paper", "qp"):
+        raise ParameterError(f"law = {law!r}: a run's stance law is paper or qp")
+    if not isinstance(ground, Ground):
+        raise ParameterError(f"ground = {ground!r}: a biped_slip.terrain.Ground")
+    if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
+        raise ParameterError(f"steps = {steps!r}: it must be an integer >= 1")
+    if not math.isfinite(perturb_apex):
+        raise ParameterError(f"perturb_apex = {perturb_apex!r} m: it must be finite")
+    if biped.is_series:
+        raise ParameterError(
+            "running needs a robot whose motors act on the links (parallel or nospring); "
+            "the series robot cannot be synchronized by the paper's law"
+        )
+    biped.motor_index(options.orientation_motor)  # an unknown motor is a clear error here
+
+
+def terrain_policy(
+    gait: PeriodicGait, options: RunOptions, rough: bool, angular_momentum: float | None = None
+) -> TerrainPolicy | None:
+    """The controller's terrain policy for ``options`` (resolved by :meth:`RunOptions.for_world`):
+    None for the fixed angle on a world that is not ``rough`` (today's run, exactly); else the
+    deadbeat policy (H_G back to ``angular_momentum`` [kg m^2/s], the robot gait's), or the fixed
+    angle with the rest-length rule alone."""
+    deadbeat = options.touchdown_policy == "deadbeat"
+    if not (deadbeat or rough):
+        return None
+    return TerrainPolicy.for_gait(
+        gait,
+        energy_gain=options.energy_gain if deadbeat else 0.0,
+        max_hysteresis=options.max_hysteresis,
+        deadbeat=deadbeat,
+        angular_momentum=angular_momentum if deadbeat else None,
+        max_hip_torque=options.max_hip_torque,
+    )
+
+
+def check_pushes(pushes) -> tuple:
+    """``pushes`` as a tuple of :class:`~biped_slip.terrain.pushes.Push`, sorted by time."""
+    pushes = tuple(pushes or ())
+    if not all(isinstance(p, Push) for p in pushes):
+        raise ParameterError(f"pushes = {pushes!r}: biped_slip.terrain.Push records")
+    return tuple(sorted(pushes, key=lambda p: p.time))
 
 
 def replay(inputs: dict) -> Result:
@@ -150,6 +211,9 @@ def replay(inputs: dict) -> Result:
             perturb_apex=float(inputs["perturb_apex"]),
             model_error=float(inputs["model_error"]),
             law=inputs.get("law", defaults.LAW),
+            ground=Ground.from_dict(inputs.get("ground")),
+            pushes=tuple(Push(**p) for p in inputs.get("pushes", ())),
+            ground_known=bool(inputs.get("ground_known", False)),
         )
     except KeyError as exc:
         raise ParameterError(f"the run's inputs miss {exc}; they cannot be rerun") from None

@@ -20,6 +20,7 @@ from ..dynamics import frame_position, ground_force
 from ..model import Biped
 from ..sim.stance import StanceSolution, simulate_robot_stance
 from ..slip import polar_to_cartesian, slip_stance_reference
+from ..terrain.ground import FLAT, Ground
 from .controller import Controller
 from .state import StepState
 from .summary import limit_quantities, normal_force_quantities, peaks, per_motor, work
@@ -50,12 +51,27 @@ def polar_state(biped: Biped, q, v) -> np.ndarray:
     return np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
 
 
-def simulate_stance(robot: Biped, controller: Controller, state: StepState, slip_start=None) -> StanceOutcome:
+def simulate_stance(
+    robot: Biped,
+    controller: Controller,
+    state: StepState,
+    slip_start=None,
+    ground: Ground = FLAT,
+    stop: float | None = None,
+) -> StanceOutcome:
     """Integrate the stance of ``robot`` from ``state`` under ``controller``; the SLIP beside starts
-    at ``slip_start`` = [l, alpha, l_dot, alpha_dot] (default: the controller's CoM estimate)."""
+    at ``slip_start`` = [l, alpha, l_dot, alpha_dot] (default: the controller's CoM estimate). With
+    a terrain policy (``controller.policy``), the stance's SLIP is the policy's (its rest length and
+    energy regulation). ``ground``: the world's (the swing foot scuffs it). ``stop`` [s from the
+    step's touchdown]: a push there ends the stance ("push")."""
     qp, vp = robot.to_pinocchio(state.q, state.qd)
     if slip_start is None:
         slip_start = polar_state(controller.model, qp, vp)
+    slip = controller.slip
+    if controller.policy is not None:
+        model = controller.model.model
+        H = pin.computeCentroidalMomentum(model, model.createData(), qp, vp).angular[2]
+        slip = controller.policy.stance_slip(slip, slip_start, float(H))
     plan = None
     if controller.options.allocation == MINIMAX_PLANNED and controller.law in ("paper", "qp"):
         from .null_space import plan_shift_profile
@@ -64,13 +80,27 @@ def simulate_stance(robot: Biped, controller: Controller, state: StepState, slip
         plan = plan_shift_profile(
             robot, controller, state, slip_start, knots=o.null_space_knots, maxiter=o.null_space_iterations
         )
-    law, on_slip_state = controller.stance_law(robot, shift_profile=None if plan is None else plan.profile)
+    law, on_slip_state = controller.stance_law(robot, shift_profile=None if plan is None else plan.profile, slip=slip)
     opts = controller.options.simulation
     stance = simulate_robot_stance(
-        robot, state.q, state.qd, slip_start, controller.slip, opts, law, on_slip_state=on_slip_state, record=True
+        robot,
+        state.q,
+        state.qd,
+        slip_start,
+        slip,
+        opts,
+        law,
+        on_slip_state=on_slip_state,
+        record=True,
+        ground=ground,
+        foot=state.foot,
+        t_end=stop,
     )
     samples, u_acc = _samples(robot, stance, law, on_slip_state, state)
     quantities = _quantities(robot, controller, stance, samples, u_acc, state, qp, vp)
+    quantities["slip_rest_length"] = slip.leg_length
+    quantities["slip_hysteresis"] = slip.hysteresis
+    quantities["slip_hip_torque"] = slip.hip_torque
     if plan is not None:
         quantities["null_space_shift"] = tuple(float(x) for x in plan.profile.values)
     y, n = stance.y[:, -1], robot.n

@@ -8,12 +8,14 @@ and its flight) and the state the step starts from.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..model import Biped
 from ..sim.touchdown import Touchdown, touch_down
+from ..terrain.ground import FLAT, Ground
+from ..terrain.pushes import pushed_velocity
 from .controller import Controller
 from .flight import FlightOutcome, simulate_flight
 from .stance import StanceOutcome, simulate_stance
@@ -53,20 +55,28 @@ class StepOutcome:
     flight: FlightOutcome | None
 
 
-def run_step(robot: Biped, controller: Controller, state: StepState, slip_start=None) -> StepOutcome:
+def run_step(
+    robot: Biped, controller: Controller, state: StepState, slip_start=None, ground: Ground = FLAT, pushes=()
+) -> StepOutcome:
     """Simulate one step of ``robot`` from the touchdown ``state`` under ``controller``.
 
     slip_start : [l, alpha, l_dot, alpha_dot] of the SLIP beside the robot (default: the
         controller's estimate of the CoM state).
+    ground : the world's ground (:class:`~biped_slip.terrain.ground.Ground`; the controller does not
+        see it).
 
     Raises
     ------
     SynchronizationImpossible : the paper's law at the series robot's touchdown state.
     """
-    stance = simulate_stance(robot, controller, state, slip_start)
+    pushes = [p for p in pushes if p.time >= state.time]
+    stop = pushes[0].time - state.time if pushes else None
+    stance = simulate_stance(robot, controller, state, slip_start, ground, stop)
     flight = None
+    if stance.solution.end == "push":
+        return _pushed_in_stance(robot, controller, state, stance, pushes[0])
     if stance.took_off and controller.flight != "none":
-        flight = simulate_flight(robot, controller, stance, state)
+        flight = simulate_flight(robot, controller, stance, state, ground, pushes)
     touchdown = None
     if flight is not None and flight.landed:
         touchdown = touch_down(robot, *flight.final_state, controller.options.impact_speed_tolerance)
@@ -84,6 +94,22 @@ def run_step(robot: Biped, controller: Controller, state: StepState, slip_start=
             state.index + 1,
         )
     return StepOutcome(summary, samples, slip_track, touchdown, next_state, stance, flight)
+
+
+def _pushed_in_stance(robot: Biped, controller: Controller, state: StepState, stance, push) -> StepOutcome:
+    """A stance that a push ended: its record ends there, and the next step starts from the pushed
+    state on the same stance foot (its SLIP from the measured CoM state: the controller measures
+    its state, it does not know the push)."""
+    n = robot.n
+    y = stance.solution.y[:, -1]
+    v = pushed_velocity(robot.model, y[:n], y[n : 2 * n], robot.frame_id("hip_mass"), push.impulse)
+    q_p, qd_p = robot.to_paper(y[:n], v)
+    t = float(stance.solution.t[-1])
+    summary = _summary(robot, controller, state, stance, None, None)
+    summary = replace(summary, end="push", pushes_felt=(push.impulse,))
+    next_state = StepState(q_p, qd_p, state.foot_x, state.foot_y, state.time + t, state.index + 1)
+    samples = {k: stance.samples[k] for k in SAMPLE_KEYS}
+    return StepOutcome(summary, samples, stance.slip_track, None, next_state, stance, None)
 
 
 def _concatenate(a: dict, b: dict, keys) -> dict:
@@ -119,6 +145,7 @@ def _summary(robot, controller, state, stance, flight, touchdown) -> StepSummary
     if f.get("saturated_time_flight") is not None:
         q["saturated_time"] = per_motor(np.add(q["saturated_time"], f["saturated_time_flight"]))
         q["over_speed_time"] = per_motor(np.add(q["over_speed_time"], f.pop("over_speed_time_flight")))
+    q["ground_height"] = state.foot_y
     slip_to = q["slip_stance_time"]
     slip_td = next((e.time for e in events if e.name == "slip_touchdown"), None)
     q["slip_flight_time"] = (slip_td - slip_to) if (slip_td is not None and slip_to is not None) else None

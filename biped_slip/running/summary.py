@@ -98,7 +98,19 @@ class StepSummary:
     angular_momentum_about_com, angular_momentum_change_in_stance : float
         [kg m^2/s] H_G at touchdown, and how far it moved in stance.
     apex_height : float
-        [m] of the CoM in flight.
+        [m] of the CoM in flight, above the ground under it at the apex.
+    apex_speed : float
+        [m/s] the CoM's horizontal speed in flight (at the apex).
+    ground_height : float
+        [m] the ground under the step's stance foot.
+    touchdown_angle : float
+        [rad] the angle the flight planned its landing at (a terrain policy's choice, or the gait's).
+    slip_rest_length, slip_hysteresis, slip_hip_torque : float
+        The stance's SLIP: its rest length [m] (l0, or the leg's length at a contact that came with
+        the leg longer), its hysteresis (the energy regulation; 0: conservative) and its hip
+        torque amplitude [N m] (the H_G regulation; 0: none).
+    pushes_felt : tuple
+        [N s] the pushes on the hip during the step (a push in stance ends the step's record).
     orientation_miss, plan_bump : float
         [rad] the flight plan's orientation miss and its largest bump.
     min_trailing_foot_height : float
@@ -164,6 +176,13 @@ class StepSummary:
     slip_flight_time: float | None = None
     planned_flight_time: float | None = None
     apex_height: float | None = None
+    apex_speed: float | None = None
+    ground_height: float | None = None
+    touchdown_angle: float | None = None
+    slip_rest_length: float | None = None
+    slip_hysteresis: float | None = None
+    slip_hip_torque: float | None = None
+    pushes_felt: tuple = ()
     orientation_miss: float | None = None
     plan_bump: float | None = None
     min_trailing_foot_height: float | None = None

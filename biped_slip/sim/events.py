@@ -31,6 +31,8 @@ EVENTS = {
     "flight_time_limit": "the robot did not touch down within the time limit",
     "planned_touchdown": "the flight reached the SLIP's touchdown time, where the plan lands the swing foot",
     "landing_foot_late": "at the planned touchdown time the landing foot was still above the ground",
+    "push": "a push on the hip (the step's record ends there; the next starts from the pushed state)",
+    "landing_foot_tripped": "the landing foot met a step's face (the ground rose above it)",
     "orientation_not_closed": "no flight plan closes the orientation at touchdown (landing with an impact)",
 }
 

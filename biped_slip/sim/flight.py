@@ -21,6 +21,7 @@ from ..control.plant import MotorsOff
 from ..dynamics import frame_position
 from ..model import Biped
 from ..slip import SlipParams, simulate_slip_flight
+from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences
 from .options import SimulationOptions
 
@@ -28,8 +29,8 @@ from .options import SimulationOptions
 class FlightSystem:
     """Robot (flight model) + ballistic SLIP right-hand side and events."""
 
-    def __init__(self, biped: Biped, slip: SlipParams, law: ControlLaw | None = None):
-        self.biped, self.slip = biped, slip
+    def __init__(self, biped: Biped, slip: SlipParams, law: ControlLaw | None = None, ground: Ground = FLAT):
+        self.biped, self.slip, self.ground = biped, slip, ground
         self.m = biped.flight_model.nv
         self.law = MotorsOff(biped.flight_model, biped.flight_springs.torque, biped.n_motors) if law is None else law
         self._data = biped.flight_model.createData()
@@ -56,15 +57,27 @@ class FlightSystem:
         """The robot's CoM [m] in the world."""
         return pin.centerOfMass(self.biped.flight_model, self._data, y[: self.m])[:2].copy()
 
+    def foot_height(self, y) -> float:
+        """[m] the swing foot D above the ground under it."""
+        foot = self.swing_foot(y)
+        return float(foot[1]) if self.ground.flat else float(foot[1]) - self.ground.height(foot[0])
+
     def events(
-        self, touchdown_angle: float, trailing_foot_terminal: bool = False, touchdown_margin: float = 0.0
+        self,
+        touchdown_angle: float,
+        trailing_foot_terminal: bool = False,
+        touchdown_margin: float = 0.0,
+        slip_ground: float = 0.0,
     ) -> list[EventSpec]:
-        h = self.slip.leg_length * math.cos(touchdown_angle)
-        m = self.m
+        """The flight's events; ``slip_ground`` [m]: the ground the SLIP beside lands on (the one
+        the controller believes in)."""
+        h = slip_ground + self.slip.leg_length * math.cos(touchdown_angle)
+        m, ground = self.m, self.ground
+        trailing = (lambda t, y: y[1] + 1e-3) if ground.flat else (lambda t, y: y[1] - ground.height(y[0]) + 1e-3)
         return [
-            EventSpec("robot_touchdown", lambda t, y: self.swing_foot(y)[1] + touchdown_margin),
+            EventSpec("robot_touchdown", lambda t, y: self.foot_height(y) + touchdown_margin),
             EventSpec("slip_touchdown", lambda t, y: y[2 * m + 1] - h, terminal=False),
-            EventSpec("stance_foot_below_ground", lambda t, y: y[1] + 1e-3, terminal=trailing_foot_terminal),
+            EventSpec("stance_foot_below_ground", trailing, terminal=trailing_foot_terminal),
         ]
 
 
@@ -104,6 +117,8 @@ def simulate_robot_flight(
     touchdown_margin: float = 0.0,
     record: bool = False,
     complete_slip: bool = True,
+    ground: Ground = FLAT,
+    slip_ground: float = 0.0,
 ) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
     :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
@@ -119,11 +134,14 @@ def simulate_robot_flight(
     complete_slip : a SLIP still in the air when the robot's phase ends is flown on alone to its
         touchdown (``slip_t``, ``slip_y``); False keeps only what was integrated beside the robot
         (a piece of a flight that another piece continues).
+    ground : the world's ground (:class:`~biped_slip.terrain.ground.Ground`; default flat at 0 m):
+        the swing foot lands on it, the trailing foot must stay above it. ``slip_ground`` [m]: the
+        height the SLIP beside lands at (the ground the controller believes in).
     """
-    system = FlightSystem(biped, slip, law)
+    system = FlightSystem(biped, slip, law, ground)
     system.torques = {} if record else None
     y0 = np.concatenate([q, v, slip_com_state])
-    specs = system.events(touchdown_angle, trailing_foot_terminal, touchdown_margin)
+    specs = system.events(touchdown_angle, trailing_foot_terminal, touchdown_margin, slip_ground)
     stop = t0 + options.flight_time_limit if t_end is None else t_end
     sol = solve_ivp(system.rhs, (t0, stop), y0, events=specs, **options.ivp())
     events = occurrences(specs, sol, "flight")
@@ -139,7 +157,7 @@ def simulate_robot_flight(
         events.append(Event(end, float(sol.t[-1]), "flight"))
     m = system.m
     slip_rows = sol.y[2 * m :]
-    h_td = slip.leg_length * math.cos(touchdown_angle)
+    h_td = slip_ground + slip.leg_length * math.cos(touchdown_angle)
     t_td, y_td = first_time(specs, sol, "slip_touchdown")
     if t_td is not None:
         keep = sol.t < t_td
@@ -150,7 +168,9 @@ def simulate_robot_flight(
         # piece of flight): only what was integrated beside the robot
         slip_t, slip_y = sol.t, slip_rows
     else:
-        t_rest, y_rest, _ = simulate_slip_flight(slip, slip_rows[:, -1], touchdown_angle, options)
+        rows = slip_rows[:, -1] - np.array([0.0, slip_ground, 0.0, 0.0])
+        t_rest, y_rest, _ = simulate_slip_flight(slip, rows, touchdown_angle, options)
+        y_rest[1] += slip_ground
         slip_t = np.concatenate([sol.t, sol.t[-1] + t_rest[1:]])
         slip_y = np.column_stack([slip_rows, y_rest[:, 1:]])
         events.append(Event("slip_touchdown", float(slip_t[-1]), "flight"))

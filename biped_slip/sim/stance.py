@@ -20,7 +20,8 @@ from ..control import ControlLaw, biped_law
 from ..dynamics import frame_position, ground_force
 from ..errors import ParameterError
 from ..model import Biped
-from ..slip import SlipParams, simulate_slip_stance, slip_accelerations
+from ..slip import SlipParams, hip_torque_at, hysteresis_factor, simulate_slip_stance, slip_accelerations
+from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences, violated_at_start
 from .options import SimulationOptions
 
@@ -39,8 +40,11 @@ class StanceSystem:
         options: SimulationOptions,
         law: ControlLaw | None = None,
         on_slip_state=None,
+        ground: Ground = FLAT,
+        foot=(0.0, 0.0),
     ):
         self.biped, self.slip, self.options = biped, slip, options
+        self.ground, self.foot = ground, (float(foot[0]), float(foot[1]))
         self.on_slip_state = on_slip_state
         self.record = None  # a dict to fill with (t, state bytes) -> (u, CoM acceleration), if wanted
         self.mass = biped.total_mass  # the simulated robot's (the law may run on another model)
@@ -73,8 +77,13 @@ class StanceSystem:
         return float(ground_force(self.mass, self.law.com_acceleration)[1])
 
     def swing_foot_height(self, y) -> float:
-        """Height [m] of the swing foot D (forward kinematics on the system's own data)."""
-        return float(frame_position(self.biped.model, self._data, self._foot, y[: self.n])[1])
+        """Height [m] of the swing foot D above the ground under it (forward kinematics on the
+        system's own data; on flat ground, above the stance foot)."""
+        p = frame_position(self.biped.model, self._data, self._foot, y[: self.n])
+        if self.ground.flat:
+            return float(p[1])
+        x0, y0 = self.foot
+        return float(p[1]) + y0 - self.ground.height(x0 + float(p[0]))
 
     def condition_margin(self, y, t: float = 0.0) -> float:
         """log(max condition) - log(condition of the law's input map): falls through 0."""
@@ -94,7 +103,13 @@ class StanceSystem:
         out = self._out.copy()
         out[:n] = y[n : 2 * n]
         out[n : 2 * n] = qdd
-        out[2 * n :] = (ld, ad, *slip_accelerations(l, a, ld, ad, *self._slip_constants))
+        k_over_m, l0, g = self._slip_constants
+        if self.slip.hysteresis:
+            k_over_m *= hysteresis_factor(self.slip.hysteresis, self.slip.hysteresis_speed, ld)
+        l_ddot, a_ddot = slip_accelerations(l, a, ld, ad, k_over_m, l0, g)
+        if self.slip.hip_torque:
+            a_ddot += hip_torque_at(self.slip, t) / (self.slip.mass * l * l)
+        out[2 * n :] = (ld, ad, l_ddot, a_ddot)
         return out
 
     def events(self) -> list[EventSpec]:
@@ -179,6 +194,9 @@ def simulate_robot_stance(
     law: ControlLaw | None = None,
     on_slip_state=None,
     record: bool = False,
+    ground: Ground = FLAT,
+    foot=(0.0, 0.0),
+    t_end: float | None = None,
 ) -> StanceSolution:
     """Integrate the synchronized stance from the robot state (q0, qd0) (paper coordinates)
     and the SLIP state [l, alpha, l_dot, alpha_dot].
@@ -188,12 +206,15 @@ def simulate_robot_stance(
     law : the control law (default the paper's, :func:`~biped_slip.control.biped_law`).
     on_slip_state : called with the SLIP's state before each evaluation of the law (a feedback
         law's reference can read the SLIP integrated beside the robot: smooth and exact).
+    ground, foot : the world's ground and the stance foot's place on it [m] (the swing foot scuffs
+        the ground under it; default: flat, the foot at the origin).
+    t_end : [s] stop there (a push; ``end`` is then "push") unless the stance ended before.
 
     Raises
     ------
     SynchronizationImpossible : from the law at the initial state (series variant).
     """
-    system = StanceSystem(biped, slip, options, law, on_slip_state)
+    system = StanceSystem(biped, slip, options, law, on_slip_state, ground, foot)
     system.record = {} if record else None
     q, v = biped.to_pinocchio(q0, qd0)
     y0 = np.concatenate([q, v, np.asarray(slip_state0, float)])
@@ -211,7 +232,8 @@ def simulate_robot_stance(
             None,
             system.nfev,
         )
-    sol = solve_ivp(system.rhs, (0.0, options.stance_time_limit), y0, events=specs, **options.ivp())
+    limit = options.stance_time_limit if t_end is None else min(options.stance_time_limit, t_end)
+    sol = solve_ivp(system.rhs, (0.0, limit), y0, events=specs, **options.ivp())
     events = occurrences(specs, sol, "stance")
     slip_time, slip_state = first_time(specs, sol, "slip_takeoff")
     if slip_state is not None:
@@ -228,7 +250,7 @@ def simulate_robot_stance(
                 end = "normal_force_negative"
                 events = [Event(end, e.time, e.phase) if e is last else e for e in events]
     elif sol.status == 0:
-        end = "stance_time_limit"
+        end = "stance_time_limit" if limit == options.stance_time_limit else "push"
         events.append(Event(end, float(sol.t[-1]), "stance"))
     else:
         end = "non_finite_state"

@@ -1,0 +1,230 @@
+"""A template policy that survives ground it does not see: the touchdown angle chosen at each take-off
+and the SLIP's energy regulated in each stance.
+
+* **Energy** (:meth:`TerrainPolicy.stance_slip`): a stance's SLIP has a hysteretic leg
+  (:class:`~biped_slip.slip.SlipParams`' ``hysteresis``: softer in compression and stiffer in
+  decompression, or the reverse), so the motors change its energy by about epsilon k (l0 - l_min)^2
+  without a jump in the force. epsilon is chosen at touchdown (two secant steps on the SLIP's
+  stance) to correct ``energy_gain`` of the gap between the measured CoM energy above the stance
+  ground and the gait's (apex height and speed), within ``max_hysteresis``.
+* **Touchdown angle** (:meth:`TerrainPolicy.touchdown_angle`): at take-off the flight is ballistic,
+  so the next touchdown on the ground the controller stands on (it is blind to any other) is a
+  function of the angle alone; the angle is the one whose next stance (with the energy correction
+  it will get) returns the apex to the gait's height: deadbeat on the apex height (Wu & Geyer
+  2013, for the ground the robot knows).
+* **A ground that is not there** (a late contact): the landing leg reaches for it in the posture
+  the angle asks for (``RunOptions.late_landing`` "reach"); an early or late contact is an impact
+  (:func:`~biped_slip.sim.touchdown.touch_down`) and the next stance's SLIP starts from the
+  measured post-contact CoM state, its rest length the CoM's distance from the foot where the
+  leg arrives longer than l0 (so the leg never pulls on the ground).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import ParameterError, SlipFallError
+from ..slip import SlipParams, polar_to_cartesian, simulate_slip_stance, touchdown_state
+
+#: [m] a leg this much longer than l0 at contact starts a SLIP of that rest length (below it, l0).
+REST_TOLERANCE = 1e-6
+#: [J/kg] an energy gap below this is left alone (the conservative SLIP, bit for bit).
+ENERGY_DEADBAND = 1e-6
+#: the energy regulation's secant steps at most, and the energy [J/kg] they stop within.
+SECANT_STEPS, ENERGY_TOLERANCE = 6, 1e-9
+#: [kg m^2/s] an H_G gap below this is left alone.
+H_DEADBAND = 1e-6
+#: the hip torque acts over this share of the plain SLIP's stance (it ends before the take-off).
+HIP_TORQUE_SHARE = 0.9
+#: [rad] the touchdown angles the deadbeat search brackets within, about the gait's.
+ANGLE_SEARCH = 0.2
+#: [rad] the bracket about the first angle found in which the deadbeat angle with its own energy
+#: correction is searched
+REFINE_BRACKET = 0.01
+
+
+@dataclass(frozen=True)
+class TerrainPolicy:
+    """The targets and gains of the terrain policy (SI units).
+
+    Attributes
+    ----------
+    apex_height : float
+        [m] the apex height above the ground the robot stands on (the gait's).
+    speed : float
+        [m/s] the horizontal apex speed (the gait's).
+    nominal_angle : float
+        [rad] the gait's touchdown angle (the deadbeat search starts there).
+    energy_gain : float
+        the share of the energy gap a stance corrects, in [0, 1] (0: no energy regulation).
+    max_hysteresis : float
+        the largest abs(epsilon) a stance may use, in [0, 1) (0.3: the stiffness changes by 30 %
+        about k between compression and decompression, the peak force by about as much).
+    deadbeat : bool
+        choose the touchdown angle at each take-off (False: the gait's angle always).
+    angular_momentum : float or None
+        [kg m^2/s] the robot gait's H_G (about the CoM, at touchdown): a stance that starts with
+        another (an impact changed it) gets the SLIP hip torque that brings it back
+        (:class:`~biped_slip.slip.SlipParams`' ``hip_torque``); None: no H_G regulation.
+    max_hip_torque : float
+        [N m] the largest hip torque amplitude a stance may use.
+    """
+
+    apex_height: float
+    speed: float
+    nominal_angle: float
+    energy_gain: float = 1.0
+    max_hysteresis: float = 0.3
+    deadbeat: bool = True
+    angular_momentum: float | None = None
+    max_hip_torque: float = 1500.0
+
+    def __post_init__(self):
+        for name in ("apex_height", "speed", "nominal_angle"):
+            if not math.isfinite(getattr(self, name)):
+                raise ParameterError(f"policy {name} = {getattr(self, name)!r}: it must be finite")
+        if not 0 <= self.energy_gain <= 1:
+            raise ParameterError(f"energy_gain = {self.energy_gain!r}: a share of the energy gap in [0, 1]")
+        if not 0 <= self.max_hysteresis < 1:
+            raise ParameterError(f"max_hysteresis = {self.max_hysteresis!r}: it must be in [0, 1)")
+        if not (math.isfinite(self.max_hip_torque) and self.max_hip_torque >= 0):
+            raise ParameterError(f"max_hip_torque = {self.max_hip_torque!r} N m: it must be finite and >= 0")
+
+    @classmethod
+    def for_gait(cls, gait, **kwargs) -> "TerrainPolicy":
+        """The policy that holds ``gait`` (a :class:`~biped_slip.gait.PeriodicGait`); ``kwargs``:
+        the other fields (``angular_momentum``: the robot gait's H_G)."""
+        return cls(float(gait.apex_height), float(gait.vx), float(gait.touchdown_angle), **kwargs)
+
+    def target_energy(self, slip: SlipParams) -> float:
+        """[J/kg] the gait's energy per unit mass above the ground (at its apex)."""
+        return slip.gravity * self.apex_height + 0.5 * self.speed**2
+
+    def stance_slip(self, slip: SlipParams, x0, angular_momentum: float | None = None) -> SlipParams:
+        """The SLIP a stance from the touchdown state ``x0`` = [l, alpha, l_dot, alpha_dot] (about
+        the stance foot) synchronizes with: rest length max(l0, l) (a leg arriving long would pull
+        on the ground otherwise), the hip torque that brings the robot's H_G
+        (``angular_momentum`` [kg m^2/s] at touchdown) back to the gait's, and the hysteresis that
+        corrects the energy gap (the hip torque's work included)."""
+        x0 = np.asarray(x0, float)
+        rest = float(x0[0]) if x0[0] > slip.leg_length + REST_TOLERANCE else slip.leg_length
+        base = slip if rest == slip.leg_length else replace(slip, leg_length=rest)
+        try:
+            base = self._hip_torque(base, x0, angular_momentum)
+            return self._hysteresis(slip, base, x0)
+        except SlipFallError:
+            return base
+
+    def _hip_torque(self, base: SlipParams, x0, angular_momentum) -> SlipParams:
+        """``base`` with the hip torque that returns H_G to the gait's within the stance (90 % of the
+        plain SLIP's stance time), or unchanged."""
+        if self.angular_momentum is None or angular_momentum is None or self.max_hip_torque == 0:
+            return base
+        gap = self.angular_momentum - float(angular_momentum)
+        if abs(gap) < H_DEADBAND:
+            return base
+        duration = HIP_TORQUE_SHARE * simulate_slip_stance(base, x0).duration
+        if duration <= 0:  # a leg that arrives extending at its rest length: no stance to act in
+            return base
+        amplitude = _clip(-2.0 * gap / duration, self.max_hip_torque)  # H_G changes by -A T / 2
+        return replace(base, hip_torque=amplitude, hip_torque_time=duration)
+
+    def _hysteresis(self, slip: SlipParams, base: SlipParams, x0) -> SlipParams:
+        """``base`` with the hysteresis that corrects ``energy_gain`` of the energy gap."""
+        if self.energy_gain == 0 or self.max_hysteresis == 0:
+            return base
+        wanted = self.energy_gain * (self.target_energy(slip) - specific_energy(base, x0))
+        if abs(wanted) < ENERGY_DEADBAND:
+            return base
+        plain = simulate_slip_stance(base, x0)
+        done = specific_energy(base, plain.takeoff) - specific_energy(base, x0)  # the hip torque's work
+        wanted -= done
+        squeeze = base.stiffness / base.mass * (base.leg_length - float(np.min(plain.x[0]))) ** 2
+        epsilon = _clip(wanted / max(squeeze, 1e-9), self.max_hysteresis)
+        e0, g0 = 0.0, 0.0  # secant on the energy the hysteresis adds (0 at epsilon = 0)
+        for _ in range(SECANT_STEPS):
+            gained = stance_energy_change(replace(base, hysteresis=epsilon), x0) - done
+            if abs(gained - wanted) < ENERGY_TOLERANCE or gained == g0:
+                break
+            e0, g0, epsilon = epsilon, gained, epsilon + (wanted - gained) * (epsilon - e0) / (gained - g0)
+            epsilon = _clip(epsilon, self.max_hysteresis)
+            if epsilon == e0:  # at the bound
+                break
+        return replace(base, hysteresis=epsilon)
+
+    def touchdown_angle(self, slip: SlipParams, com) -> float:
+        """The touchdown angle [rad] for the flight from the CoM state ``com`` = [x, y, vx, vy] (y
+        above the ground the robot stands on): the one whose next stance returns the apex to
+        :attr:`apex_height` (the gait's angle when not :attr:`deadbeat`, or where no angle in
+        +-:data:`ANGLE_SEARCH` of it does)."""
+        if not self.deadbeat:
+            return self.nominal_angle
+        from scipy.optimize import brentq
+
+        y, vx, vy = float(com[1]), float(com[2]), float(com[3])
+        g, l0 = slip.gravity, slip.leg_length
+        apex = y + max(vy, 0.0) ** 2 / (2 * g)
+
+        def touchdown(alpha: float):
+            h = l0 * math.cos(alpha)
+            if apex < h:
+                return None  # the leg cannot reach the ground: far too high a ground for this angle
+            return touchdown_state(slip, alpha, vx, -math.sqrt(max(vy * vy + 2 * g * (y - h), 0.0)))
+
+        def miss(alpha: float, stance: SlipParams) -> float:  # NaN: no stance at this angle
+            x0 = touchdown(alpha)
+            if x0 is None:
+                return math.nan
+            try:
+                takeoff = polar_to_cartesian(*simulate_slip_stance(stance, x0).takeoff)
+            except SlipFallError:
+                return math.nan
+            return float(takeoff[1] + max(takeoff[3], 0.0) ** 2 / (2 * g)) - self.apex_height
+
+        # the energy correction depends on the angle only through the compression: search with the
+        # nominal angle's, then again with the found angle's until the angle settles
+        a0 = self.nominal_angle
+        x_nominal = touchdown(a0)
+        stance = self.stance_slip(slip, x_nominal) if x_nominal is not None else slip
+        grid = a0 + ANGLE_SEARCH * np.linspace(-1.0, 1.0, 9)
+        values = [miss(a, stance) for a in grid]
+        pairs = [(abs(grid[i] + grid[i + 1] - 2 * a0), i) for i in range(8) if values[i] * values[i + 1] < 0]
+        # (a NaN's product is never < 0: no root is taken at the edge of the angles that reach)
+        if not pairs:  # no angle in reach returns the apex: the gait's
+            return a0
+        i = min(pairs)[1]  # the sign change nearest the gait's angle
+        alpha = float(brentq(miss, grid[i], grid[i + 1], args=(stance,), xtol=1e-10))
+
+        # then the angle whose own energy correction returns the apex (a fixed point: each pass of
+        # "search with the last angle's correction" only gains a factor of about 10)
+        def settled(alpha: float) -> float:
+            x0 = touchdown(alpha)
+            return math.nan if x0 is None else miss(alpha, self.stance_slip(slip, x0))
+
+        lo, hi = alpha - REFINE_BRACKET, alpha + REFINE_BRACKET
+        if settled(lo) * settled(hi) < 0:
+            alpha = float(brentq(settled, lo, hi, xtol=1e-10))
+        return alpha
+
+
+def specific_energy(slip: SlipParams, x) -> float:
+    """[J/kg] a stance state's energy per unit mass above the stance foot, the leg's included."""
+    l, alpha, l_dot, alpha_dot = (float(v) for v in x)
+    return (
+        0.5 * (l_dot**2 + (l * alpha_dot) ** 2)
+        + slip.gravity * l * math.cos(alpha)
+        + 0.5 * slip.stiffness / slip.mass * (l - slip.leg_length) ** 2
+    )
+
+
+def stance_energy_change(slip: SlipParams, x0) -> float:
+    """[J/kg] what the SLIP's stance from ``x0`` gains between touchdown and take-off."""
+    st = simulate_slip_stance(slip, x0)
+    return specific_energy(slip, st.takeoff) - specific_energy(slip, x0)
+
+
+def _clip(value: float, bound: float) -> float:
+    return max(-bound, min(bound, float(value)))

@@ -1,0 +1,147 @@
+"""How big a step the robot survives: ``biped-slip study robustness``.
+
+For each robot, speed and knowledge of the ground (blind, or the planner reading it), a ladder of
+step heights, down and up, in shares of the leg length l0: each rung a run over a single step of
+the ground (under the second flight), ``steps_after`` steps past it. A rung is survived when the
+run completes and its last 5 steps are back on the gait: the apex within 1 cm of the gait's, the
+speed within 2 %. The largest survived step is the highest rung below the first failed one.
+The anchors: ATRIAS's 15 cm blind height changes, MABEL's 18.5 cm blind step-down (about 20 % of
+its leg), Wu & Geyer's deadbeat spring-mass model, 30 % of the leg length at 5 m/s.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .. import defaults
+from ..errors import ParameterError
+
+#: The ladder of step heights, as shares of the leg length.
+RUNGS = (0.0015, 0.003, 0.01, 0.03, 0.1, 0.2, 0.3)
+#: Back on the gait: the last steps' apex [m] and relative speed tolerances, over this many steps.
+APEX_TOLERANCE, SPEED_TOLERANCE, LAST_STEPS = 0.01, 0.02, 5
+#: The anchors the figure draws, as (label, share of the leg length).
+ANCHORS = (
+    ("ATRIAS, 15 cm blind (of ~0.9 m)", 0.15 / 0.9),
+    ("MABEL, 18.5 cm blind step-down", 0.2),
+    ("Wu & Geyer deadbeat SLIP, 5 m/s", 0.3),
+)
+
+
+def robustness_case(variant: str, speed: float, angle: float, height: float, known: bool, steps_after: int) -> dict:
+    """One rung: the run over a step of ``height`` [m] (negative: down) and what it reached."""
+    from ..gait import find_periodic_gait
+    from ..model import build_biped
+    from ..running import run
+    from .ground import Ground
+
+    gait = find_periodic_gait(speed, angle)
+    stride = gait.vx * (gait.stance_time + gait.flight_time)
+    edge = 1.7 * stride  # under the second flight
+    r = run(build_biped(variant), gait, steps=steps_after + 3, ground=Ground((edge,), (height,)), ground_known=known)
+    last = [s for s in r.steps if s.completed][-LAST_STEPS:]
+    back = (
+        r.end == "completed"
+        and len(last) == LAST_STEPS
+        and all(
+            abs(s.apex_height - gait.apex_height) <= APEX_TOLERANCE
+            and abs(s.apex_speed - gait.vx) <= SPEED_TOLERANCE * gait.vx
+            for s in last
+        )
+    )
+    return {
+        "variant": variant,
+        "speed": speed,
+        "height": height,
+        "known": known,
+        "end": r.end,
+        "steps": len(r.steps),
+        "survived": bool(back),
+        "largest_impulse": max((s.impulse or 0.0) for s in r.steps),
+    }
+
+
+def _case(args) -> dict:
+    return robustness_case(*args)
+
+
+def robustness_study(
+    speeds=(5.0, 7.0, 10.0, 12.0),
+    variants=("parallel", "nospring"),
+    rungs=RUNGS,
+    steps_after: int = defaults.STEPS,
+    workers: int | None = defaults.STUDY_WORKERS,
+) -> dict:
+    """The largest step down and up survived, blind and sighted, per robot and speed (the touchdown
+    angle per speed by :func:`~biped_slip.design_studies.most_stable_touchdown_angle`; 0.33 rad at
+    10 m/s, the paper's); every rung's row is kept (``cases``)."""
+    from ..design_studies import most_stable_touchdown_angle
+    from ..parallel import process_pool
+
+    if not (isinstance(steps_after, int) and steps_after >= LAST_STEPS):
+        raise ParameterError(f"steps_after = {steps_after!r}: an integer >= {LAST_STEPS}")
+    l0 = defaults.SLIP_LEG_LENGTH
+    angles = {v: (defaults.TOUCHDOWN_ANGLE if v == defaults.SPEED else most_stable_touchdown_angle(v)) for v in speeds}
+    cases = [
+        (variant, float(v), angles[v], sign * share * l0, known, steps_after)
+        for variant in variants
+        for v in speeds
+        if angles[v] is not None
+        for known in (False, True)
+        for sign in (-1.0, 1.0)
+        for share in rungs
+    ]
+    with process_pool(workers) as pool:
+        rows = [_case(c) for c in cases] if pool is None else list(pool.map(_case, cases, chunksize=1))
+    out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
+    out["steps_after"] = steps_after
+    out["anchors"] = [{"label": a, "share": s} for a, s in ANCHORS]
+    out["largest"] = largest_survived(rows, l0)
+    out["cases"] = rows
+    return out
+
+
+def largest_survived(rows, leg_length: float) -> list:
+    """Per (robot, speed, blind or sighted, down or up): the highest rung [m] and share of the leg
+    length below the first failure (0: the first rung failed)."""
+    groups: dict = {}
+    for r in rows:
+        key = (r["variant"], r["speed"], r["known"], "down" if r["height"] < 0 else "up")
+        groups.setdefault(key, []).append(r)
+    out = []
+    for (variant, speed, known, direction), group in sorted(groups.items()):
+        best = 0.0
+        for r in sorted(group, key=lambda r: abs(r["height"])):
+            if not r["survived"]:
+                break
+            best = abs(r["height"])
+        out.append(
+            {
+                "variant": variant,
+                "speed": speed,
+                "ground": "known" if known else "blind",
+                "direction": direction,
+                "largest": best,
+                "share_of_leg": best / leg_length,
+            }
+        )
+    return out
+
+
+def describe(d: dict) -> str:
+    """One line: the largest steps survived at each speed."""
+    parts = []
+    for r in d["largest"]:
+        parts.append(
+            f"{r['variant']} {r['speed']:g} m/s {r['ground']} {r['direction']}: {100 * r['largest']:.1f} cm "
+            f"({100 * r['share_of_leg']:.1f} % of l0)"
+        )
+    return "; ".join(parts) if parts else "no cases"
+
+
+def check_speeds(speeds) -> tuple:
+    """``speeds`` [m/s] as a tuple of finite positive floats."""
+    out = tuple(float(v) for v in speeds)
+    if not out or not all(math.isfinite(v) and v > 0 for v in out):
+        raise ParameterError(f"robustness speeds {speeds!r} m/s: finite and > 0")
+    return out
