@@ -130,6 +130,9 @@ SWING_FOLD = -0.3
 #: Under motor limits, a flight plan whose predicted torques take more than this share of a bound
 #: is reshaped, with at most this many Nelder-Mead iterations.
 LIMIT_MARGIN = 0.98
+#: [rad] the largest bump that closes a flight's orientation (a periodic flight's is 0.3; after a
+#: blind 5 cm step down at 10 m/s the next flight needs 1.65)
+MAX_ORIENTATION_BUMP = 3.0
 PLAN_FIT_ITERATIONS = 150
 #: The trailing leg's knee motor, which keeps its plan while the landing foot is guided.
 TRAILING_KNEE_MOTOR = "stance_knee"
@@ -142,7 +145,7 @@ ENERGY_GAIN = 1.0
 #: the largest SLIP hysteresis the energy regulation uses (stiffness k (1 +- 0.3) in decompression)
 MAX_HYSTERESIS = 0.3
 #: [N m] the largest SLIP hip torque amplitude the terrain policy uses to bring H_G back
-MAX_HIP_TORQUE = 1500.0
+MAX_HIP_TORQUE = 5000.0
 #: [s] a reaching leg's shape goes from its planned-touchdown state to the touchdown posture in this time
 REACH_TRANSITION = 0.03
 #: Gauss-Legendre nodes of the flight planner's orientation quadrature.

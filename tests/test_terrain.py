@@ -214,6 +214,19 @@ def test_blind_step_is_an_impact_whose_impulse_is_the_momentum_change(parallel, 
     assert parallel.total_mass * dv == pytest.approx(np.array(s.impulse_vector), abs=1e-6)
 
 
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_blind_5cm_step_down_is_survived(variant, default_gait):
+    """Blind, a 5 cm step down (7 % of the leg) under the second flight: the reaching leg lands
+    with an impact, the next stance's SLIP (stiffness, hysteresis, hip torque chosen at contact)
+    takes the robot back to the gait's apex, H_G and energy; the landings after are at rest."""
+    r = run(bs.build_biped(variant), default_gait, steps=10, ground=parse_ground("3.0:-0.05"))
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    impacts = [s.index for s in r.steps if (s.impulse or 0.0) > 1e-6]
+    assert impacts == [1]
+    assert abs(r.steps[2].slip_hip_torque) > 100 and r.steps[2].apex_height == pytest.approx(0.6733, abs=1e-4)
+    assert r.steps[3].angular_momentum_about_com == pytest.approx(r.steps[0].angular_momentum_about_com, abs=1e-3)
+
+
 def test_a_step_up_met_by_its_face_is_a_trip(parallel, default_gait):
     r = run(parallel, default_gait, steps=3, ground=parse_ground("3.0:0.07"))
     assert r.end == "landing_foot_tripped"

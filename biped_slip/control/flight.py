@@ -21,7 +21,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..actuators import bounds_at
-from ..defaults import LATE_DESCENT_SPEED, ORIENTATION_NODES, SHAPE_DAMPING, SHAPE_FREQUENCY, TRAILING_KNEE_MOTOR
+from ..defaults import (
+    LATE_DESCENT_SPEED,
+    MAX_ORIENTATION_BUMP,
+    ORIENTATION_NODES,
+    SHAPE_DAMPING,
+    SHAPE_FREQUENCY,
+    TRAILING_KNEE_MOTOR,
+)
 from ..dynamics import (
     angular_momentum_row,
     frame_acceleration_terms,
@@ -200,13 +207,14 @@ def close_orientation(
     theta_target: float,
     coordinate: int = 1,
     tolerance: float = 1e-12,
-    max_bump: float = 1.5,
+    max_bump: float = MAX_ORIENTATION_BUMP,
 ):
     """The plan with the bump on shape ``coordinate`` (0: stance knee, 1: hip, 2: swing knee) that
     makes the orientation at touchdown ``theta_target`` [rad] (secant iterations).
 
     Returns (plan, orientation miss [rad]); the miss is not zero where no bump within
-    +-``max_bump`` [rad] closes it (the caller then lands with an impact).
+    +-``max_bump`` [rad] (:data:`~biped_slip.defaults.MAX_ORIENTATION_BUMP`) closes it (the
+    caller then lands with an impact).
     """
 
     def with_b(b):
@@ -453,8 +461,9 @@ class ReachingTracking(FootGuidedTracking):
     at ``t_start`` carried along under ``gravity``, plus ``reach``. :meth:`anchor` blends the foot's
     state at ``t_start`` into that target over ``hold``'s duration (a quintic); ``hold`` also
     brings the trailing knee to rest (its plan). The leg's angle from the vertical is then held in
-    the world, whatever the body's rotation (the trailing leg takes up H_G), so the contact, when
-    it comes, is at the angle the policy chose.
+    the world, whatever the body's rotation (the trailing leg takes up H_G): the angle the policy
+    chose, less the retraction while the foot, at rest at the planned touchdown, comes up to the
+    body's speed (about v T / (2 l0) rad).
     """
 
     def __init__(
@@ -477,9 +486,27 @@ class ReachingTracking(FootGuidedTracking):
         path = make_interp_spline(tau, points, k=3)  # a parabola, exactly, and beyond the horizon too
         super().__init__(biped, hold, path, t_start, t_start, frequency, damping, descent_speed=0.0)
 
+    def anchor(self, q, v, qdd) -> np.ndarray:
+        """Start from the foot's state at ``t_start``: its offset from the target (position,
+        velocity, acceleration) goes to rest over ``hold``'s duration T without coming back, ending
+        at offset + velocity offset * T / 2 (the foot never overtakes the body to make up for the
+        distance it lost while at rest: a blend back to the target made it fly at 1.5 times the
+        body's speed). Returns the offset at ``t_start`` [m]."""
+        p, J, drift = self._foot_kinematics(q, v)
+        e = p - self.foot_path(0.0)
+        e_dot = J @ v - self.foot_velocity(0.0)
+        e_ddot = J @ qdd + drift - self.foot_acceleration(0.0)
+        T = self.plan.duration
+        self._end = e + 0.5 * T * e_dot
+        self._offset = QuinticPlan.between(T, (e, e_dot, e_ddot), (self._end, np.zeros(2), np.zeros(2)))
+        return e
+
     def _target(self, tau: float):
         p, v, a = self.foot_path(tau), self.foot_velocity(tau), self.foot_acceleration(tau)
-        if self._offset is not None and tau < self.plan.duration:
-            dp, dv, da = self._offset(tau)
-            p, v, a = p + dp, v + dv, a + da
+        if self._offset is not None:
+            if tau < self.plan.duration:
+                dp, dv, da = self._offset(tau)
+                p, v, a = p + dp, v + dv, a + da
+            else:
+                p = p + self._end
         return p, v, a

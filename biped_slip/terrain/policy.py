@@ -35,6 +35,10 @@ REST_TOLERANCE = 1e-6
 ENERGY_DEADBAND = 1e-6
 #: the energy regulation's secant steps at most, and the energy [J/kg] they stop within.
 SECANT_STEPS, ENERGY_TOLERANCE = 6, 1e-9
+#: [m] a stance whose take-off misses the gait's apex by less keeps its stiffness.
+APEX_DEADBAND = 1e-5
+#: the adapted stiffness stays within k / this and k * this.
+STIFFNESS_RANGE = 4.0
 #: [kg m^2/s] an H_G gap below this is left alone.
 H_DEADBAND = 1e-6
 #: the hip torque acts over this share of the plain SLIP's stance (it ends before the take-off).
@@ -71,6 +75,9 @@ class TerrainPolicy:
         (:class:`~biped_slip.slip.SlipParams`' ``hip_torque``); None: no H_G regulation.
     max_hip_torque : float
         [N m] the largest hip torque amplitude a stance may use.
+    adapt_stiffness : bool
+        a stance whose SLIP would not take off to the gait's apex (an early or late contact) gets
+        the stiffness that does, within :data:`STIFFNESS_RANGE` of k (deadbeat only).
     """
 
     apex_height: float
@@ -80,7 +87,8 @@ class TerrainPolicy:
     max_hysteresis: float = 0.3
     deadbeat: bool = True
     angular_momentum: float | None = None
-    max_hip_torque: float = 1500.0
+    max_hip_torque: float = 5000.0
+    adapt_stiffness: bool = True
 
     def __post_init__(self):
         for name in ("apex_height", "speed", "nominal_angle"):
@@ -103,20 +111,58 @@ class TerrainPolicy:
         """[J/kg] the gait's energy per unit mass above the ground (at its apex)."""
         return slip.gravity * self.apex_height + 0.5 * self.speed**2
 
-    def stance_slip(self, slip: SlipParams, x0, angular_momentum: float | None = None) -> SlipParams:
+    def stance_slip(
+        self, slip: SlipParams, x0, angular_momentum: float | None = None, adapt: bool = True
+    ) -> SlipParams:
         """The SLIP a stance from the touchdown state ``x0`` = [l, alpha, l_dot, alpha_dot] (about
         the stance foot) synchronizes with: rest length max(l0, l) (a leg arriving long would pull
         on the ground otherwise), the hip torque that brings the robot's H_G
-        (``angular_momentum`` [kg m^2/s] at touchdown) back to the gait's, and the hysteresis that
-        corrects the energy gap (the hip torque's work included)."""
+        (``angular_momentum`` [kg m^2/s] at touchdown) back to the gait's, the hysteresis that
+        corrects the energy gap (the hip torque's work included) and, with ``adapt`` and
+        :attr:`adapt_stiffness`, the stiffness whose take-off reaches the gait's apex (a contact
+        that came early or late starts a stance the touchdown angle was not chosen for)."""
         x0 = np.asarray(x0, float)
         rest = float(x0[0]) if x0[0] > slip.leg_length + REST_TOLERANCE else slip.leg_length
         base = slip if rest == slip.leg_length else replace(slip, leg_length=rest)
         try:
             base = self._hip_torque(base, x0, angular_momentum)
-            return self._hysteresis(slip, base, x0)
+            tuned = self._hysteresis(slip, base, x0)
+            if adapt and self.adapt_stiffness and self.deadbeat:
+                tuned = self._stiffness(slip, base, tuned, x0)
+            return tuned
         except SlipFallError:
             return base
+
+    def apex_miss(self, stance: SlipParams, x0) -> float:
+        """[m] the apex after the stance of ``stance`` from ``x0`` less the gait's (NaN: no take-off)."""
+        try:
+            to = polar_to_cartesian(*simulate_slip_stance(stance, x0).takeoff)
+        except SlipFallError:
+            return math.nan
+        return float(to[1] + max(to[3], 0.0) ** 2 / (2 * stance.gravity)) - self.apex_height
+
+    def _stiffness(self, slip: SlipParams, base: SlipParams, tuned: SlipParams, x0) -> SlipParams:
+        """``tuned`` with the stiffness (within :data:`STIFFNESS_RANGE` of k, its energy correction
+        redone) whose take-off reaches the gait's apex, the nearest k that does; unchanged when it
+        already does, or when none does."""
+        from scipy.optimize import brentq
+
+        if not abs(self.apex_miss(tuned, x0)) > APEX_DEADBAND:
+            return tuned
+
+        def at(log_k: float) -> SlipParams:
+            return self._hysteresis(slip, replace(base, stiffness=base.stiffness * math.exp(log_k)), x0)
+
+        def miss(log_k: float) -> float:
+            return self.apex_miss(at(log_k), x0)
+
+        grid = np.linspace(-math.log(STIFFNESS_RANGE), math.log(STIFFNESS_RANGE), 9)
+        values = [miss(v) for v in grid]
+        pairs = [(abs(grid[i] + grid[i + 1]), i) for i in range(8) if values[i] * values[i + 1] < 0]
+        if not pairs:
+            return tuned
+        i = min(pairs)[1]
+        return at(float(brentq(miss, grid[i], grid[i + 1], xtol=1e-9)))
 
     def _hip_torque(self, base: SlipParams, x0, angular_momentum) -> SlipParams:
         """``base`` with the hip torque that returns H_G to the gait's within the stance (90 % of the
@@ -188,7 +234,7 @@ class TerrainPolicy:
         # nominal angle's, then again with the found angle's until the angle settles
         a0 = self.nominal_angle
         x_nominal = touchdown(a0)
-        stance = self.stance_slip(slip, x_nominal) if x_nominal is not None else slip
+        stance = self.stance_slip(slip, x_nominal, adapt=False) if x_nominal is not None else slip
         grid = a0 + ANGLE_SEARCH * np.linspace(-1.0, 1.0, 9)
         values = [miss(a, stance) for a in grid]
         pairs = [(abs(grid[i] + grid[i + 1] - 2 * a0), i) for i in range(8) if values[i] * values[i + 1] < 0]
@@ -202,7 +248,7 @@ class TerrainPolicy:
         # "search with the last angle's correction" only gains a factor of about 10)
         def settled(alpha: float) -> float:
             x0 = touchdown(alpha)
-            return math.nan if x0 is None else miss(alpha, self.stance_slip(slip, x0))
+            return math.nan if x0 is None else miss(alpha, self.stance_slip(slip, x0, adapt=False))
 
         lo, hi = alpha - REFINE_BRACKET, alpha + REFINE_BRACKET
         if settled(lo) * settled(hi) < 0:

@@ -17,7 +17,7 @@ from .. import defaults
 from ..errors import ParameterError
 
 #: The ladder of step heights, as shares of the leg length.
-RUNGS = (0.0015, 0.003, 0.01, 0.03, 0.1, 0.2, 0.3)
+RUNGS = (0.0015, 0.003, 0.01, 0.03, 0.07, 0.1, 0.15, 0.2, 0.3)
 #: Back on the gait: the last steps' apex [m] and relative speed tolerances, over this many steps.
 APEX_TOLERANCE, SPEED_TOLERANCE, LAST_STEPS = 0.01, 0.02, 5
 #: The anchors the figure draws, as (label, share of the leg length).
