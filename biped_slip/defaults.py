@@ -127,6 +127,8 @@ ORIENTATION_MOTOR = "hip"
 #: (negative flexes; the parallel robot at 7 m/s, 0.28 rad scuffs without it).
 FOLD_MOTOR = "swing_knee"
 SWING_FOLD = -0.3
+#: [rad] the swing fold on a rough world (RunOptions.rough_swing_fold)
+ROUGH_SWING_FOLD = -0.8
 #: Under motor limits, a flight plan whose predicted torques take more than this share of a bound
 #: is reshaped, with at most this many Nelder-Mead iterations.
 LIMIT_MARGIN = 0.98

@@ -109,6 +109,11 @@ class RunOptions:
     max_hip_torque : float
         [N m] the largest SLIP hip torque amplitude the deadbeat policy uses to bring H_G back to
         the gait's after an impact changed it (0: no H_G regulation).
+    rough_swing_fold : float
+        [rad] the swing fold on a rough world (a ground that is not flat, or pushes): the landing
+        leg swings forward from a stance the policy may have put at a steep angle (a known 5 cm
+        step up lands at 0.5 rad; with -0.3 rad its foot then scuffs the ground early in the next
+        flight).
     late_landing : str
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's
@@ -149,6 +154,7 @@ class RunOptions:
     energy_gain: float = defaults.ENERGY_GAIN
     max_hysteresis: float = defaults.MAX_HYSTERESIS
     max_hip_torque: float = defaults.MAX_HIP_TORQUE
+    rough_swing_fold: float = defaults.ROUGH_SWING_FOLD
     late_landing: str = "auto"
     reach_transition: float = defaults.REACH_TRANSITION
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
@@ -166,8 +172,9 @@ class RunOptions:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
-        if not (isinstance(self.swing_fold, (int, float)) and math.isfinite(self.swing_fold)):
-            raise ParameterError(f"swing_fold = {self.swing_fold!r} rad: it must be finite")
+        for name in ("swing_fold", "rough_swing_fold"):
+            if not (isinstance(getattr(self, name), (int, float)) and math.isfinite(getattr(self, name))):
+                raise ParameterError(f"{name} = {getattr(self, name)!r} rad: it must be finite")
         if self.guide_foot not in defaults.GUIDE_FOOT_MODES:
             raise ParameterError(f"guide_foot = {self.guide_foot!r}: one of {', '.join(defaults.GUIDE_FOOT_MODES)}")
         if not 0 < self.guide_foot_from < 1:
@@ -208,12 +215,13 @@ class RunOptions:
 
     def for_world(self, rough: bool) -> "RunOptions":
         """The options with "auto" resolved for a world that is ``rough`` (a ground that is not
-        flat, or pushes) or not."""
+        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold``."""
         from dataclasses import replace
 
         policy = self.touchdown_policy if self.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
         late = self.late_landing if self.late_landing != "auto" else ("reach" if rough else "lower")
-        return replace(self, touchdown_policy=policy, late_landing=late)
+        fold = self.rough_swing_fold if rough else self.swing_fold
+        return replace(self, touchdown_policy=policy, late_landing=late, swing_fold=fold)
 
     def to_dict(self) -> dict:
         """Every option, nested ones included, as JSON (what :meth:`from_dict` reads back)."""

@@ -44,7 +44,7 @@ H_DEADBAND = 1e-6
 #: the hip torque acts over this share of the plain SLIP's stance (it ends before the take-off).
 HIP_TORQUE_SHARE = 0.9
 #: [rad] the touchdown angles the deadbeat search brackets within, about the gait's.
-ANGLE_SEARCH = 0.2
+ANGLE_SEARCH = 0.35
 #: [rad] the bracket about the first angle found in which the deadbeat angle with its own energy
 #: correction is searched
 REFINE_BRACKET = 0.01
@@ -204,8 +204,9 @@ class TerrainPolicy:
     def touchdown_angle(self, slip: SlipParams, com) -> float:
         """The touchdown angle [rad] for the flight from the CoM state ``com`` = [x, y, vx, vy] (y
         above the ground the robot stands on): the one whose next stance returns the apex to
-        :attr:`apex_height` (the gait's angle when not :attr:`deadbeat`, or where no angle in
-        +-:data:`ANGLE_SEARCH` of it does)."""
+        :attr:`apex_height` (the gait's angle when not :attr:`deadbeat`; where no angle in
+        +-:data:`ANGLE_SEARCH` of it does, the one of those that comes nearest: a ground too high
+        to regain the apex in one step)."""
         if not self.deadbeat:
             return self.nominal_angle
         from scipy.optimize import brentq
@@ -239,8 +240,9 @@ class TerrainPolicy:
         values = [miss(a, stance) for a in grid]
         pairs = [(abs(grid[i] + grid[i + 1] - 2 * a0), i) for i in range(8) if values[i] * values[i + 1] < 0]
         # (a NaN's product is never < 0: no root is taken at the edge of the angles that reach)
-        if not pairs:  # no angle in reach returns the apex: the gait's
-            return a0
+        if not pairs:  # no angle in reach returns the apex: the one that comes nearest (the gait's if none)
+            finite = [(abs(v), a) for v, a in zip(values, grid) if math.isfinite(v)]
+            return float(min(finite)[1]) if finite else a0
         i = min(pairs)[1]  # the sign change nearest the gait's angle
         alpha = float(brentq(miss, grid[i], grid[i + 1], args=(stance,), xtol=1e-10))
 
