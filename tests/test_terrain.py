@@ -228,8 +228,17 @@ def test_blind_5cm_step_down_is_survived(variant, default_gait):
 
 
 def test_a_step_up_met_by_its_face_is_a_trip(parallel, default_gait):
-    r = run(parallel, default_gait, steps=3, ground=parse_ground("3.0:0.07"))
-    assert r.end == "landing_foot_tripped"
+    """A 30 cm step (a wall for the swinging foot): the contact is on its face, a trip."""
+    r = run(parallel, default_gait, steps=3, ground=parse_ground("3.0:0.3"))
+    assert r.end == "landing_foot_tripped" and r.steps[-1].end == "landing_foot_tripped"
+
+
+def test_known_5cm_step_up_lands_steep_and_returns(parallel, default_gait):
+    """The ground known, a 5 cm step up: the deadbeat angle for the higher ground is 0.5 rad (the
+    gait's 0.33 cannot reach it), the landing at rest, and the run back on the gait."""
+    r = run(parallel, default_gait, steps=9, ground=parse_ground("3.0:0.05"), ground_known=True)
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    assert max(s.touchdown_angle for s in r.steps) > 0.45 and all((s.impulse or 0.0) < 1e-6 for s in r.steps)
 
 
 # ---------------------------------------------------------------------------- the command line
