@@ -46,8 +46,13 @@ def save_gif(
         ax = fig.subplots()
         com_robot, com_slip = np.asarray(playback.robot_com), np.asarray(playback.slip_com)
         x_lo, x_hi = float(com_robot[:, 0].min()) - 2.0, float(com_robot[:, 0].max()) + 2.0
-        ax.fill_between([x_lo, x_hi], -0.2, 0.0, color="0.85", lw=0)
-        ax.axhline(0.0, color="0.3", lw=1.0)
+        from .terrain.ground import Ground
+
+        ground = Ground.from_dict(playback.result.extra.get("ground"))  # the run's (flat if none)
+        gx, gy = ground.outline(x_lo, x_hi)
+        low = min(0.0, float(gy.min()))
+        ax.fill_between(gx, low - 0.4, gy, color="0.85", lw=0)
+        ax.plot(gx, gy, color="0.3", lw=1.0)
         ax.plot(com_robot[:, 0], com_robot[:, 1], color=ROBOT_COLOR, lw=0.8, alpha=0.5)
         ax.plot(com_slip[:, 0], com_slip[:, 1], color=SLIP_COLOR, lw=0.8, alpha=0.6)
         (stance_leg,) = ax.plot([], [], "-", color="#1f77b4", lw=3.0, solid_capstyle="round")
@@ -59,7 +64,7 @@ def save_gif(
         scale_text = ax.text(0, 0, "1 m", fontsize=7, ha="center", va="bottom")
         clock = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=7, va="top")
         ax.set_aspect("equal")
-        ax.set_ylim(-0.15, 1.0)
+        ax.set_ylim(low - 0.15, 1.0)
         ax.set_yticks([0.0, 0.5, 1.0])
         ax.set_ylabel("y [m]")
         ax.set_xlabel("x [m]")
