@@ -415,7 +415,7 @@ def design_study(
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
-    grid; the robustness study at 10 m/s, 5 steps past the step, rungs up to 3 % of the leg).
+    grid; the robustness study at 10 m/s, one rung (1.5 mm) at one edge position, 5 steps past it).
     ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`)."""
     motor = motor or paper_motor()
     if name == "gear-ratio":
@@ -435,7 +435,7 @@ def design_study(
         from .terrain.robustness import RUNGS, robustness_study
 
         if small:
-            return robustness_study(speeds=(10.0,), rungs=RUNGS[:2], steps_after=5, workers=workers)
+            return robustness_study(speeds=(10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,))
         return robustness_study(workers=workers)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 

@@ -8,7 +8,7 @@ import pytest
 from biped_slip.cli import main
 
 
-@pytest.mark.parametrize("name", ["gear-ratio", "speed", "springs", "paper-posture"])
+@pytest.mark.parametrize("name", ["gear-ratio", "speed", "springs", "paper-posture", "robustness"])
 def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
     assert main(["study", name, "--small", "--out", str(tmp_path), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)

@@ -283,8 +283,10 @@ def test_robustness_study_shrunk(tmp_path):
     """The study's machinery on one rung each way: a 1 mm step, blind and known, both ways."""
     from biped_slip.terrain.robustness import robustness_study
 
-    d = robustness_study(speeds=(10.0,), variants=("parallel",), rungs=(0.0015,), steps_after=5, workers=1)
-    assert len(d["cases"]) == 4 and len(d["largest"]) == 4
+    d = robustness_study(
+        speeds=(10.0,), variants=("parallel",), rungs=(0.0015,), steps_after=5, workers=1, edges=(1.7,)
+    )
+    assert len(d["cases"]) == 4 and len(d["largest"]) == 4 and d["flat"][0]["survived"]
     known_down = next(r for r in d["largest"] if r["ground"] == "known" and r["direction"] == "down")
     assert known_down["largest"] == pytest.approx(0.0015 * 0.69)
     from biped_slip import plots

@@ -258,14 +258,16 @@ def run(args) -> int:
 
 def world_args(args, gait):
     """(ground, pushes) from the command line: ``--ground``, ``--ground-random`` (a new height every
-    stride length of ``gait``, far enough for the run), ``--ground-file``; ``--push``."""
+    stride length of ``gait`` from 1.5 strides on, so the edges fall under the flights, far enough
+    for the run), ``--ground-file``; ``--push``."""
     from ..terrain import FLAT, load_ground, parse_ground, parse_pushes, random_ground
 
     if args.ground is not None:
         ground = parse_ground(args.ground)
     elif args.ground_random is not None:
         stride = gait.vx * (gait.stance_time + gait.flight_time)
-        ground = random_ground(args.ground_random, args.seed, stride, stride * (args.steps + 2))
+        # the heights change under the flights (from 1.5 strides on), not where the feet land
+        ground = random_ground(args.ground_random, args.seed, stride, stride * (args.steps + 2), start=1.5 * stride)
     elif args.ground_file is not None:
         ground = load_ground(args.ground_file)
     else:

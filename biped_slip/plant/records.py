@@ -58,10 +58,11 @@ def step_summary(run, step, completed: bool) -> StepSummary:
     force_peak, pen_peak = step.peaks
     travel = np.linalg.norm(arr["stance_foot"][st] - arr["stance_foot"][st][0], axis=1) if np.any(st) else np.zeros(1)
     flight_rows = np.flatnonzero(fl)
-    apex = None
+    apex = apex_speed = None
     if flight_rows.size:
         c0, v0 = arr["com"][flight_rows[0]], arr["com_velocity"][flight_rows[0]]
         apex = float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * run.controller.slip.gravity))
+        apex_speed = float(v0[0])
     td = step.touchdown
     events = [Event("stance", step.t0, "stance")]
     if step.takeoff_time is not None:
@@ -99,6 +100,9 @@ def step_summary(run, step, completed: bool) -> StepSummary:
         flight_time=(td["time"] - step.takeoff_time) if td and step.takeoff_time is not None else None,
         planned_flight_time=None if plan is None else plan.duration,
         apex_height=apex,
+        apex_speed=apex_speed,
+        touchdown_angle=run.controller.touchdown_angle,
+        ground_height=float(step.foot_xy[1]),
         orientation_miss=None if plan is None else plan.orientation_miss,
         plan_bump=None if plan is None else float(np.max(np.abs(plan.shape.bump))),
         landing_foot_speed=td.get("foot_speed") if td else None,

@@ -291,13 +291,15 @@ def springs_study(results: list, title=None):
 @_styled
 def robustness_study(d: dict, title=None):
     """The largest blind and sighted step down and up each robot survived, in % of the leg length,
-    against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines."""
+    against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines (the series a few
+    hundredths of a m/s apart, so none hides another)."""
     fig = _figure(figsize=(9, 4.2))
     axes = fig.subplots(1, 2, sharey=True)
     styles = {("parallel", "blind"): ("C0", "o", "-"), ("parallel", "known"): ("C0", "s", ":")}
     styles.update({("nospring", "blind"): ("C3", "o", "-"), ("nospring", "known"): ("C3", "s", ":")})
-    rows = d["largest"]
+    rows = [r for r in d["largest"] if r["share_of_leg"] is not None]  # speeds with a gait
     top = max([100 * a["share"] for a in d["anchors"]] + [100 * r["share_of_leg"] for r in rows] + [1.0])
+    offsets = dict(zip(styles, (-0.12, -0.04, 0.04, 0.12)))  # [m/s] apart, so no series hides another
     for ax, direction in zip(axes, ("down", "up")):
         for (variant, ground), (color, marker, ls) in styles.items():
             sel = sorted(
@@ -307,7 +309,7 @@ def robustness_study(d: dict, title=None):
             if sel:
                 label = f"{variant}, {'blind' if ground == 'blind' else 'ground known'}"
                 ax.plot(
-                    [r["speed"] for r in sel],
+                    [r["speed"] + offsets[(variant, ground)] for r in sel],
                     [100 * r["share_of_leg"] for r in sel],
                     ls,
                     marker=marker,
@@ -325,9 +327,13 @@ def robustness_study(d: dict, title=None):
         if len(d["speeds"]) == 1:
             ax.set_xlim(d["speeds"][0] - 1, d["speeds"][0] + 1)
     axes[0].set_ylabel("largest step survived [% of leg length l0]")
+    for ax in axes:
+        ax.axhline(100 * max(d["rungs"]), color="0.75", lw=6, alpha=0.4, zorder=0)  # the ladder's top
     axes[1].legend(loc="center right", fontsize=8)
     fig.suptitle(
-        title or f"Robustness: the largest single step survived ({d['steps_after']} steps after it, back on the gait)",
+        title
+        or f"Robustness: the largest single step survived ({d['steps_after']} steps after it, back on the gait; "
+        f"grey band: the ladder's top, {100 * max(d['rungs']):g} %)",
         fontsize=10,
     )
     fig.tight_layout()

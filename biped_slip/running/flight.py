@@ -16,12 +16,12 @@ import pinocchio as pin
 
 from ..control.flight import (
     FootGuidedTracking,
-    ReachingTracking,
     ShapeTracking,
     predict_foot_path,
     predict_foot_position,
 )
 from ..control.plans import QuinticPlan
+from ..control.reaching import ReachingTracking
 from ..errors import SlipFallError
 from ..model import Biped
 from ..sim.flight import simulate_robot_flight
@@ -297,7 +297,7 @@ def _reaching(controller: Controller, plan: FlightPlan, y, t: float, law, alpha:
     yet (``late_landing`` "reach"): the landing foot goes from its state at the planned touchdown
     (time ``t``, flight state ``y``, the last law's acceleration) to l0 (sin alpha, -cos alpha)
     from the ballistic CoM in ``reach_transition`` seconds and stays there
-    (:class:`~biped_slip.control.flight.ReachingTracking`); the trailing knee comes to rest on its
+    (:class:`~biped_slip.control.reaching.ReachingTracking`); the trailing knee comes to rest on its
     touchdown angle."""
     model, o, slip = controller.model, controller.options, controller.slip
     nf, s = model.flight_model.nv, model.shape_joints

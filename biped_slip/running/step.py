@@ -146,6 +146,8 @@ def _summary(robot, controller, state, stance, flight, touchdown) -> StepSummary
         q["saturated_time"] = per_motor(np.add(q["saturated_time"], f["saturated_time_flight"]))
         q["over_speed_time"] = per_motor(np.add(q["over_speed_time"], f.pop("over_speed_time_flight")))
     q["ground_height"] = state.foot_y
+    if f.get("touchdown_angle") is None:  # a passive flight, or none: the gait's (the header's) angle
+        f["touchdown_angle"] = controller.touchdown_angle
     slip_to = q["slip_stance_time"]
     slip_td = next((e.time for e in events if e.name == "slip_touchdown"), None)
     q["slip_flight_time"] = (slip_td - slip_to) if (slip_td is not None and slip_to is not None) else None

@@ -2,9 +2,13 @@
 
 For each robot, speed and knowledge of the ground (blind, or the planner reading it), a ladder of
 step heights, down and up, in shares of the leg length l0: each rung a run over a single step of
-the ground (under the second flight), ``steps_after`` steps past it. A rung is survived when the
-run completes and its last 5 steps are back on the gait: the apex within 1 cm of the gait's, the
-speed within 2 %. The largest survived step is the highest rung below the first failed one.
+the ground, ``steps_after`` steps past it, with the step's edge at each of ``edges`` (in stride
+lengths from the first stance foot: under the second flight, at three places, because where the
+edge falls in the stride decides how the foot meets it: blind, a 20.7 cm step down 1.7 strides
+out is survived and a 21 cm one at 3.0 m (1.72 strides) is not). A rung is survived when every
+edge's run completes and its last 5 steps are back on the gait: the apex within 1 cm of the
+gait's, the speed within 2 %. The largest survived step is the highest rung below the first
+failed one; a speed whose flat run fails is reported as no gait.
 The anchors: ATRIAS's 15 cm blind height changes, MABEL's 18.5 cm blind step-down (about 20 % of
 its leg), Wu & Geyer's deadbeat spring-mass model, 30 % of the leg length at 5 m/s.
 """
@@ -18,6 +22,8 @@ from ..errors import ParameterError
 
 #: The ladder of step heights, as shares of the leg length.
 RUNGS = (0.0015, 0.003, 0.01, 0.03, 0.07, 0.1, 0.15, 0.2, 0.3)
+#: Where the step's edge is, in stride lengths from the first stance foot (under the second flight).
+EDGES = (1.5, 1.7, 1.9)
 #: Back on the gait: the last steps' apex [m] and relative speed tolerances, over this many steps.
 APEX_TOLERANCE, SPEED_TOLERANCE, LAST_STEPS = 0.01, 0.02, 5
 #: The anchors the figure draws, as (label, share of the leg length).
@@ -28,8 +34,11 @@ ANCHORS = (
 )
 
 
-def robustness_case(variant: str, speed: float, angle: float, height: float, known: bool, steps_after: int) -> dict:
-    """One rung: the run over a step of ``height`` [m] (negative: down) and what it reached."""
+def robustness_case(
+    variant: str, speed: float, angle: float, height: float, known: bool, steps_after: int, edge_strides: float = 1.7
+) -> dict:
+    """One rung: the run over a step of ``height`` [m] (negative: down) at ``edge_strides`` stride
+    lengths from the first stance foot, and what it reached."""
     from ..gait import find_periodic_gait
     from ..model import build_biped
     from ..running import run
@@ -37,8 +46,9 @@ def robustness_case(variant: str, speed: float, angle: float, height: float, kno
 
     gait = find_periodic_gait(speed, angle)
     stride = gait.vx * (gait.stance_time + gait.flight_time)
-    edge = 1.7 * stride  # under the second flight
-    r = run(build_biped(variant), gait, steps=steps_after + 3, ground=Ground((edge,), (height,)), ground_known=known)
+    edge = edge_strides * stride
+    ground = Ground((edge,), (height,)) if height else Ground()
+    r = run(build_biped(variant), gait, steps=steps_after + 3, ground=ground, ground_known=known)
     last = [s for s in r.steps if s.completed][-LAST_STEPS:]
     back = (
         r.end == "completed"
@@ -53,6 +63,7 @@ def robustness_case(variant: str, speed: float, angle: float, height: float, kno
         "variant": variant,
         "speed": speed,
         "height": height,
+        "edge_strides": edge_strides,
         "known": known,
         "end": r.end,
         "steps": len(r.steps),
@@ -71,6 +82,7 @@ def robustness_study(
     rungs=RUNGS,
     steps_after: int = defaults.STEPS,
     workers: int | None = defaults.STUDY_WORKERS,
+    edges=EDGES,
 ) -> dict:
     """The largest step down and up survived, blind and sighted, per robot and speed (the touchdown
     angle per speed by :func:`~biped_slip.design_studies.most_stable_touchdown_angle`; 0.33 rad at
@@ -83,38 +95,47 @@ def robustness_study(
     l0 = defaults.SLIP_LEG_LENGTH
     angles = {v: (defaults.TOUCHDOWN_ANGLE if v == defaults.SPEED else most_stable_touchdown_angle(v)) for v in speeds}
     cases = [
-        (variant, float(v), angles[v], sign * share * l0, known, steps_after)
+        (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e))
         for variant in variants
         for v in speeds
         if angles[v] is not None
         for known in (False, True)
         for sign in (-1.0, 1.0)
         for share in rungs
+        for e in edges
     ]
+    flat = [
+        (variant, float(v), angles[v], 0.0, False, steps_after) for variant in variants for v in speeds if angles[v]
+    ]
+    cases = flat + cases
     with process_pool(workers) as pool:
         rows = [_case(c) for c in cases] if pool is None else list(pool.map(_case, cases, chunksize=1))
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
-    out["steps_after"] = steps_after
+    out["steps_after"], out["edge_strides"] = steps_after, list(edges)
+    out["flat"] = [{"variant": r["variant"], "speed": r["speed"], "survived": r["survived"]} for r in rows[: len(flat)]]
+    rows = rows[len(flat) :]
     out["anchors"] = [{"label": a, "share": s} for a, s in ANCHORS]
-    out["largest"] = largest_survived(rows, l0)
+    out["largest"] = largest_survived(rows, l0, out["flat"])
     out["cases"] = rows
     return out
 
 
-def largest_survived(rows, leg_length: float) -> list:
+def largest_survived(rows, leg_length: float, flat=()) -> list:
     """Per (robot, speed, blind or sighted, down or up): the highest rung [m] and share of the leg
-    length below the first failure (0: the first rung failed)."""
+    length below the first failure (0: the first rung failed; None: the flat run fails, no gait),
+    a rung survived where it was at every edge position."""
     groups: dict = {}
     for r in rows:
         key = (r["variant"], r["speed"], r["known"], "down" if r["height"] < 0 else "up")
-        groups.setdefault(key, []).append(r)
+        groups.setdefault(key, {}).setdefault(abs(r["height"]), []).append(r["survived"])
+    no_gait = {(f["variant"], f["speed"]) for f in flat if not f["survived"]}
     out = []
-    for (variant, speed, known, direction), group in sorted(groups.items()):
-        best = 0.0
-        for r in sorted(group, key=lambda r: abs(r["height"])):
-            if not r["survived"]:
+    for (variant, speed, known, direction), by_height in sorted(groups.items()):
+        best = None if (variant, speed) in no_gait else 0.0
+        for height in sorted(by_height) if best is not None else ():
+            if not all(by_height[height]):
                 break
-            best = abs(r["height"])
+            best = height
         out.append(
             {
                 "variant": variant,
@@ -122,7 +143,7 @@ def largest_survived(rows, leg_length: float) -> list:
                 "ground": "known" if known else "blind",
                 "direction": direction,
                 "largest": best,
-                "share_of_leg": best / leg_length,
+                "share_of_leg": None if best is None else best / leg_length,
             }
         )
     return out
@@ -132,10 +153,11 @@ def describe(d: dict) -> str:
     """One line: the largest steps survived at each speed."""
     parts = []
     for r in d["largest"]:
-        parts.append(
-            f"{r['variant']} {r['speed']:g} m/s {r['ground']} {r['direction']}: {100 * r['largest']:.1f} cm "
-            f"({100 * r['share_of_leg']:.1f} % of l0)"
-        )
+        head = f"{r['variant']} {r['speed']:g} m/s {r['ground']} {r['direction']}"
+        if r["largest"] is None:
+            parts.append(f"{head}: no gait (the flat run fails)")
+        else:
+            parts.append(f"{head}: {100 * r['largest']:.1f} cm ({100 * r['share_of_leg']:.1f} % of l0)")
     return "; ".join(parts) if parts else "no cases"
 
 
