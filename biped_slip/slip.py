@@ -48,6 +48,11 @@ class SlipParams:
         this SLIP changes its angular momentum about its CoM by -A T_h / 2 over the stance
         (:mod:`biped_slip.terrain.policy` regulates H_G with it); 0: the SLIP of the paper
     hip_torque_time : T_h [s]
+    rest_excess, rest_decay_time : delta [m] >= 0 and tau [s] > 0: the rest length is
+        l0 + delta exp(-t / tau) in stance (:func:`rest_length_at`): a leg that touched down longer
+        than l0 (an early contact) starts unloaded and its rest length shrinks back to l0, the
+        take-off at about l0 instead of at the long length (:mod:`biped_slip.terrain.policy`);
+        0: the rest length is l0
     """
 
     mass: float = defaults.SLIP_MASS
@@ -58,8 +63,16 @@ class SlipParams:
     hysteresis_speed: float = defaults.HYSTERESIS_SPEED
     hip_torque: float = 0.0
     hip_torque_time: float = 0.05
+    rest_excess: float = 0.0
+    rest_decay_time: float = 0.01
 
     def __post_init__(self):
+        if not (isinstance(self.rest_excess, numbers.Real) and 0 <= self.rest_excess < math.inf):
+            raise ParameterError(f"SLIP rest_excess = {self.rest_excess!r} m: it must be finite and >= 0")
+        if not (isinstance(self.rest_decay_time, numbers.Real) and 0 < self.rest_decay_time < math.inf):
+            raise ParameterError(f"SLIP rest_decay_time = {self.rest_decay_time!r} s: it must be finite and > 0")
+        object.__setattr__(self, "rest_excess", float(self.rest_excess))
+        object.__setattr__(self, "rest_decay_time", float(self.rest_decay_time))
         if not (isinstance(self.hip_torque, numbers.Real) and math.isfinite(self.hip_torque)):
             raise ParameterError(f"SLIP hip_torque = {self.hip_torque!r} N m: it must be finite")
         if not (isinstance(self.hip_torque_time, numbers.Real) and 0 < self.hip_torque_time < math.inf):
@@ -124,13 +137,21 @@ def hip_torque_at(params: SlipParams, t: float) -> float:
     return params.hip_torque * s * s
 
 
+def rest_length_at(params: SlipParams, t: float) -> float:
+    """[m] :class:`SlipParams`' rest length at ``t`` [s] from touchdown: l0 + delta exp(-t / tau)."""
+    if not params.rest_excess:
+        return params.leg_length
+    return params.leg_length + params.rest_excess * math.exp(-max(t, 0.0) / params.rest_decay_time)
+
+
 def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot, t: float = 0.0):
     """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2] (``t`` [s] from
-    touchdown: the hip torque's time)."""
+    touchdown: the hip torque's and the rest length's time)."""
     k_over_m = params.stiffness / params.mass
     if params.hysteresis:
         k_over_m *= hysteresis_factor(params.hysteresis, params.hysteresis_speed, l_dot)
-    l_ddot, alpha_ddot = slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, params.leg_length, params.gravity)
+    rest = rest_length_at(params, t)
+    l_ddot, alpha_ddot = slip_accelerations(l, alpha, l_dot, alpha_dot, k_over_m, rest, params.gravity)
     if params.hip_torque:
         alpha_ddot += hip_torque_at(params, t) / (params.mass * l * l)
     return l_ddot, alpha_ddot
@@ -217,7 +238,7 @@ class StanceResult:
 
 def _takeoff_event(params):
     def ev(t, x):
-        return x[0] - params.leg_length
+        return x[0] - rest_length_at(params, t)
 
     ev.terminal, ev.direction = True, 1.0  # type: ignore[attr-defined]  # solve_ivp reads them
     return ev

@@ -35,7 +35,7 @@ from ..actuators import bounds_at
 from ..com_polar import ComPolar, polar_from_cartesian, polar_scalars
 from ..defaults import GRAM_TOLERANCE, RANK_TOLERANCE
 from ..errors import ParameterError, SynchronizationImpossible
-from ..slip import SlipParams, hip_torque_at, hysteresis_factor, slip_accelerations
+from ..slip import SlipParams, hip_torque_at, hysteresis_factor, rest_length_at, slip_accelerations
 from .allocation import (
     MIN_NORM,
     allocation_weights,
@@ -218,7 +218,8 @@ class SynchronizationLaw:
         k_over_m = self.k_over_m
         if self._hysteresis[0]:
             k_over_m *= hysteresis_factor(*self._hysteresis, rho_dot)
-        d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, k_over_m, self.l0, self.g)
+        rest = rest_length_at(self._slip, t) if self._slip.rest_excess else self.l0
+        d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, k_over_m, rest, self.g)
         if self._slip.hip_torque:
             d_gamma += hip_torque_at(self._slip, t) / (self._slip.mass * rho * rho)
         if self.reference is not None:  # PD on the synchronization error, toward the SLIP's trajectory

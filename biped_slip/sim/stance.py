@@ -20,7 +20,14 @@ from ..control import ControlLaw, biped_law
 from ..dynamics import frame_position, ground_force
 from ..errors import ParameterError
 from ..model import Biped
-from ..slip import SlipParams, hip_torque_at, hysteresis_factor, simulate_slip_stance, slip_accelerations
+from ..slip import (
+    SlipParams,
+    hip_torque_at,
+    hysteresis_factor,
+    rest_length_at,
+    simulate_slip_stance,
+    slip_accelerations,
+)
 from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences, violated_at_start
 from .options import SimulationOptions
@@ -104,6 +111,8 @@ class StanceSystem:
         out[:n] = y[n : 2 * n]
         out[n : 2 * n] = qdd
         k_over_m, l0, g = self._slip_constants
+        if self.slip.rest_excess:
+            l0 = rest_length_at(self.slip, t)
         if self.slip.hysteresis:
             k_over_m *= hysteresis_factor(self.slip.hysteresis, self.slip.hysteresis_speed, ld)
         l_ddot, a_ddot = slip_accelerations(l, a, ld, ad, k_over_m, l0, g)
@@ -113,12 +122,14 @@ class StanceSystem:
         return out
 
     def events(self) -> list[EventSpec]:
-        n, l0 = self.n, self.slip.leg_length
+        n = self.n
         (knee, knee_sign), (swing_knee, swing_sign) = self._knees
         return [
             # a positive normal force at touchdown is the normal case; not a start condition
             EventSpec("takeoff", lambda t, y: self.normal_force(y, t), check_at_start=False),
-            EventSpec("slip_takeoff", lambda t, y: y[2 * n] - l0, terminal=False, direction=1.0),
+            EventSpec(
+                "slip_takeoff", lambda t, y: y[2 * n] - rest_length_at(self.slip, t), terminal=False, direction=1.0
+            ),
             EventSpec("swing_foot_scuff", lambda t, y: self.swing_foot_height(y)),
             # -q2 and -q4 from the one Pinocchio angle that measures each (stance_knee = -q2, swing_knee = q4)
             EventSpec("stance_knee_hyperextension", lambda t, y: knee_sign * y[knee]),
@@ -246,7 +257,7 @@ def simulate_robot_stance(
             # a vanishing normal force is a take-off only where the SLIP leg unloads too
             qe, ve = sol.y[: biped.n, -1], sol.y[biped.n : 2 * biped.n, -1]
             rho = com_polar(biped.model, system._data, qe, ve).rho
-            if abs(rho - slip.leg_length) > options.takeoff_tolerance:
+            if abs(rho - rest_length_at(slip, float(sol.t[-1]))) > options.takeoff_tolerance:
                 end = "normal_force_negative"
                 events = [Event(end, e.time, e.phase) if e is last else e for e in events]
     elif sol.status == 0:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ParameterError, SlipFallError
-from ..slip import SlipParams, polar_to_cartesian, simulate_slip_stance, touchdown_state
+from ..slip import SlipParams, polar_to_cartesian, rest_length_at, simulate_slip_stance, touchdown_state
 
 #: [m] a leg this much longer than l0 at contact starts a SLIP of that rest length (below it, l0).
 REST_TOLERANCE = 1e-6
@@ -75,6 +75,8 @@ class TerrainPolicy:
         (:class:`~biped_slip.slip.SlipParams`' ``hip_torque``); None: no H_G regulation.
     max_hip_torque : float
         [N m] the largest hip torque amplitude a stance may use.
+    rest_decay_time : float
+        [s] how fast the rest length of a leg that arrived longer than l0 returns to l0.
     adapt_stiffness : bool
         a stance whose SLIP would not take off to the gait's apex (an early or late contact) gets
         the stiffness that does, within :data:`STIFFNESS_RANGE` of k (deadbeat only).
@@ -89,6 +91,7 @@ class TerrainPolicy:
     angular_momentum: float | None = None
     max_hip_torque: float = 5000.0
     adapt_stiffness: bool = True
+    rest_decay_time: float = 0.01
 
     def __post_init__(self):
         for name in ("apex_height", "speed", "nominal_angle"):
@@ -115,15 +118,19 @@ class TerrainPolicy:
         self, slip: SlipParams, x0, angular_momentum: float | None = None, adapt: bool = True
     ) -> SlipParams:
         """The SLIP a stance from the touchdown state ``x0`` = [l, alpha, l_dot, alpha_dot] (about
-        the stance foot) synchronizes with: rest length max(l0, l) (a leg arriving long would pull
-        on the ground otherwise), the hip torque that brings the robot's H_G
+        the stance foot) synchronizes with: a rest length that starts at max(l0, l) (a leg arriving
+        long would pull on the ground otherwise) and decays back to l0 in ``rest_decay_time``
+        (else a long leg takes off long and vaults: a blind 5 mm step up met 15 ms early, the leg
+        4 cm long, took the next apex 2.5 cm or more too high at any stiffness), the hip torque that brings the robot's H_G
         (``angular_momentum`` [kg m^2/s] at touchdown) back to the gait's, the hysteresis that
         corrects the energy gap (the hip torque's work included) and, with ``adapt`` and
         :attr:`adapt_stiffness`, the stiffness whose take-off reaches the gait's apex (a contact
         that came early or late starts a stance the touchdown angle was not chosen for)."""
         x0 = np.asarray(x0, float)
-        rest = float(x0[0]) if x0[0] > slip.leg_length + REST_TOLERANCE else slip.leg_length
-        base = slip if rest == slip.leg_length else replace(slip, leg_length=rest)
+        excess = float(x0[0]) - slip.leg_length
+        base = slip
+        if excess > REST_TOLERANCE:  # a long leg: unloaded at contact, its rest length back to l0
+            base = replace(slip, rest_excess=excess, rest_decay_time=self.rest_decay_time)
         try:
             base = self._hip_torque(base, x0, angular_momentum)
             tuned = self._hysteresis(slip, base, x0)
@@ -186,7 +193,7 @@ class TerrainPolicy:
         if abs(wanted) < ENERGY_DEADBAND:
             return base
         plain = simulate_slip_stance(base, x0)
-        done = specific_energy(base, plain.takeoff) - specific_energy(base, x0)  # the hip torque's work
+        done = specific_energy(base, plain.takeoff, plain.duration) - specific_energy(base, x0)  # hip torque, rest
         wanted -= done
         squeeze = base.stiffness / base.mass * (base.leg_length - float(np.min(plain.x[0]))) ** 2
         epsilon = _clip(wanted / max(squeeze, 1e-9), self.max_hysteresis)
@@ -258,20 +265,21 @@ class TerrainPolicy:
         return alpha
 
 
-def specific_energy(slip: SlipParams, x) -> float:
-    """[J/kg] a stance state's energy per unit mass above the stance foot, the leg's included."""
+def specific_energy(slip: SlipParams, x, t: float = 0.0) -> float:
+    """[J/kg] a stance state's energy per unit mass above the stance foot, the leg's included (its
+    rest length the one at ``t`` [s] from touchdown)."""
     l, alpha, l_dot, alpha_dot = (float(v) for v in x)
     return (
         0.5 * (l_dot**2 + (l * alpha_dot) ** 2)
         + slip.gravity * l * math.cos(alpha)
-        + 0.5 * slip.stiffness / slip.mass * (l - slip.leg_length) ** 2
+        + 0.5 * slip.stiffness / slip.mass * (l - rest_length_at(slip, t)) ** 2
     )
 
 
 def stance_energy_change(slip: SlipParams, x0) -> float:
     """[J/kg] what the SLIP's stance from ``x0`` gains between touchdown and take-off."""
     st = simulate_slip_stance(slip, x0)
-    return specific_energy(slip, st.takeoff) - specific_energy(slip, x0)
+    return specific_energy(slip, st.takeoff, st.duration) - specific_energy(slip, x0)
 
 
 def _clip(value: float, bound: float) -> float:
