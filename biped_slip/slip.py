@@ -144,6 +144,14 @@ def rest_length_at(params: SlipParams, t: float) -> float:
     return params.leg_length + params.rest_excess * math.exp(-max(t, 0.0) / params.rest_decay_time)
 
 
+def unloads_at_once(params: SlipParams, x0) -> bool:
+    """Whether a stance from ``x0`` starts at its rest length with the leg lengthening faster than
+    the rest length (the force would pull at once)."""
+    rest = rest_length_at(params, 0.0)
+    rest_rate = -params.rest_excess / params.rest_decay_time
+    return bool(x0[0] >= rest - 1e-12 and x0[2] > rest_rate)
+
+
 def stance_accelerations(params: SlipParams, l, alpha, l_dot, alpha_dot, t: float = 0.0):
     """(l_ddot, alpha_ddot) = -D^-1 C of the stance phase, [m/s^2] and [rad/s^2] (``t`` [s] from
     touchdown: the hip torque's and the rest length's time)."""
@@ -256,6 +264,10 @@ def simulate_slip_stance(
 ) -> StanceResult:
     """Integrate the stance from ``x0`` = [l, alpha, l_dot, alpha_dot] until take-off.
 
+    A leg at its rest length that lengthens against it (l_dot above the rest length's own rate:
+    a decaying rest length that shrinks faster than the leg compresses) unloads at once: the stance
+    takes no time and the take-off state is ``x0``.
+
     Raises
     ------
     SlipFallError
@@ -265,6 +277,8 @@ def simulate_slip_stance(
     x0 = np.asarray(x0, float)
     if not np.all(np.isfinite(x0)):
         raise ParameterError(f"stance initial state {x0} is not finite")
+    if unloads_at_once(params, x0):
+        return StanceResult(np.array([0.0]), x0[:, None], x0.copy(), 0.0, 0.0, None)
     sol = solve_ivp(stance_rhs(params), (0.0, t_max), x0, events=[_takeoff_event(params), _fall_event], **options.ivp())
     if sol.status == 1 and len(sol.t_events[0]):
         xt = sol.y_events[0][0]

@@ -94,6 +94,28 @@ def test_hysteresis_energy_equals_the_work_of_the_extra_force(default_gait):
         assert change == pytest.approx(eps * squeeze, rel=0.15)  # the policy's first guess
 
 
+def test_decaying_rest_length_removes_the_work_of_its_change(default_gait):
+    """A leg that touched down 2 cm long, its rest length l0 + 0.02 exp(-t / 10 ms): the stance's
+    energy change equals int F dr/dt dt (F = k (r - l) / m the leg's force per unit mass, r the
+    rest length), by an independent quadrature; the take-off is at the rest length of its time,
+    near l0. A leg 4 cm long, whose rest length shrinks faster (4 m/s) than the leg compresses
+    (3.8 m/s), unloads at once: no stance (the robot flies on and plans on the ground it touched)."""
+    from biped_slip.slip import rest_length_at
+
+    g = default_gait
+    p = replace(g.params, rest_excess=0.02, rest_decay_time=0.01)
+    x0 = np.array([g.params.leg_length + 0.02, *g.section_state])
+    dense = simulate_slip_stance(p, x0, replace(bs.defaults.GAIT_OPTIONS, max_step=1e-5))
+    r = np.array([rest_length_at(p, t) for t in dense.t])
+    force = p.stiffness / p.mass * (r - dense.x[0])
+    work = np.trapezoid(force * -(r - p.leg_length) / p.rest_decay_time, dense.t)  # r_dot = -(r - l0) / tau
+    assert stance_energy_change(p, x0) == pytest.approx(work, rel=2e-3) and work < 0
+    assert dense.takeoff[0] == pytest.approx(rest_length_at(p, dense.duration), abs=1e-9)
+    assert 0 < dense.takeoff[0] - g.params.leg_length < 0.02 * math.exp(-3)
+    fast = replace(p, rest_excess=0.04)
+    assert simulate_slip_stance(fast, np.array([g.params.leg_length + 0.04, *g.section_state])).duration == 0.0
+
+
 def test_hip_torque_changes_the_robots_angular_momentum_by_its_impulse(default_gait):
     """A robot synchronized with a SLIP whose hip torque is A sin^2(pi t / T) changes H_G (Pinocchio's
     centroidal momentum) by -A T / 2 over the stance, the CoM still on that SLIP."""
@@ -225,6 +247,18 @@ def test_blind_5cm_step_down_is_survived(variant, default_gait):
     assert impacts == [1]
     assert abs(r.steps[2].slip_hip_torque) > 100 and r.steps[2].apex_height == pytest.approx(0.6733, abs=1e-4)
     assert r.steps[3].angular_momentum_about_com == pytest.approx(r.steps[0].angular_momentum_about_com, abs=1e-3)
+
+
+def test_blind_1cm_step_up_is_survived(parallel, default_gait):
+    """Blind, a 1 cm step up: the foot meets the higher ground early, still descending, the leg
+    long; its SLIP starts unloaded at that length with a rest length that shrinks faster than the
+    leg, so the leg unloads at once, the robot flies on and lands at rest on the ground it touched;
+    the speed the impact cost comes back (energy regulation) and the run is back on the gait."""
+    r = run(parallel, default_gait, steps=14, ground=parse_ground("3.0:0.01"))
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    assert r.steps[1].impulse > 1.0 and r.steps[2].ground_height == pytest.approx(0.01, abs=1e-6)
+    assert r.steps[2].stance_time < 1e-9 and r.steps[2].slip_rest_length > 0.69 + 0.01
+    assert r.steps[2].impulse < 0.01 and r.steps[3].stance_time > 0.04
 
 
 def test_a_step_up_met_by_its_face_is_a_trip(parallel, default_gait):

@@ -19,7 +19,7 @@ from ..control.allocation import MINIMAX_PLANNED
 from ..dynamics import frame_position, ground_force
 from ..model import Biped
 from ..sim.stance import StanceSolution, simulate_robot_stance
-from ..slip import polar_to_cartesian, slip_stance_reference
+from ..slip import polar_to_cartesian, rest_length_at, slip_stance_reference
 from ..terrain.ground import FLAT, Ground
 from .controller import Controller
 from .state import StepState
@@ -98,7 +98,7 @@ def simulate_stance(
     )
     samples, u_acc = _samples(robot, stance, law, on_slip_state, state)
     quantities = _quantities(robot, controller, stance, samples, u_acc, state, qp, vp)
-    quantities["slip_rest_length"] = slip.leg_length
+    quantities["slip_rest_length"] = rest_length_at(slip, 0.0)
     quantities["slip_hysteresis"] = slip.hysteresis
     quantities["slip_hip_torque"] = slip.hip_torque
     if plan is not None:
