@@ -21,6 +21,8 @@ from ..control.plant import OnPlant
 from ..errors import ParameterError
 from ..model import Biped
 from ..slip import SlipParams
+from ..terrain.ground import Ground
+from ..terrain.policy import TerrainPolicy
 from .options import RunOptions
 
 LAWS = ("paper", "qp", "dynamic-extension")
@@ -87,9 +89,9 @@ class Controller:
     target_posture: np.ndarray | None = None
     motor_plan: object = None
     memory: dict = field(default_factory=dict)
-    policy: object = None
+    policy: TerrainPolicy | None = None
     late_landing: str = "lower"
-    known_ground: object = None
+    known_ground: Ground | None = None
 
     def __post_init__(self):
         if self.late_landing not in ("lower", "reach"):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,8 @@ class Ground:
 
     edges: tuple = ()
     heights: tuple = ()
+    _x: np.ndarray = field(init=False, repr=False, compare=False)  # the edges, for searchsorted
+    _h: np.ndarray = field(init=False, repr=False, compare=False)  # 0, then the heights
 
     def __post_init__(self):
         edges = tuple(float(x) for x in self.edges)
@@ -91,22 +93,25 @@ class Ground:
 FLAT = Ground()
 
 
-def parse_ground(spec: str) -> Ground:
-    """The ground ``X1:H1,X2:H2,...`` [m]: the height becomes Hi from x = Xi on."""
-    edges, heights = [], []
+def colon_pairs(spec: str, meaning: str) -> list[tuple[float, float]]:
+    """``A1:B1,A2:B2,...`` as [(A1, B1), ...]; a malformed item is a ParameterError that quotes
+    ``spec`` and says what it should be (``meaning``)."""
+    pairs = []
     for item in str(spec).split(","):
         parts = item.split(":")
         try:
             if len(parts) != 2:
                 raise ValueError
-            x, h = float(parts[0]), float(parts[1])
+            pairs.append((float(parts[0]), float(parts[1])))
         except ValueError:
-            raise ParameterError(
-                f"--ground {spec!r}: a list X1:H1,X2:H2,... of an x [m] and the height [m] from there on"
-            ) from None
-        edges.append(x)
-        heights.append(h)
-    return Ground(tuple(edges), tuple(heights))
+            raise ParameterError(f"{spec!r}: {meaning}") from None
+    return pairs
+
+
+def parse_ground(spec: str) -> Ground:
+    """The ground ``X1:H1,X2:H2,...`` [m]: the height becomes Hi from x = Xi on."""
+    pairs = colon_pairs(spec, "--ground is a list X1:H1,X2:H2,... of an x [m] and the height [m] from there on")
+    return Ground(tuple(x for x, _ in pairs), tuple(h for _, h in pairs))
 
 
 def random_ground(amplitude: float, seed: int, spacing: float, length: float, start: float | None = None) -> Ground:

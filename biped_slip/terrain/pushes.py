@@ -30,19 +30,10 @@ class Push:
 def parse_pushes(specs) -> tuple[Push, ...]:
     """Pushes from ``T:IMPULSE`` strings ([s]:[N s]; each may list several, comma-separated),
     sorted by time."""
-    pushes = []
-    for spec in specs or ():
-        for item in str(spec).split(","):
-            parts = item.split(":")
-            try:
-                if len(parts) != 2:
-                    raise ValueError
-                t, p = float(parts[0]), float(parts[1])
-            except ValueError:
-                raise ParameterError(
-                    f"--push {spec!r}: T:IMPULSE, a time [s] and a horizontal impulse [N s] on the hip"
-                ) from None
-            pushes.append(Push(t, p))
+    from .ground import colon_pairs
+
+    meaning = "--push is T:IMPULSE, a time [s] and a horizontal impulse [N s] on the hip"
+    pushes = [Push(t, p) for spec in specs or () for t, p in colon_pairs(spec, meaning)]
     return tuple(sorted(pushes, key=lambda p: p.time))
 
 
