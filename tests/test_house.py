@@ -44,6 +44,22 @@ def _options():
 CLI_ONLY = {"out", "axis", "html", "gif"}
 
 
+def test_every_sub_package_is_installed():
+    """Every folder of biped_slip with an __init__.py is in pyproject's package list (an editable
+    install finds an unlisted one, a wheel does not: CI would fail on import)."""
+    import re
+
+    root = Path(__file__).resolve().parent.parent
+    block = re.search(r"\[tool\.setuptools\]\s*packages = \[(.*?)\]", (root / "pyproject.toml").read_text(), re.S)
+    listed = set(re.findall(r'"([^"]+)"', block.group(1)))
+    found = {
+        ".".join(p.parent.relative_to(root).parts)
+        for p in (root / "biped_slip").rglob("__init__.py")
+        if "__pycache__" not in p.parts
+    }
+    assert found <= listed, sorted(found - listed)
+
+
 def test_every_help_default_is_the_librarys():
     """A default that is a number or names a library choice is read from the library
     (``option(source=..., field=...)``), never retyped; the help text shows it."""
