@@ -85,6 +85,11 @@ class PeriodicGait:
         return self.verdict == "stable"
 
     @property
+    def stride_length(self) -> float:
+        """[m] the CoM's travel over one stance and one flight (one step: where the next foot lands)."""
+        return float(self.vx * (self.stance_time + self.flight_time))
+
+    @property
     def touchdown(self) -> dict:
         a, ld, ad = (float(v) for v in self.section_state)
         return {"alpha": a, "l_dot": ld, "alpha_dot": ad, "vx": float(self.vx), "vy": float(self.vy)}

@@ -94,6 +94,13 @@ class SlipParams:
                 raise ParameterError(f"SLIP {name} = {value!r} {unit}: it must be a finite number > 0")
             object.__setattr__(self, name, float(value))
 
+    @property
+    def extended(self) -> bool:
+        """Whether the stance has a term beyond the paper's SLIP (hysteresis, hip torque, a decaying
+        rest length): its accelerations are then :func:`stance_accelerations`' (the fast paths of
+        the stance integration and the law use the plain equations otherwise)."""
+        return bool(self.hysteresis or self.hip_torque or self.rest_excess)
+
 
 #: Integration options of the SLIP functions when none are given (tight, no step limit).
 SLIP_OPTIONS = IntegrationOptions(rtol=defaults.SLIP_RTOL, atol=defaults.SLIP_ATOL, max_step=math.inf)

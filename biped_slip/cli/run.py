@@ -265,7 +265,7 @@ def world_args(args, gait):
     if args.ground is not None:
         ground = parse_ground(args.ground)
     elif args.ground_random is not None:
-        stride = gait.vx * (gait.stance_time + gait.flight_time)
+        stride = gait.stride_length
         # the heights change under the flights (from 1.5 strides on), not where the feet land
         ground = random_ground(args.ground_random, args.seed, stride, stride * (args.steps + 2), start=1.5 * stride)
     elif args.ground_file is not None:

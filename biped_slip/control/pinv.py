@@ -35,7 +35,7 @@ from ..actuators import bounds_at
 from ..com_polar import ComPolar, polar_from_cartesian, polar_scalars
 from ..defaults import GRAM_TOLERANCE, RANK_TOLERANCE
 from ..errors import ParameterError, SynchronizationImpossible
-from ..slip import SlipParams, hip_torque_at, hysteresis_factor, rest_length_at, slip_accelerations
+from ..slip import SlipParams, slip_accelerations, stance_accelerations
 from .allocation import (
     MIN_NORM,
     allocation_weights,
@@ -170,8 +170,7 @@ class SynchronizationLaw:
         self._tr_check = math.inf
         self.k_over_m = slip.stiffness / slip.mass
         self.l0, self.g = slip.leg_length, slip.gravity
-        self._hysteresis = (slip.hysteresis, slip.hysteresis_speed)
-        self._slip = slip
+        self._extended = slip.extended
         self.allocation = check_allocation(allocation)
         self.shift_profile = shift_profile
         self._t = 0.0
@@ -215,13 +214,10 @@ class SynchronizationLaw:
         br, bg = rr[:nu], rg[:nu]  # the rows of B'
         f_rho, f_gamma = drift_rho - rr[nu], drift_gamma - rg[nu]
         # SLIP stance accelerations (eq. 8-10) at the robot's own polar state
-        k_over_m = self.k_over_m
-        if self._hysteresis[0]:
-            k_over_m *= hysteresis_factor(*self._hysteresis, rho_dot)
-        rest = rest_length_at(self._slip, t) if self._slip.rest_excess else self.l0
-        d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, k_over_m, rest, self.g)
-        if self._slip.hip_torque:
-            d_gamma += hip_torque_at(self._slip, t) / (self._slip.mass * rho * rho)
+        if self._extended:  # hysteresis, hip torque, a decaying rest length: the one definition
+            d_rho, d_gamma = stance_accelerations(self.slip, rho, gamma, rho_dot, gamma_dot, t)
+        else:
+            d_rho, d_gamma = slip_accelerations(rho, gamma, rho_dot, gamma_dot, self.k_over_m, self.l0, self.g)
         if self.reference is not None:  # PD on the synchronization error, toward the SLIP's trajectory
             l_ref, a_ref, ld_ref, ad_ref = self.reference(t)
             d_rho += self.kp * (l_ref - rho) + self.kd * (ld_ref - rho_dot)

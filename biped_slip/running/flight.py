@@ -128,14 +128,20 @@ def _fly_with_pushes(robot, controller, state, qf, vf, a, slip_c, t0, ground, pu
             a = np.asarray(hit.law(q, v, hit.t), float)  # the accelerations the new plan starts from
             vf = pushed_velocity(robot.flight_model, q, v, hip, push.impulse)
             qf, t0 = q, hit.t
-            m, d = robot.flight_model, robot.flight_model.createData()
-            pin.centerOfMass(m, d, qf, vf)
-            slip_c = np.r_[d.com[0][:2], d.vcom[0][:2]]  # the SLIP beside flies on from the measured CoM
+            slip_c = com_state(robot, qf, vf)  # the SLIP beside flies on from the measured CoM
             felt.append(push.impulse)
             continue
         out.quantities["touchdown_angle"] = aim[0]
         out.quantities["pushes_felt"] = tuple(felt)
         return out
+
+
+def com_state(biped: Biped, qf, vf) -> np.ndarray:
+    """[x, y, vx, vy] [m, m/s] of ``biped``'s CoM in the world from its flight state (qf, vf)."""
+    m = biped.flight_model
+    d = m.createData()
+    pin.centerOfMass(m, d, qf, vf)
+    return np.r_[d.com[0][:2], d.vcom[0][:2]]
 
 
 def _aim(controller: Controller, qf, vf, state: StepState):
@@ -147,10 +153,7 @@ def _aim(controller: Controller, qf, vf, state: StepState):
     policy = controller.policy
     if policy is None:
         return controller.touchdown_angle, controller.target_posture, 0.0
-    m = controller.model.flight_model
-    d = m.createData()
-    pin.centerOfMass(m, d, qf, vf)
-    com = np.r_[d.com[0][:2], d.vcom[0][:2]]
+    com = com_state(controller.model, qf, vf)
     slip, height = controller.slip, state.foot_y
     alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
     known = controller.known_ground
@@ -305,9 +308,7 @@ def _reaching(controller: Controller, plan: FlightPlan, y, t: float, law, alpha:
     a = np.asarray(law(q, v, t), float)
     end = plan.shape(plan.duration)[0]
     hold = QuinticPlan.between(o.reach_transition, (q[s], v[s], a[s]), (end, 0.0 * end, 0.0 * end))
-    m, d = model.flight_model, model.flight_model.createData()
-    pin.centerOfMass(m, d, q, v)
-    com = np.r_[d.com[0][:2], d.vcom[0][:2]]
+    com = com_state(model, q, v)
     reach = slip.leg_length * np.array([np.sin(alpha), -np.cos(alpha)])
     reaching = ReachingTracking(model, hold, com, reach, t, slip.gravity, o.shape_frequency, o.shape_damping)
     reaching.anchor(q, v, a)

@@ -188,32 +188,33 @@ def replay(inputs: dict) -> Result:
         raise ParameterError('replay needs a run\'s inputs (run.json\'s "inputs", kind "run")')
     try:
         robot, gait = build_robot(inputs["robot"]), build_gait(inputs["gait"])
+        common = dict(
+            steps=int(inputs["steps"]),
+            options=RunOptions.from_dict(inputs["options"]),
+            law=inputs.get("law", defaults.LAW),
+        )
         if inputs.get("control_rate") is not None:  # a sampled run (biped_slip.plant)
             from ..plant import MujocoOptions, run_sampled
 
             return run_sampled(
                 robot,
                 gait,
-                steps=int(inputs["steps"]),
-                options=RunOptions.from_dict(inputs["options"]),
                 control_rate=float(inputs["control_rate"]),
                 plant=inputs["plant"],
                 mujoco=MujocoOptions(**inputs["mujoco"]) if inputs.get("mujoco") else None,
-                law=inputs.get("law", defaults.LAW),
                 hold=inputs.get("hold", "midpoint"),
                 landing_speed=float(inputs.get("landing_speed", 0.0)),
+                **common,
             )
         return run(
             robot,
             gait,
-            steps=int(inputs["steps"]),
-            options=RunOptions.from_dict(inputs["options"]),
             perturb_apex=float(inputs["perturb_apex"]),
             model_error=float(inputs["model_error"]),
-            law=inputs.get("law", defaults.LAW),
             ground=Ground.from_dict(inputs.get("ground")),
             pushes=tuple(Push(**p) for p in inputs.get("pushes", ())),
             ground_known=bool(inputs.get("ground_known", False)),
+            **common,
         )
     except KeyError as exc:
         raise ParameterError(f"the run's inputs miss {exc}; they cannot be rerun") from None

@@ -20,14 +20,7 @@ from ..control import ControlLaw, biped_law
 from ..dynamics import frame_position, ground_force
 from ..errors import ParameterError
 from ..model import Biped
-from ..slip import (
-    SlipParams,
-    hip_torque_at,
-    hysteresis_factor,
-    rest_length_at,
-    simulate_slip_stance,
-    slip_accelerations,
-)
+from ..slip import SlipParams, rest_length_at, simulate_slip_stance, slip_accelerations, stance_accelerations
 from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences, violated_at_start
 from .options import SimulationOptions
@@ -63,6 +56,7 @@ class StanceSystem:
         self._foot = biped.frame_id("swing_foot")
         self._knees = tuple(_flexion(biped, name) for name in ("q2", "q4"))
         self._slip_constants = (slip.stiffness / slip.mass, slip.leg_length, slip.gravity)
+        self._extended = slip.extended
         self._out = np.empty(2 * self.n + 4)
         self.nfev = 0
 
@@ -110,14 +104,10 @@ class StanceSystem:
         out = self._out.copy()
         out[:n] = y[n : 2 * n]
         out[n : 2 * n] = qdd
-        k_over_m, l0, g = self._slip_constants
-        if self.slip.rest_excess:
-            l0 = rest_length_at(self.slip, t)
-        if self.slip.hysteresis:
-            k_over_m *= hysteresis_factor(self.slip.hysteresis, self.slip.hysteresis_speed, ld)
-        l_ddot, a_ddot = slip_accelerations(l, a, ld, ad, k_over_m, l0, g)
-        if self.slip.hip_torque:
-            a_ddot += hip_torque_at(self.slip, t) / (self.slip.mass * l * l)
+        if self._extended:
+            l_ddot, a_ddot = stance_accelerations(self.slip, l, a, ld, ad, t)
+        else:
+            l_ddot, a_ddot = slip_accelerations(l, a, ld, ad, *self._slip_constants)
         out[2 * n :] = (ld, ad, l_ddot, a_ddot)
         return out
 

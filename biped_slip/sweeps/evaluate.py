@@ -151,7 +151,7 @@ def _summarize(spec: CaseSpec, biped) -> dict:
     result = simulate_step(biped, gait, law=law, with_flight=False)
     s = result.steps[0]
     # the step's length on the SLIP: the CoM's travel over stance + flight (the foot lands there)
-    length = gait.vx * (gait.stance_time + gait.flight_time)
+    length = gait.stride_length
     work = np.array(s.positive_work)
     return {
         "end": s.stance_end,

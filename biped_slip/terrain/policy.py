@@ -4,7 +4,7 @@ and the SLIP's energy regulated in each stance.
 * **Energy** (:meth:`TerrainPolicy.stance_slip`): a stance's SLIP has a hysteretic leg
   (:class:`~biped_slip.slip.SlipParams`' ``hysteresis``: softer in compression and stiffer in
   decompression, or the reverse), so the motors change its energy by about epsilon k (l0 - l_min)^2
-  without a jump in the force. epsilon is chosen at touchdown (two secant steps on the SLIP's
+  without a jump in the force. epsilon is chosen at touchdown (secant steps on the SLIP's
   stance) to correct ``energy_gain`` of the gap between the measured CoM energy above the stance
   ground and the gait's (apex height and speed), within ``max_hysteresis``.
 * **Touchdown angle** (:meth:`TerrainPolicy.touchdown_angle`): at take-off the flight is ballistic,
@@ -15,8 +15,9 @@ and the SLIP's energy regulated in each stance.
 * **A ground that is not there** (a late contact): the landing leg reaches for it in the posture
   the angle asks for (``RunOptions.late_landing`` "reach"); an early or late contact is an impact
   (:func:`~biped_slip.sim.touchdown.touch_down`) and the next stance's SLIP starts from the
-  measured post-contact CoM state, its rest length the CoM's distance from the foot where the
-  leg arrives longer than l0 (so the leg never pulls on the ground).
+  measured post-contact CoM state, its rest length starting at the CoM's distance from the foot
+  where the leg arrives longer than l0 (so the leg never pulls on the ground) and decaying to l0;
+  its stiffness, hysteresis and hip torque chosen there (:meth:`TerrainPolicy.stance_slip`).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ import numpy as np
 from ..errors import ParameterError, SlipFallError
 from ..slip import SlipParams, polar_to_cartesian, rest_length_at, simulate_slip_stance, touchdown_state
 
-#: [m] a leg this much longer than l0 at contact starts a SLIP of that rest length (below it, l0).
+#: [m] a leg this much longer than l0 at contact starts a SLIP whose rest length starts there.
 REST_TOLERANCE = 1e-6
 #: [J/kg] an energy gap below this is left alone (the conservative SLIP, bit for bit).
 ENERGY_DEADBAND = 1e-6
@@ -121,8 +122,9 @@ class TerrainPolicy:
         the stance foot) synchronizes with: a rest length that starts at max(l0, l) (a leg arriving
         long would pull on the ground otherwise) and decays back to l0 in ``rest_decay_time``
         (else a long leg takes off long and vaults: a blind 5 mm step up met 15 ms early, the leg
-        4 cm long, took the next apex 2.5 cm or more too high at any stiffness), the hip torque that brings the robot's H_G
-        (``angular_momentum`` [kg m^2/s] at touchdown) back to the gait's, the hysteresis that
+        4 cm long, took the next apex 2.5 cm or more too high at any stiffness), the hip torque
+        that brings the robot's H_G (``angular_momentum`` [kg m^2/s] at touchdown) back to the
+        gait's, the hysteresis that
         corrects the energy gap (the hip torque's work included) and, with ``adapt`` and
         :attr:`adapt_stiffness`, the stiffness whose take-off reaches the gait's apex (a contact
         that came early or late starts a stance the touchdown angle was not chosen for)."""
@@ -152,24 +154,15 @@ class TerrainPolicy:
         """``tuned`` with the stiffness (within :data:`STIFFNESS_RANGE` of k, its energy correction
         redone) whose take-off reaches the gait's apex, the nearest k that does; unchanged when it
         already does, or when none does."""
-        from scipy.optimize import brentq
-
         if not abs(self.apex_miss(tuned, x0)) > APEX_DEADBAND:
             return tuned
 
         def at(log_k: float) -> SlipParams:
             return self._hysteresis(slip, replace(base, stiffness=base.stiffness * math.exp(log_k)), x0)
 
-        def miss(log_k: float) -> float:
-            return self.apex_miss(at(log_k), x0)
-
         grid = np.linspace(-math.log(STIFFNESS_RANGE), math.log(STIFFNESS_RANGE), 9)
-        values = [miss(v) for v in grid]
-        pairs = [(abs(grid[i] + grid[i + 1]), i) for i in range(8) if values[i] * values[i + 1] < 0]
-        if not pairs:
-            return tuned
-        i = min(pairs)[1]
-        return at(float(brentq(miss, grid[i], grid[i + 1], xtol=1e-9)))
+        log_k, _ = _nearest_root(lambda v: self.apex_miss(at(v), x0), grid, 0.0, 1e-9)
+        return tuned if log_k is None else at(log_k)
 
     def _hip_torque(self, base: SlipParams, x0, angular_momentum) -> SlipParams:
         """``base`` with the hip torque that returns H_G to the gait's within the stance (90 % of the
@@ -216,8 +209,6 @@ class TerrainPolicy:
         to regain the apex in one step)."""
         if not self.deadbeat:
             return self.nominal_angle
-        from scipy.optimize import brentq
-
         y, vx, vy = float(com[1]), float(com[2]), float(com[3])
         g, l0 = slip.gravity, slip.leg_length
         apex = y + max(vy, 0.0) ** 2 / (2 * g)
@@ -228,41 +219,42 @@ class TerrainPolicy:
                 return None  # the leg cannot reach the ground: far too high a ground for this angle
             return touchdown_state(slip, alpha, vx, -math.sqrt(max(vy * vy + 2 * g * (y - h), 0.0)))
 
-        def miss(alpha: float, stance: SlipParams) -> float:  # NaN: no stance at this angle
+        def miss(alpha: float, stance: SlipParams | None = None) -> float:  # NaN: no stance at this angle
             x0 = touchdown(alpha)
             if x0 is None:
                 return math.nan
-            try:
-                takeoff = polar_to_cartesian(*simulate_slip_stance(stance, x0).takeoff)
-            except SlipFallError:
-                return math.nan
-            return float(takeoff[1] + max(takeoff[3], 0.0) ** 2 / (2 * g)) - self.apex_height
+            # None: the stance with this angle's own energy correction
+            return self.apex_miss(self.stance_slip(slip, x0, adapt=False) if stance is None else stance, x0)
 
         # the energy correction depends on the angle only through the compression: search with the
-        # nominal angle's, then again with the found angle's until the angle settles
+        # nominal angle's, then, near the angle found, with each angle's own (a fixed point: each
+        # pass of "search with the last angle's correction" only gains a factor of about 10)
         a0 = self.nominal_angle
         x_nominal = touchdown(a0)
         stance = self.stance_slip(slip, x_nominal, adapt=False) if x_nominal is not None else slip
         grid = a0 + ANGLE_SEARCH * np.linspace(-1.0, 1.0, 9)
-        values = [miss(a, stance) for a in grid]
-        pairs = [(abs(grid[i] + grid[i + 1] - 2 * a0), i) for i in range(8) if values[i] * values[i + 1] < 0]
-        # (a NaN's product is never < 0: no root is taken at the edge of the angles that reach)
-        if not pairs:  # no angle in reach returns the apex: the one that comes nearest (the gait's if none)
+        alpha, values = _nearest_root(lambda a: miss(a, stance), grid, a0, 1e-10)
+        if alpha is None:  # no angle in reach returns the apex: the one that comes nearest (the gait's if none)
             finite = [(abs(v), a) for v, a in zip(values, grid) if math.isfinite(v)]
             return float(min(finite)[1]) if finite else a0
-        i = min(pairs)[1]  # the sign change nearest the gait's angle
-        alpha = float(brentq(miss, grid[i], grid[i + 1], args=(stance,), xtol=1e-10))
+        refined, _ = _nearest_root(miss, [alpha - REFINE_BRACKET, alpha + REFINE_BRACKET], alpha, 1e-10)
+        return alpha if refined is None else refined
 
-        # then the angle whose own energy correction returns the apex (a fixed point: each pass of
-        # "search with the last angle's correction" only gains a factor of about 10)
-        def settled(alpha: float) -> float:
-            x0 = touchdown(alpha)
-            return math.nan if x0 is None else miss(alpha, self.stance_slip(slip, x0, adapt=False))
 
-        lo, hi = alpha - REFINE_BRACKET, alpha + REFINE_BRACKET
-        if settled(lo) * settled(hi) < 0:
-            alpha = float(brentq(settled, lo, hi, xtol=1e-10))
-        return alpha
+def _nearest_root(f, grid, centre: float, xtol: float):
+    """The root of ``f`` in the bracket of consecutive ``grid`` points, f changing sign, nearest
+    ``centre`` (brentq), with the values on the grid; (None, values) where f changes sign nowhere (a
+    NaN, where f has no value, brackets nothing)."""
+    from scipy.optimize import brentq
+
+    values = [f(float(x)) for x in grid]
+    pairs = [
+        (abs(grid[i] + grid[i + 1] - 2 * centre), i) for i in range(len(grid) - 1) if values[i] * values[i + 1] < 0
+    ]
+    if not pairs:
+        return None, values
+    i = min(pairs)[1]
+    return float(brentq(f, grid[i], grid[i + 1], xtol=xtol)), values
 
 
 def specific_energy(slip: SlipParams, x, t: float = 0.0) -> float:

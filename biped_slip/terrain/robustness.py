@@ -45,7 +45,7 @@ def robustness_case(
     from .ground import Ground
 
     gait = find_periodic_gait(speed, angle)
-    stride = gait.vx * (gait.stance_time + gait.flight_time)
+    stride = gait.stride_length
     edge = edge_strides * stride
     ground = Ground((edge,), (height,)) if height else Ground()
     r = run(build_biped(variant), gait, steps=steps_after + 3, ground=ground, ground_known=known)
