@@ -46,6 +46,8 @@ VARIANTS: dict[str, VariantFiles] = {
         ("parallel", "springs parallel to the motors (4 stance coordinates)"),
         ("nospring", "no springs (4 stance coordinates)"),
         ("series", "springs in series with the motors (7 stance coordinates)"),
+        ("torso", "a torso on the hip, four motors, springs parallel to them (5 stance coordinates)"),
+        ("torso_nospring", "a torso on the hip, four motors, no springs (5 stance coordinates)"),
     )
 }
 

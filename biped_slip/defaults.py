@@ -121,8 +121,9 @@ RUN_POSTURE = "running"
 IMPACT_SPEED_TOLERANCE = 1e-6
 #: [m] At the planned touchdown a landing foot this close to the ground has landed.
 CONTACT_TOLERANCE = 1e-6
-#: The motor whose shape coordinate's bump closes the flight's orientation.
-ORIENTATION_MOTOR = "hip"
+#: The motor whose shape coordinate's bump closes the flight's orientation ("auto": the robot's own,
+#: :attr:`biped_slip.model.Biped.orientation_motor`: "hip", or "swing_hip" with a torso).
+ORIENTATION_MOTOR = "auto"
 #: The landing leg's knee motor, whose bump folds the knee at mid-flight, and its fold [rad]
 #: (negative flexes; the parallel robot at 7 m/s, 0.28 rad scuffs without it).
 FOLD_MOTOR = "swing_knee"

@@ -115,13 +115,22 @@ def solve_touchdown_posture(
     knees = _knees(biped)  # q2, q4 (flexion negative) among the link coordinates
     knee_rows = -np.eye(links.size)[knees]
 
+    torso = biped.torso_row  # a torso: its pitch stays the posture's (upright in the shipped ones)
+    torso_target = None if torso is None else float(torso @ biped.to_pinocchio(full(q_ref)))
+
     def eq(x):
         p = polar(x)
-        return np.array([p.rho - rho, np.arctan2(np.sin(p.gamma - gamma), np.cos(p.gamma - gamma))])
+        r = [p.rho - rho, np.arctan2(np.sin(p.gamma - gamma), np.cos(p.gamma - gamma))]
+        if torso is not None:
+            r.append(float(torso @ pinq(x)) - torso_target)
+        return np.array(r)
 
     def eq_jac(x):
         p = polar(x)
-        return np.vstack([grad_paper(p.jacobian_rho), grad_paper(p.jacobian_gamma)])
+        rows = [grad_paper(p.jacobian_rho), grad_paper(p.jacobian_gamma)]
+        if torso is not None:
+            rows.append(grad_paper(torso))
+        return np.vstack(rows)
 
     def ineq(x):  # >= 0
         h, _ = swing_foot_height(biped, pinq(x))
@@ -197,11 +206,17 @@ def reachable_rho(biped, gamma: float, options: InitialStateOptions = InitialSta
 
 
 def touchdown_velocity(
-    biped, q_paper, com_velocity, zero_angular_momentum: bool = False, angular_momentum: float | None = None
+    biped,
+    q_paper,
+    com_velocity,
+    zero_angular_momentum: bool = False,
+    angular_momentum: float | None = None,
+    torso_rate: float | None = 0.0,
 ) -> np.ndarray:
     """qd0 (paper coordinates): least kinetic energy with J_com qd = ``com_velocity`` [m/s], and
     the angular momentum about the CoM H_G = ``angular_momentum`` [kg m^2/s] when given (0 with
-    ``zero_angular_momentum``).
+    ``zero_angular_momentum``); a robot with a torso also has its pitch rate = ``torso_rate``
+    [rad/s] (None: free).
 
     Raises
     ------
@@ -216,10 +231,17 @@ def touchdown_velocity(
         Ag = pin.computeCentroidalMap(biped.model, biped.data, q)
         A = np.vstack([J, Ag[5]])
         b = np.append(b, 0.0 if angular_momentum is None else float(angular_momentum))
+    if biped.torso_row is not None and torso_rate is not None:  # a torso: its pitch rate too
+        A = np.vstack([A, biped.torso_row])
+        b = np.append(b, float(torso_rate))
     v, G = least_kinetic_energy_rates(M, A, b)
     if v is None:
         cond = np.linalg.cond(G)
-        what = "CoM velocity and angular momentum" if len(b) == 3 else "CoM velocity"
+        what = (
+            "CoM velocity"
+            + (", angular momentum" if zero_angular_momentum or angular_momentum is not None else "")
+            + (", torso rate" if len(b) > 2 and biped.torso_row is not None and torso_rate is not None else "")
+        )
         raise UnreachableError(
             f"posture q = ({', '.join(f'{x:.4g}' for x in np.asarray(q_paper)[biped.link_coordinates])}) rad is singular: the "
             f"{what} conditions have rank {np.linalg.matrix_rank(G, tol=1e-10 * np.max(np.abs(G)))} of {len(b)} "

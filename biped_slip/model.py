@@ -38,7 +38,7 @@ from .model_variations import ModelOptions
 from .springs import SpringSet
 
 #: The paper's points (Table I) and the frames that mark them.
-POINT_FRAMES = {"A": "stance_foot", "B": "stance_knee", "H": "hip", "C": "swing_knee", "D": "swing_foot"}
+POINT_FRAMES = {"A": "stance_foot", "B": "stance_knee", "H": "hip_mass", "C": "swing_knee", "D": "swing_foot"}
 
 
 def _apply_rotors(model: pin.Model, description: Description, options: ModelOptions) -> None:
@@ -142,6 +142,24 @@ class Biped:
         return np.array(sorted(out), int)
 
     @property
+    def torso_row(self) -> np.ndarray | None:
+        """(n,) r with the torso pitch theta_T = r . q on the stance model's coordinates (the link
+        ``torso``'s absolute angle), or None for a robot without a torso."""
+        from .control.torso import pitch_row
+
+        return pitch_row(self.model)
+
+    @property
+    def has_torso(self) -> bool:
+        return self.torso_row is not None
+
+    def torso_pitch(self, q_paper) -> float:
+        """The torso pitch theta_T [rad] at ``q_paper`` (paper coordinates)."""
+        if self.torso_row is None:
+            raise ParameterError(f"the {self.variant} robot has no torso")
+        return float(self.torso_row @ self.to_pinocchio(q_paper))
+
+    @property
     def swap(self) -> np.ndarray:
         """The leg swap at touchdown on the paper coordinates: new = old[swap]."""
         return np.array(self.description.leg_swap, int)
@@ -166,8 +184,19 @@ class Biped:
             raise ParameterError(f"no frame {name!r} in the {self.variant} model; frames: {names}")
         return fid
 
+    @property
+    def orientation_motor(self) -> str:
+        """The motor whose flight bump closes the orientation by default ("auto"): the hip between
+        the thighs ("hip"), or on a robot with a torso the landing thigh's against it ("swing_hip")."""
+        for name in ("hip", "swing_hip"):
+            if name in self.motor_names:
+                return name
+        return self.motor_names[0]
+
     def motor_index(self, name: str) -> int:
-        """The position of motor ``name`` in u."""
+        """The position of motor ``name`` in u ("auto": :attr:`orientation_motor`)."""
+        if name == "auto":
+            name = self.orientation_motor
         try:
             return self.motor_names.index(name)
         except ValueError:

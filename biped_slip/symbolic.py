@@ -36,6 +36,11 @@ class SymbolicParams:
     or on the deflections q5 - (q3 - q1), q6 - q2, q7 - q4 (series).
     Free angles [rad]: the spring is relaxed at q3 - q1 = hip_free, q2 = stance_knee_free,
     q4 = swing_knee_free (parallel), or where the deflection equals them (series).
+    The robot with a torso (q5 = theta_T, the torso pitch from the upward vertical) also has the
+    torso's mass torso_mass [kg], its CoM torso_com [m] above the hip along the torso and its
+    inertia torso_inertia [kg m^2] about that CoM; its hips are two joints, each thigh against the
+    torso, with springs k_stance_hip on q5 - q1 and k_swing_hip on q3 - q5 (free at
+    stance_hip_free, swing_hip_free); k_hip is unused there. The other robots ignore these fields.
     """
 
     m1: float = 8.0
@@ -56,6 +61,13 @@ class SymbolicParams:
     hip_free: float = 0.0
     stance_knee_free: float = -np.pi / 4
     swing_knee_free: float = -np.pi / 4
+    torso_mass: float = 40.0
+    torso_com: float = 0.25
+    torso_inertia: float = 1.2
+    k_stance_hip: float = 200.0
+    k_swing_hip: float = 200.0
+    stance_hip_free: float = 0.0
+    swing_hip_free: float = 0.0
 
     def __post_init__(self):
         if self.c1 is None:
@@ -65,12 +77,24 @@ class SymbolicParams:
         for name in ("m1", "l1", "m2", "l2", "mh", "gear_ratio"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"{name} = {getattr(self, name)}: it must be > 0")
-        for name in ("I1", "I2", "rotor_inertia", "k_hip", "k_stance_knee", "k_swing_knee"):
+        for name in (
+            "I1",
+            "I2",
+            "rotor_inertia",
+            "k_hip",
+            "k_stance_knee",
+            "k_swing_knee",
+            "torso_mass",
+            "torso_inertia",
+            "k_stance_hip",
+            "k_swing_hip",
+        ):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} = {getattr(self, name)}: it must be >= 0")
 
     def without_springs(self) -> "SymbolicParams":
-        return SymbolicParams(**{**asdict(self), "k_hip": 0.0, "k_stance_knee": 0.0, "k_swing_knee": 0.0})
+        zero = dict.fromkeys(("k_hip", "k_stance_knee", "k_swing_knee", "k_stance_hip", "k_swing_hip"), 0.0)
+        return SymbolicParams(**{**asdict(self), **zero})
 
     @classmethod
     def from_biped(cls, biped) -> "SymbolicParams":
@@ -107,7 +131,7 @@ def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stif
     points = {
         "A": np.zeros(3),
         "B": np.asarray(o["stance_knee"]),
-        "H": np.asarray(o["hip"]),
+        "H": np.asarray(o["hip"] if "hip" in o else o["stance_hip"]),  # a torso robot: two hip joints at H
         "C": np.asarray(o["swing_knee"]),
         "D": np.asarray(o["swing_ankle"]),
     }
@@ -130,10 +154,18 @@ def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stif
                 )
             seg["mh"] = body.mass
             continue
+        if body.link == "torso":
+            offset = np.asarray(body.com) - points["H"]
+            if abs(offset[0]) > 1e-9 or abs(offset[2]) > 1e-9:
+                raise DescriptionError(
+                    f"{where} needs the torso's CoM on the torso's axis above the hip; it is {offset.tolist()} m from H"
+                )
+            seg["torso"] = (body.mass, float(offset[1]), body.izz)
+            continue
         if body.link not in _SEGMENTS:
             raise DescriptionError(
                 f"{where} has no place for link {body.link!r} with mass {body.mass} kg "
-                f"(bodies: {', '.join(_SEGMENTS)}, hip_mass)"
+                f"(bodies: {', '.join(_SEGMENTS)}, hip_mass, torso)"
             )
         near, _, kind = _SEGMENTS[body.link]
         if abs(com[0]) > 1e-9 or abs(com[2]) > 1e-9:
@@ -160,7 +192,20 @@ def _params_from_description(desc, rotor_inertia: float, gear_ratio: float, stif
     free = {}
     for spring in desc.springs:  # paper free angle = sense x URDF free angle (CONVENTIONS.md)
         free[spring.name] = desc.joint_sense(spring.joint) * spring.free_angle
+    torso = {}
+    if "torso" in seg:
+        mt, ct, it = seg["torso"]
+        torso = {
+            "torso_mass": mt,
+            "torso_com": ct,
+            "torso_inertia": it,
+            "k_stance_hip": stiffness.get("stance_hip_spring", 0.0),
+            "k_swing_hip": stiffness.get("swing_hip_spring", 0.0),
+            "stance_hip_free": free.get("stance_hip_spring", 0.0),
+            "swing_hip_free": free.get("swing_hip_spring", 0.0),
+        }
     return SymbolicParams(
+        **torso,
         m1=m1,
         l1=lengths["thigh"][0],
         I1=i1,
@@ -203,12 +248,18 @@ def _d(theta):
     return sp.Matrix([sp.sin(theta), -sp.cos(theta)])
 
 
-@lru_cache(maxsize=2)
-def _derive(series: bool):
-    n = 7 if series else 4
+#: The kinematic structures the symbolic model derives: the paper's robot (parallel and no springs),
+#: the series-elastic one (7 coordinates) and the robot with a torso (5 coordinates, 4 motors).
+STRUCTURES = ("legs", "series", "torso")
+
+
+@lru_cache(maxsize=3)
+def _derive(structure: str):
+    series, torso = structure == "series", structure == "torso"
+    n = {"legs": 4, "series": 7, "torso": 5}[structure]
     q = sp.Matrix(sp.symbols(f"q1:{n + 1}"))
     qd = sp.Matrix(sp.symbols(f"qd1:{n + 1}"))
-    u = sp.Matrix(sp.symbols("u1:4"))
+    u = sp.Matrix(sp.symbols("u1:5" if torso else "u1:4"))
     P = sp.symbols(" ".join(_PARAM_NAMES))
     p = dict(zip(_PARAM_NAMES, P))
     m1, l1, I1, m2, l2, I2, mh, g = (p[k] for k in ("m1", "l1", "I1", "m2", "l2", "I2", "mh", "g"))
@@ -228,6 +279,9 @@ def _derive(series: bool):
         (m1, I1, H + c1 * _d(q3), q3),
         (m2, I2, C + c2 * _d(q3 + q4), q3 + q4),
     ]
+    if torso:  # the torso's CoM torso_com above H along the torso, pitched by q5 from the vertical
+        q5 = q[4]
+        bodies.append((p["torso_mass"], p["torso_inertia"], H - p["torso_com"] * _d(q5), q5))
 
     def rate(expr):
         return (sp.Matrix([expr]).jacobian(q) * qd)[0]
@@ -250,6 +304,16 @@ def _derive(series: bool):
             + p["k_swing_knee"] * (q7 - q4 - p["swing_knee_free"]) ** 2
         )
         work = Kg * (u[0] * q5 + u[1] * q6 + u[2] * q7)  # virtual work of the motors
+    elif torso:  # motors: stance hip on q5 - q1, swing hip on q3 - q5, the knees on q2 and q4
+        q5 = q[4]
+        T += sp.Rational(1, 2) * Ir * Kg**2 * ((qd[4] - qd[0]) ** 2 + (qd[2] - qd[4]) ** 2 + qd[1] ** 2 + qd[3] ** 2)
+        V += sp.Rational(1, 2) * (
+            p["k_stance_hip"] * (q5 - q1 - p["stance_hip_free"]) ** 2
+            + p["k_swing_hip"] * (q3 - q5 - p["swing_hip_free"]) ** 2
+            + p["k_stance_knee"] * (q2 - p["stance_knee_free"]) ** 2
+            + p["k_swing_knee"] * (q4 - p["swing_knee_free"]) ** 2
+        )
+        work = Kg * (u[0] * (q5 - q1) + u[1] * (q3 - q5) + u[2] * q2 + u[3] * q4)
     else:
         T += sp.Rational(1, 2) * Ir * Kg**2 * ((qd[2] - qd[0]) ** 2 + qd[1] ** 2 + qd[3] ** 2)
         V += sp.Rational(1, 2) * (
@@ -265,7 +329,7 @@ def _derive(series: bool):
     Cv = momentum.jacobian(q) * qd - sp.Matrix([T]).jacobian(q).T + sp.Matrix([V]).jacobian(q).T
     Bm = sp.Matrix([work]).jacobian(q).T.jacobian(u)
 
-    mass = mh + 2 * m1 + 2 * m2
+    mass = mh + sum(b[0] for b in bodies)
     com = (mh * H + sum((b[0] * b[2] for b in bodies), sp.zeros(2, 1))) / mass
     rho = sp.sqrt(com[0] ** 2 + com[1] ** 2)
     gamma = sp.atan2(-com[0], com[1])  # from the vertical, counter-clockwise positive
@@ -290,17 +354,20 @@ class SymbolicBiped:
     @classmethod
     def from_biped(cls, biped) -> "SymbolicBiped":
         """The symbolic model of a built Biped, parameters from its description (any URDF)."""
-        return cls("series" if biped.is_series else "parallel", SymbolicParams.from_biped(biped))
+        variant = "torso" if biped.has_torso else ("series" if biped.is_series else "parallel")
+        return cls(variant, SymbolicParams.from_biped(biped))
 
     def __init__(self, variant: str = "parallel", params: SymbolicParams | None = None):
-        if variant not in ("parallel", "nospring", "series"):
-            raise UnknownVariantError(f"unknown variant {variant!r}: valid variants are parallel, nospring, series")
+        structures = {"parallel": "legs", "nospring": "legs", "series": "series", "torso": "torso"}
+        structures["torso_nospring"] = "torso"
+        if variant not in structures:
+            raise UnknownVariantError(f"unknown variant {variant!r}: valid variants are {', '.join(structures)}")
         params = params or SymbolicParams()
-        if variant == "nospring":
+        if variant.endswith("nospring"):
             params = params.without_springs()
         self.variant = variant
         self.params = params
-        self.n, self._fn = _derive(variant == "series")
+        self.n, self._fn = _derive(structures[variant])
         self._p = [float(getattr(params, k)) for k in _PARAM_NAMES]
 
     def evaluate(self, q, qd) -> dict:

@@ -131,8 +131,11 @@ class SynchronizationLaw:
         limits=None,
         allocation: str = MIN_NORM,
         shift_profile: Callable | None = None,
+        torso=None,
     ):
         self.model, self.data, self.slip = model, data, slip
+        #: the torso task (:class:`~biped_slip.control.torso.TorsoLawTask`), second in priority
+        self.torso = torso
         self.B = np.ascontiguousarray(B, float)
         if self.B.shape[0] != model.nv:
             raise ParameterError(f"B has {self.B.shape[0]} rows; the model has nv = {model.nv}")
@@ -244,6 +247,8 @@ class SynchronizationLaw:
         else:  # B' (nearly) rank 1: the closed form would divide by ~0
             u = (np.linalg.pinv(np.array([br, bg]), rcond=math.sqrt(self.gram_tolerance)) @ [r0, r1]).tolist()
             self.pseudo_inverse = "svd"
+        if self.torso is not None:  # the torso's PD in B''s null space
+            u = self.torso.apply(u, br, bg, MinvBh, q, v)
         if self._finish is not None:
             u = self._finish(u, br, bg, (r0, r1), v, cx, cy, (ax, ay), rho)
         u.append(-1.0)
@@ -268,14 +273,19 @@ class SynchronizationLaw:
         """The allocation's exact solution from the minimum-norm one ``u``."""
         if self.allocation == MIN_NORM:
             return u
-        if self._nu == 3 and self.pseudo_inverse == "closed_form":
+        rows = [br, bg]
+        if self.torso is not None and self.torso.state.reachable:  # keep the torso task too
+            rows.append(self.torso.b.tolist())
+        if self._nu == 3 and len(rows) == 2 and self.pseudo_inverse == "closed_form":
             n = null_direction(br, bg)
             w = self._weights
             s = minimax_shift_1d([a / c for a, c in zip(u, w)], [a / c for a, c in zip(n, w)])
             if self.shift_profile is not None:  # the planned part, along the same unit direction
                 s += float(self.shift_profile(self._t))
             return [a + s * b for a, b in zip(u, n)]
-        N = null_basis(np.array([br, bg]))
+        N = null_basis(np.array(rows))
+        if N.shape[1] == 0:
+            return u
         return (np.asarray(u) + N @ minimax_shift(u, N, self._weights)).tolist()
 
     def _allocate(self, u, br, bg, r, v, cx, cy, a, rho) -> list:
@@ -398,6 +408,11 @@ def biped_law(biped, slip: SlipParams, qp: bool = False, **kwargs) -> Synchroniz
     :class:`~biped_slip.control.qp.QPSynchronizationLaw`. ``kwargs`` go to the law (the feedback,
     the allocation, the QP's friction)."""
     kwargs.setdefault("limits", biped.motor_limits if biped.limited else None)
+    torso = kwargs.pop("torso_task", None)
+    if biped.torso_row is not None:
+        from .torso import TorsoLawTask, TorsoTask
+
+        kwargs["torso"] = TorsoLawTask(biped.torso_row, torso or TorsoTask(), biped.n_motors)
     if qp:
         from .qp import QPSynchronizationLaw
 

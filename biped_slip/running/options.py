@@ -51,7 +51,8 @@ class RunOptions:
         :data:`~biped_slip.defaults.LATE_DESCENT_SPEED` until it touches (reported
         "landing_foot_late").
     orientation_motor : str
-        the motor whose shape coordinate's bump closes the orientation ("hip").
+        the motor whose shape coordinate's bump closes the orientation ("auto": "hip", or with a
+        torso "swing_hip").
     swing_fold : float
         [rad] extra flexion of the landing leg's knee at mid-flight (a bump in its plan; negative
         flexes): lifts its foot where the flight is low (the parallel robot at 7 m/s, 0.28 rad
@@ -180,7 +181,7 @@ class RunOptions:
         if not 0 < self.guide_foot_from < 1:
             raise ParameterError(f"guide_foot_from = {self.guide_foot_from!r}: a fraction of the flight in (0, 1)")
         if not (isinstance(self.orientation_motor, str) and self.orientation_motor):
-            raise ParameterError(f"orientation_motor = {self.orientation_motor!r}: a motor's name (e.g. hip)")
+            raise ParameterError(f"orientation_motor = {self.orientation_motor!r}: a motor's name (e.g. hip) or auto")
         from ..control.allocation import check_allocation
 
         check_allocation(self.allocation)

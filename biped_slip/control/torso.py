@@ -1,0 +1,132 @@
+"""The torso task: the torso pitch follows a PD toward its reference, in the null space of B'.
+
+A robot with a torso (four motors) has B' = J M^-1 B of shape 2 x 4: the CoM's polar accelerations
+use two directions of u and leave two. The torso pitch theta_T (absolute, from the vertical) is a
+sum of joint angles on the chain from the stance foot to the torso, theta_T = r . q, so
+
+    theta_T_ddot = r M^-1 (B u - h) = b_T u + f_T.
+
+Task priority: the CoM follows the SLIP exactly (first, u0 = pinv(B') (C' - D^-1 C)); the torso
+follows theta_T_ddot* = -w^2 (theta_T - theta_ref) - 2 zeta w theta_T_dot (second) with
+u = u0 + N z, N an orthonormal basis of B''s null space and z the least-norm solution of
+(b_T N) z = theta_T_ddot* - f_T - b_T u0; the last direction of u is spent by the allocation
+(least norm: u is then the least-norm u that meets both tasks). Where b_T N is (nearly) zero the
+torso cannot be moved without moving the CoM: the CoM task is kept, the torso task dropped, and
+:attr:`TorsoTaskState.reachable` says so; :attr:`TorsoTaskState.condition` is |b_T N| / |b_T|
+(1: the torso is free of the CoM task, 0: it is not reachable at all).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ParameterError
+from .allocation import null_basis
+
+#: Below this |b_T N| / |b_T| the torso task is taken as unreachable in the null space.
+TORSO_CONDITION_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class TorsoTask:
+    """The torso pitch's reference and PD (the second task of the law).
+
+    pitch : [rad] the reference torso pitch theta_T (absolute, from the upward vertical,
+        counter-clockwise positive: > 0 leans back); 0 is upright.
+    frequency : [rad/s] the PD's natural frequency w: the pitch error obeys
+        e_ddot + 2 zeta w e_dot + w^2 e = 0 while the task is reachable.
+    damping : zeta, the PD's damping ratio (1: critical).
+    """
+
+    pitch: float = 0.0
+    frequency: float = 40.0
+    damping: float = 1.0
+
+    def __post_init__(self):
+        if not math.isfinite(self.pitch) or abs(self.pitch) >= math.pi / 2:
+            raise ParameterError(f"torso pitch = {self.pitch} rad: it must be finite, within (-pi/2, pi/2)")
+        if not (math.isfinite(self.frequency) and self.frequency >= 0):
+            raise ParameterError(f"torso frequency = {self.frequency} rad/s: it must be >= 0 and finite")
+        if not (math.isfinite(self.damping) and self.damping >= 0):
+            raise ParameterError(f"torso damping = {self.damping}: it must be >= 0 and finite")
+
+    def error_decay(self, e0: float, e0_dot: float, t):
+        """The pitch error [rad] the PD gives at time(s) ``t`` [s] from error ``e0`` [rad] and its
+        rate ``e0_dot`` [rad/s]: the closed-form solution of the PD's error equation."""
+        w, z = self.frequency, self.damping
+        t = np.asarray(t, float)
+        if w == 0:
+            return e0 + e0_dot * t
+        if math.isclose(z, 1.0):
+            return (e0 + (e0_dot + w * e0) * t) * np.exp(-w * t)
+        if z < 1:
+            wd = w * math.sqrt(1 - z * z)
+            return np.exp(-z * w * t) * (e0 * np.cos(wd * t) + (e0_dot + z * w * e0) / wd * np.sin(wd * t))
+        s = w * math.sqrt(z * z - 1)
+        r1, r2 = -z * w + s, -z * w - s
+        c2 = (e0_dot - r1 * e0) / (r2 - r1)
+        return (e0 - c2) * np.exp(r1 * t) + c2 * np.exp(r2 * t)
+
+
+def pitch_row(model: pin.Model, link: str = "torso") -> np.ndarray | None:
+    """(nv,) r with the absolute pitch of ``link`` = r . q (every joint on its chain from the root
+    is a revolute joint about z), or None when the model has no such link."""
+    if not model.existFrame(link):
+        return None
+    joint = model.frames[model.getFrameId(link)].parentJoint
+    row = np.zeros(model.nv)
+    while joint > 0:
+        jm = model.joints[joint]
+        if jm.nv != 1:
+            raise ParameterError(
+                f"the {link} pitch needs revolute joints to the root; {model.names[joint]} has nv = {jm.nv}"
+            )
+        row[jm.idx_v] = 1.0
+        joint = model.parents[joint]
+    return row
+
+
+@dataclass
+class TorsoTaskState:
+    """What the torso task did at the last evaluation: the pitch [rad], its rate [rad/s], the
+    condition |b_T N| / |b_T| and whether the task was met."""
+
+    pitch: float = 0.0
+    pitch_rate: float = 0.0
+    condition: float = 1.0
+    reachable: bool = True
+
+
+class TorsoLawTask:
+    """The torso task of one model (the law calls :meth:`apply` at each evaluation)."""
+
+    def __init__(self, row: np.ndarray, task: TorsoTask, nu: int):
+        self.row = np.asarray(row, float)
+        self.task = task
+        self.kp, self.kd = task.frequency**2, 2.0 * task.damping * task.frequency
+        self.nu = nu
+        self.state = TorsoTaskState()
+        self.b = np.zeros(nu)
+
+    def apply(self, u, br, bg, MinvBh: np.ndarray, q, v) -> list:
+        """u0 (the CoM task's least-norm torques) plus the torso task in B''s null space."""
+        nu = self.nu
+        bt_h = self.row @ MinvBh  # [b_T | r M^-1 h]
+        bt, f_t = bt_h[:nu], -float(bt_h[nu])
+        pitch, rate = float(self.row @ q), float(self.row @ v)
+        desired = -self.kp * (pitch - self.task.pitch) - self.kd * rate
+        N = null_basis(np.array([br, bg]))
+        a = bt @ N
+        norm_b = float(np.linalg.norm(bt))
+        cond = float(np.linalg.norm(a)) / norm_b if norm_b > 0 else 0.0
+        self.b = bt
+        self.state = TorsoTaskState(pitch, rate, cond, cond > TORSO_CONDITION_TOLERANCE)
+        if not self.state.reachable:
+            return list(u)
+        u0 = np.asarray(u, float)
+        z = a * ((desired - f_t - float(bt @ u0)) / float(a @ a))
+        return (u0 + N @ z).tolist()
