@@ -386,12 +386,17 @@ class SymbolicBiped:
         out["C"] = out["C"].reshape(-1)
         return out
 
-    def sync_law(self, q, qd, slip):
+    def sync_law(self, q, qd, slip, torso_task=None):
         """The paper's law from the symbolic terms alone (paper coordinates): (u, qdd).
 
         An independent implementation of eq. 15-21 (``numpy.linalg.pinv`` of B', D_s solved
-        directly), to check :class:`biped_slip.control.SynchronizationLaw` against.
+        directly), to check :class:`biped_slip.control.SynchronizationLaw` against. With a torso
+        (q5 = theta_T) the torso's PD (``torso_task``, a
+        :class:`~biped_slip.control.torso.TorsoTask`; default upright, 40 rad/s, critical) is a
+        third row of one stacked least-norm solve, u = pinv([B'; b_T]) [C' - D^-1 C; theta_T_ddot* -
+        f_T]: where both tasks can be met this is the task-priority law's u, found another way.
         """
+        from .control.torso import TorsoTask
         from .slip import stance_accelerations
 
         o = self.evaluate(q, qd)
@@ -402,6 +407,13 @@ class SymbolicBiped:
         f = np.array([o["drift_rho"], o["drift_gamma"]]) - J @ DinvC
         rho_dot, gamma_dot = J @ np.asarray(qd, float)
         desired = np.array(stance_accelerations(slip, o["rho"], o["gamma"], rho_dot, gamma_dot))
+        if self.n == 5:  # the torso robot: q5 is the torso pitch
+            task = torso_task or TorsoTask()
+            w, z = task.frequency, task.damping
+            torso_desired = -(w**2) * (q[4] - task.pitch) - 2 * z * w * qd[4]
+            Bp = np.vstack([Bp, DinvB[4]])
+            f = np.append(f, -DinvC[4])
+            desired = np.append(desired, torso_desired)
         u = np.linalg.pinv(Bp) @ (desired - f)
         return u, DinvB @ u - DinvC
 

@@ -421,5 +421,9 @@ def biped_law(biped, slip: SlipParams, qp: bool = False, **kwargs) -> Synchroniz
 
 
 def biped_control(biped, q, v, slip: SlipParams, **kwargs) -> SyncTerms:
-    """:func:`synchronizing_control` for a :class:`~biped_slip.model.Biped` in stance."""
-    return synchronizing_control(biped.model, biped.data, q, v, biped.B, biped.springs.torque(q), slip, **kwargs)
+    """:func:`synchronizing_control` for a :class:`~biped_slip.model.Biped` in stance (with its
+    torso task, if it has a torso; no motor limits unless ``limits`` is given)."""
+    kwargs.setdefault("limits", None)
+    law = biped_law(biped, slip, **kwargs)
+    law(np.asarray(q, float), np.asarray(v, float))
+    return law.terms()

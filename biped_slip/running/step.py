@@ -116,6 +116,19 @@ def _concatenate(a: dict, b: dict, keys) -> dict:
     return {k: np.concatenate([a[k], b[k]]) if b and k in b else a[k] for k in keys}
 
 
+def _torso_quantities(robot, stance, flight) -> dict:
+    """The torso pitch's range over the step and its largest error in stance [rad]."""
+    row = robot.T.T @ robot.torso_row  # theta_T on the paper coordinates
+    pitch = stance.samples["q"] @ row
+    task = getattr(stance.law, "torso", None)
+    reference = task.task.pitch if task is not None else 0.0
+    step = np.concatenate([pitch, flight.samples["q"] @ row]) if flight is not None and flight.samples else pitch
+    return {
+        "torso_pitch_range": (float(np.min(step)), float(np.max(step))),
+        "torso_pitch_peak_error": float(np.max(np.abs(pitch - reference))),
+    }
+
+
 def _summary(robot, controller, state, stance, flight, touchdown) -> StepSummary:
     q = dict(stance.quantities)
     f = dict(flight.quantities) if flight is not None else {}
@@ -146,6 +159,8 @@ def _summary(robot, controller, state, stance, flight, touchdown) -> StepSummary
         q["saturated_time"] = per_motor(np.add(q["saturated_time"], f["saturated_time_flight"]))
         q["over_speed_time"] = per_motor(np.add(q["over_speed_time"], f.pop("over_speed_time_flight")))
     q["ground_height"] = state.foot_y
+    if robot.has_torso:
+        q.update(_torso_quantities(robot, stance, flight))
     if f.get("touchdown_angle") is None:  # a passive flight, or none: the gait's (the header's) angle
         f["touchdown_angle"] = controller.touchdown_angle
     slip_to = q["slip_stance_time"]

@@ -97,6 +97,11 @@ class StepSummary:
         [m] the lowest swing foot in stance.
     angular_momentum_about_com, angular_momentum_change_in_stance : float
         [kg m^2/s] H_G at touchdown, and how far it moved in stance.
+    torso_pitch_range : tuple
+        [rad] (lowest, highest) torso pitch theta_T over the step, stance and flight (a robot
+        with a torso; None for the others).
+    torso_pitch_peak_error : float
+        [rad] the largest abs(theta_T - its reference) in stance (a robot with a torso).
     apex_height : float
         [m] of the CoM in flight, above the ground under it at the apex.
     apex_speed : float
@@ -171,6 +176,8 @@ class StepSummary:
     min_swing_clearance: float | None = None
     angular_momentum_about_com: float | None = None
     angular_momentum_change_in_stance: float | None = None
+    torso_pitch_range: tuple | None = None
+    torso_pitch_peak_error: float | None = None
     flight_end: str | None = None
     flight_time: float | None = None
     slip_flight_time: float | None = None
