@@ -41,7 +41,7 @@ def save_gif(
         raise ParameterError(f"fps = {fps}: it must be in [1, 60]")
     n_frames = int(math.ceil(playback.duration / speed_factor * fps)) + 1
     with matplotlib.rc_context(STYLE):
-        fig = Figure(figsize=(6.4, 3.0), dpi=dpi)
+        fig = Figure(figsize=(6.4, 3.9 if biped.has_torso else 3.0), dpi=dpi)
         FigureCanvasAgg(fig)
         ax = fig.subplots()
         com_robot, com_slip = np.asarray(playback.robot_com), np.asarray(playback.slip_com)
@@ -57,6 +57,7 @@ def save_gif(
         ax.plot(com_slip[:, 0], com_slip[:, 1], color=SLIP_COLOR, lw=0.8, alpha=0.6)
         (stance_leg,) = ax.plot([], [], "-", color="#1f77b4", lw=3.0, solid_capstyle="round")
         (swing_leg,) = ax.plot([], [], "-", color="0.45", lw=2.2, solid_capstyle="round")
+        (torso,) = ax.plot([], [], "-", color="#3a7d44", lw=4.0, solid_capstyle="round")
         (hip,) = ax.plot([], [], "o", color=ROBOT_COLOR, ms=9)
         (slip_leg,) = ax.plot([], [], "-", color=SLIP_COLOR, lw=1.5)
         (slip_mass,) = ax.plot([], [], "o", color=SLIP_COLOR, ms=7, alpha=0.9)
@@ -64,16 +65,21 @@ def save_gif(
         scale_text = ax.text(0, 0, "1 m", fontsize=7, ha="center", va="bottom")
         clock = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=7, va="top")
         ax.set_aspect("equal")
-        ax.set_ylim(low - 0.15, 1.0)
-        ax.set_yticks([0.0, 0.5, 1.0])
+        top = 1.6 if biped.has_torso else 1.0
+        ax.set_ylim(low - 0.15, top)
+        ax.set_yticks([0.0, 0.5, 1.0, 1.5][: 4 if biped.has_torso else 3])
         ax.set_ylabel("y [m]")
         ax.set_xlabel("x [m]")
+        handles, labels = [stance_leg, swing_leg, slip_mass], ["robot: stance leg", "swing leg", "SLIP"]
+        if biped.has_torso:
+            handles.insert(2, torso)
+            labels.insert(2, "torso")
         ax.legend(
-            [stance_leg, swing_leg, slip_mass],
-            ["robot: stance leg", "swing leg", "SLIP"],
+            handles,
+            labels,
             fontsize=6,
             loc="upper right",
-            ncol=3,
+            ncol=len(handles),
         )
         fig.tight_layout()
 
@@ -84,6 +90,8 @@ def save_gif(
             stance_leg.set_data(*np.array([p["A"], p["B"], p["H"]]).T)
             swing_leg.set_data(*np.array([p["H"], p["C"], p["D"]]).T)
             hip.set_data([p["H"][0]], [p["H"][1]])
+            if "T" in p:
+                torso.set_data(*np.array([p["H"], p["T"]]).T)
             s_foot, s_com = playback.slip(t)
             slip_leg.set_data([s_foot[0], s_com[0]], [s_foot[1], s_com[1]])
             slip_mass.set_data([s_com[0]], [s_com[1]])
@@ -93,7 +101,7 @@ def save_gif(
             scale.set_data([x0, x0 + 1.0], [-0.08, -0.08])
             scale_text.set_position((x0 + 0.5, -0.075))
             clock.set_text(f"t = {t:.3f} s  ({speed_factor:g}x real time)")
-            return stance_leg, swing_leg, hip, slip_leg, slip_mass, scale, scale_text, clock
+            return stance_leg, swing_leg, torso, hip, slip_leg, slip_mass, scale, scale_text, clock
 
         anim = FuncAnimation(fig, draw, frames=n_frames, blit=False)
         path = Path(path)

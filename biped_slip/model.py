@@ -301,68 +301,22 @@ class Biped:
         return D, C, self.B_paper
 
     def joint_positions(self, q_paper, foot_xy=(0.0, 0.0)) -> dict:
-        """Positions [m] of the points A (stance foot), B, H, C, D (swing foot) at ``q_paper``,
-        with the stance foot at ``foot_xy``, from the URDF's kinematics."""
+        """Positions [m] of the points A (stance foot), B, H, C, D (swing foot) at ``q_paper``, and
+        T (the torso's top) on a robot with a torso, with the stance foot at ``foot_xy``, from the
+        URDF's kinematics."""
         q = self.to_pinocchio(q_paper)
         pin.framesForwardKinematics(self.model, self.data, q)
-        out = {}
-        for point, frame in POINT_FRAMES.items():
-            out[point] = self.data.oMf[self.model.getFrameId(frame)].translation[:2] + np.asarray(foot_xy, float)
-        return out
+        frames = {**POINT_FRAMES, "T": "torso_top"} if self.model.existFrame("torso_top") else POINT_FRAMES
+        return {
+            point: self.data.oMf[self.model.getFrameId(frame)].translation[:2] + np.asarray(foot_xy, float)
+            for point, frame in frames.items()
+        }
 
     def summary(self) -> dict:
         """A JSON-ready description of the robot (paper coordinates)."""
-        arm = {}
-        for j in self.description.joints:
-            jid = self.model.getJointId(j)
-            arm[j] = float(self.model.armature[self.model.joints[jid].idx_v])
-        names = self.coordinate_names
-        springs = []
-        for s, k in zip(self.description.springs, self.springs.k):
-            link, sense = coordinate_expression(self.description.coordinate_map[s.joint], names)
-            motor = (
-                coordinate_expression(self.description.coordinate_map[s.motor_joint], names)[0]
-                if s.motor_joint
-                else None
-            )
-            coord = (f"{motor} - ({link})" if " " in link else f"{motor} - {link}") if motor else link
-            springs.append(
-                {
-                    "name": s.name,
-                    "joint": s.joint,
-                    "motor_joint": s.motor_joint,
-                    "coordinate": coord,
-                    "stiffness": float(k),
-                    "stiffness_stance": s.stiffness_stance,
-                    "stiffness_swing": s.stiffness_swing,
-                    "free_angle": float(sense * s.free_angle) if not s.motor_joint else float(s.free_angle),
-                    "free_angle_urdf": s.free_angle,
-                }
-            )
-        return {
-            "variant": self.variant,
-            "n_stance_coordinates": self.n,
-            "coordinates": list(names),
-            "total_mass": self.total_mass,
-            "gear_ratio": self.gear_ratio,
-            "rotor_inertia": self.rotor_inertia,
-            "armature": arm,
-            "motors": [
-                {
-                    "name": m.name,
-                    "joint": m.joint,
-                    "acts_on": m.acts_on,
-                    "gear_ratio": m.gear_ratio,
-                    "rotor_inertia": m.rotor_inertia,
-                    "limits": m.limits.to_dict(),
-                }
-                for m in self.motors
-            ],
-            "springs": springs,
-            "postures": sorted(self.description.postures),
-            "urdf": str(self.description.urdf_path),
-            "srdf": str(self.description.srdf_path),
-        }
+        from .robot_summary import robot_summary
+
+        return robot_summary(self)
 
 
 def floating_root_joint() -> pin.JointModelComposite:

@@ -485,6 +485,9 @@ def reproduce(
         raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
     if say:
         print(markdown_table(study))
+    from .torso_study import add_torso  # beyond the paper: the robot with a torso beside this one
+
+    add_torso(study, out, say)
     if claim:
         from .claim import add_claim
 

@@ -95,6 +95,13 @@
       <material name="torso"/>
     </visual>
   </link>
+  <joint name="torso_top_joint" type="fixed">
+    <parent link="torso"/>
+    <child link="torso_top"/>
+    <origin xyz="0 0.5 0"/>
+  </joint>
+  <!-- a marker (no mass): the torso's top, for drawings -->
+  <link name="torso_top"/>
   <joint name="hip_mass_joint" type="fixed">
     <parent link="stance_thigh"/>
     <child link="hip_mass"/>

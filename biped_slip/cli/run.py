@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .. import defaults
@@ -251,6 +252,11 @@ def run(args) -> int:
                 f"apex {st.apex_height:.4f} m, speed {st.apex_speed:.3f} m/s, ground {st.ground_height:+.3f} m, "
                 f"peak torque {max(st.peak_torque):.1f} N m"
                 + (f", at a bound {1e3 * max(st.saturated_time):.1f} ms" if any(st.saturated_time) else "")
+                + (
+                    ", torso {:+.1f} to {:+.1f} deg".format(*(math.degrees(x) for x in st.torso_pitch_range))
+                    if st.torso_pitch_range is not None
+                    else ""
+                )
             )
         print(f"  wrote {path} and {len(figures)} figures")
     return 0 if result.end == "completed" else 1

@@ -141,6 +141,8 @@ def run_stride(result, biped, step: int = 1, n_frames: int = 14, title=None):
         style = "-" if arrays["phase"][i] == 0 else "--"
         ax.plot(*np.array([p["A"], p["B"], p["H"]]).T, style, color=c, lw=2.2)
         ax.plot(*np.array([p["H"], p["C"], p["D"]]).T, style, color=c, lw=1.1, alpha=0.8)
+        if "T" in p:  # a torso
+            ax.plot(*np.array([p["H"], p["T"]]).T, style, color=c, lw=3.0, alpha=0.8)
         ax.plot(*p["H"], "o", color=c, ms=5)
     ax.plot(arrays["com"][sel, 0], arrays["com"][sel, 1], ":", color="k", lw=1.2, label="CoM path")
     sm = ScalarMappable(cmap=cmap, norm=Normalize(0.0, 1e3 * (t1 - t0)))
@@ -152,7 +154,10 @@ def run_stride(result, biped, step: int = 1, n_frames: int = 14, title=None):
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(
-        title or f"One stride (step {step}): stance solid, flight dashed; thick: the leg that was in stance", fontsize=9
+        title
+        or f"One stride (step {step}): stance solid, flight dashed; thick: the leg that was in stance"
+        + ("; the bar above the hip: the torso" if biped.has_torso else ""),
+        fontsize=9,
     )
     return fig
 

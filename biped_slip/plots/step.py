@@ -88,6 +88,8 @@ def stick_diagram(result, biped, n_frames: int = 9, title=None):
         c = cmap(k / max(1, len(idx) - 1))
         ax.plot(*np.array([p["A"], p["B"], p["H"]]).T, "-", color=c, lw=2.4)
         ax.plot(*np.array([p["H"], p["C"], p["D"]]).T, "-", color=c, lw=1.2, alpha=0.7)
+        if "T" in p:  # a torso
+            ax.plot(*np.array([p["H"], p["T"]]).T, "-", color=c, lw=3.5, alpha=0.8)
         ax.plot(*p["H"], "o", color=c, ms=6)
     ax.plot(stance["com"][:, 0], stance["com"][:, 1], ":", color="k", lw=1.2, label="CoM path")
     sm = ScalarMappable(cmap=cmap, norm=Normalize(1e3 * t[0], 1e3 * t[-1]))
@@ -98,7 +100,8 @@ def stick_diagram(result, biped, n_frames: int = 9, title=None):
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(
-        title or "Fig. 3b: the robot in stance, touchdown to take-off\n(thick: stance leg, thin: swing leg, dot: hip)",
+        title
+        or "Fig. 3b: the robot in stance, touchdown to take-off\n(thick: stance leg, thin: swing leg, dot: hip; above it the torso, if any)",
         fontsize=10,
     )
     return fig
