@@ -34,7 +34,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.js
 # wall-clock times; the solver's evaluation count; the paper's claim (16 bounded runs of 20 steps:
 # reproduce's, too slow for the suite; tests/test_study.py checks it shrunk to one speed)
 NOT_COMPARED = {"seconds", "rhs_evaluations", "paper_claim"}
-NOISE = {"sync_error", "rho", "gamma", "residual", "takeoff_time_difference"}
+NOISE = {"sync_error", "rho", "gamma", "residual", "takeoff_time_difference", "torso_pitch_peak_error"}
 SAMPLED = {
     "peak_torque",
     "peak_joint_torque",
@@ -46,6 +46,8 @@ SAMPLED = {
     "peak_normal_force",
     "peak_force",
     "value",
+    "torso_share",
+    "torso_pitch_range",
 }
 EDGE = {"min_normal_force_interior", "friction_coefficient_needed"}
 TIMES = {"time"}
@@ -102,6 +104,7 @@ def _compare(ours, ref, path, bad, kind="smooth", scale=None):
 
 def _ours(study):
     from biped_slip.study import ASSUMPTIONS, PAPER
+    from biped_slip.torso_study import run_torso_cases
 
     return json.loads(
         json.dumps(
@@ -114,6 +117,7 @@ def _ours(study):
                 "assumptions": list(ASSUMPTIONS),
                 "beyond_the_paper": {name: study.beyond[name].step_summary() for name in study.beyond},
                 "series_stiffness_study": study.stiffness_study,
+                "torso": run_torso_cases(study.gait, study.config.rotor_inertia, study.config.gear_ratio),
             },
             default=float,
         )

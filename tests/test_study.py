@@ -82,6 +82,27 @@ def test_readme_table_matches_the_command(reproduced):
     assert (README.parent / "docs" / "results" / "fig3a.png").is_file()
 
 
+def test_the_torso_robot_beside_the_point_mass_robot(reproduced):
+    d = json.loads((reproduced / "results.json").read_text())
+    torso = d["torso"]
+    assert set(torso) == {"torso_rotor", "torso_norotor", "torso_nospring_rotor", "torso_nospring_norotor"}
+    for c in torso.values():
+        assert c["stance_end"] == "takeoff" and max(c["sync_error"].values()) <= 1e-9
+        assert c["motors"] == ["stance_hip", "swing_hip", "stance_knee", "swing_knee"]
+        assert c["torso_pitch_peak_error"] <= 1e-9  # it starts upright and at rest: the PD holds it there
+        # the torso task's share is part of each motor's torque, not more
+        assert all(0 <= share <= peak + 1e-9 for share, peak in zip(c["torso_share"], c["peak_torque"]))
+        assert max(c["torso_share"]) > 1.0  # holding the torso costs something
+    # parallel springs lower the peak torque of the torso robot too (with rotor inertia)
+    assert max(torso["torso_rotor"]["peak_torque"]) < max(torso["torso_nospring_rotor"]["peak_torque"])
+    md = (reproduced / "results.md").read_text()
+    assert "## Beyond the paper: a robot with a torso" in md and "| torso, parallel springs, with rotor inertia |" in md
+    block = re.search(r"<!-- torso-table:start -->\n(.*?)\n<!-- torso-table:end -->", README.read_text(), re.S)
+    assert block, "README lacks the torso table markers"
+    table = md.split("## Beyond the paper: a robot with a torso", 1)[1].split("\n\n", 2)[2].split("\n\n", 1)[0]
+    assert block.group(1).strip() == table.strip()
+
+
 def test_unwritable_folder_is_one_line(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
