@@ -31,7 +31,7 @@ POINT_MASS_CASES = ("parallel_rotor", "parallel_norotor", "nospring_rotor", "nos
 
 
 def torso_share(biped, result, slip) -> list[float]:
-    """Each motor's peak |u - u0| [N m] over the stance: the torque the torso task adds to the CoM
+    """Each motor's peak ``abs(u - u0)`` [N m] over the stance: the torque the torso task adds to the CoM
     task's least-norm torque u0 at the same state."""
     stance = result.phase(0, 0)
     law = SynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip)

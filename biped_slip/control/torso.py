@@ -12,7 +12,7 @@ u = u0 + N z, N an orthonormal basis of B''s null space and z the least-norm sol
 (b_T N) z = theta_T_ddot* - f_T - b_T u0; the last direction of u is spent by the allocation
 (least norm: u is then the least-norm u that meets both tasks). Where b_T N is (nearly) zero the
 torso cannot be moved without moving the CoM: the CoM task is kept, the torso task dropped, and
-:attr:`TorsoTaskState.reachable` says so; :attr:`TorsoTaskState.condition` is |b_T N| / |b_T|
+:attr:`TorsoTaskState.reachable` says so; :attr:`TorsoTaskState.condition` is ``norm(b_T N) / norm(b_T)``
 (1: the torso is free of the CoM task, 0: it is not reachable at all).
 """
 
@@ -27,7 +27,7 @@ import pinocchio as pin
 from ..errors import ParameterError
 from .allocation import null_basis
 
-#: Below this |b_T N| / |b_T| the torso task is taken as unreachable in the null space.
+#: Below this ``norm(b_T N) / norm(b_T)`` the torso task is taken as unreachable in the null space.
 TORSO_CONDITION_TOLERANCE = 1e-6
 
 
@@ -35,11 +35,16 @@ TORSO_CONDITION_TOLERANCE = 1e-6
 class TorsoTask:
     """The torso pitch's reference and PD (the second task of the law).
 
-    pitch : [rad] the reference torso pitch theta_T (absolute, from the upward vertical,
+    Attributes
+    ----------
+    pitch : float
+        [rad] the reference torso pitch theta_T (absolute, from the upward vertical,
         counter-clockwise positive: > 0 leans back); 0 is upright.
-    frequency : [rad/s] the PD's natural frequency w: the pitch error obeys
+    frequency : float
+        [rad/s] the PD's natural frequency w: the pitch error obeys
         e_ddot + 2 zeta w e_dot + w^2 e = 0 while the task is reachable.
-    damping : zeta, the PD's damping ratio (1: critical).
+    damping : float
+        zeta, the PD's damping ratio (1: critical).
     """
 
     pitch: float = 0.0
@@ -93,7 +98,7 @@ def pitch_row(model: pin.Model, link: str = "torso") -> np.ndarray | None:
 @dataclass
 class TorsoTaskState:
     """What the torso task did at the last evaluation: the pitch [rad], its rate [rad/s], the
-    condition |b_T N| / |b_T| and whether the task was met."""
+    condition ``norm(b_T N) / norm(b_T)`` and whether the task was met."""
 
     pitch: float = 0.0
     pitch_rate: float = 0.0
