@@ -115,8 +115,8 @@ def solve_touchdown_posture(
     knees = _knees(biped)  # q2, q4 (flexion negative) among the link coordinates
     knee_rows = -np.eye(links.size)[knees]
 
-    torso = biped.torso_row  # a torso: its pitch stays the posture's (upright in the shipped ones)
-    torso_target = None if torso is None else float(torso @ biped.to_pinocchio(full(q_ref)))
+    torso = biped.torso_row  # a torso: at the pitch its task holds (upright by default)
+    torso_target = None if torso is None else biped.options.torso_task.pitch
 
     def eq(x):
         p = polar(x)

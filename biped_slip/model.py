@@ -389,6 +389,7 @@ def build_biped(
     urdf_path=None,
     srdf_path=None,
     limits=None,
+    torso=None,
 ) -> Biped:
     """Build the stance and flight models of a variant.
 
@@ -400,6 +401,8 @@ def build_biped(
     stiffness : {spring name: [N m/rad]} overrides for the stance phase.
     limits : the motors' limits instead of the description's (rotor side): one
         :class:`~biped_slip.actuators.ActuatorLimits` for every motor, or {motor name: ActuatorLimits}.
+    torso : a robot with a torso: its pitch's reference and PD (a
+        :class:`~biped_slip.records.TorsoTask`; None: upright, 40 rad/s, critically damped).
     urdf_path, srdf_path : a user's description instead of an installed variant (the same frame
         names; see ``urdf/``); the SRDF defaults to the URDF's path with the suffix ``.srdf``. The
         Biped's ``variant`` is then the URDF's robot name.
@@ -409,7 +412,7 @@ def build_biped(
     UnknownVariantError, DescriptionError, ParameterError
     """
     urdf_path, srdf_path = _resolve_files(variant, urdf_path, srdf_path)
-    options = ModelOptions(rotor_inertia, gear_ratio, tuple(sorted((stiffness or {}).items())), limits or ())
+    options = ModelOptions(rotor_inertia, gear_ratio, tuple(sorted((stiffness or {}).items())), limits or (), torso)
     description = load_description(urdf_path, srdf_path)
     if description.urdf_path not in {f.urdf_path for f in VARIANTS.values()}:
         variant = description.name
@@ -444,6 +447,8 @@ def build_biped(
             "the series variant needs rotor_inertia > 0 kg m^2: its motor output shafts are "
             "massless, so without rotor inertia the mass matrix is singular"
         )
+    if options.torso is not None and not model.existFrame("torso"):
+        raise ParameterError(f"a torso task for the {variant} robot, which has no torso (no link 'torso')")
     stiff = dict(options.stiffness)
     root = model.joints[model.getJointId(description.root_joint)].idx_v
     fj = list(range(2, flight.njoints))

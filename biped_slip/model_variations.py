@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ParameterError
-from .records import ActuatorLimits
+from .records import ActuatorLimits, TorsoTask
 
 if TYPE_CHECKING:  # model.py imports ModelOptions from here
     from .model import Biped
@@ -35,12 +35,16 @@ class ModelOptions:
     limits : tuple of (motor name, ActuatorLimits) pairs
         The motors' limits (rotor side) instead of the description's, by motor name ("*": every
         motor); an ActuatorLimits or a {name: ActuatorLimits} mapping is accepted too.
+    torso : TorsoTask | None
+        A robot with a torso: the torso pitch's reference and PD, the law's second task (None:
+        upright, 40 rad/s, critically damped).
     """
 
     rotor_inertia: float | None = None
     gear_ratio: float | None = None
     stiffness: tuple = ()
     limits: tuple = ()
+    torso: TorsoTask | None = None
 
     def __post_init__(self):
         if self.rotor_inertia is not None and not (math.isfinite(self.rotor_inertia) and self.rotor_inertia >= 0):
@@ -61,6 +65,13 @@ class ModelOptions:
             if not isinstance(value, ActuatorLimits):
                 raise ParameterError(f"limits of motor {name!r}: {value!r} is not an ActuatorLimits")
         object.__setattr__(self, "limits", tuple(limits))
+        if self.torso is not None and not isinstance(self.torso, TorsoTask):
+            raise ParameterError(f"torso = {self.torso!r}: a TorsoTask (pitch [rad], frequency [rad/s], damping)")
+
+    @property
+    def torso_task(self) -> TorsoTask:
+        """The torso task in force (:attr:`torso`, or the default one)."""
+        return self.torso or TorsoTask()
 
     def limits_of(self, motor: str, default: ActuatorLimits) -> ActuatorLimits:
         """The limits of ``motor``: its override, else every motor's ("*"), else ``default``."""

@@ -201,3 +201,54 @@ class Body:
     mass: float
     com: tuple[float, float, float]
     izz: float
+
+
+@dataclass(frozen=True)
+class TorsoTask:
+    """The torso pitch's reference and PD (the second task of the law).
+
+    Attributes
+    ----------
+    pitch : float
+        [rad] the reference torso pitch theta_T (absolute, from the upward vertical,
+        counter-clockwise positive: > 0 leans back); 0 is upright.
+    frequency : float
+        [rad/s] the PD's natural frequency w: the pitch error obeys
+        e_ddot + 2 zeta w e_dot + w^2 e = 0 while the task is reachable.
+    damping : float
+        zeta, the PD's damping ratio (1: critical).
+    """
+
+    pitch: float = 0.0
+    frequency: float = 40.0
+    damping: float = 1.0
+
+    def __post_init__(self):
+        if not math.isfinite(self.pitch) or abs(self.pitch) >= math.pi / 2:
+            raise ParameterError(f"torso pitch = {self.pitch} rad: it must be finite, within (-pi/2, pi/2)")
+        if not (math.isfinite(self.frequency) and self.frequency >= 0):
+            raise ParameterError(f"torso frequency = {self.frequency} rad/s: it must be >= 0 and finite")
+        if not (math.isfinite(self.damping) and self.damping >= 0):
+            raise ParameterError(f"torso damping = {self.damping}: it must be >= 0 and finite")
+
+    def error_decay(self, e0: float, e0_dot: float, t):
+        """The pitch error [rad] the PD gives at time(s) ``t`` [s] from error ``e0`` [rad] and its
+        rate ``e0_dot`` [rad/s]: the closed-form solution of the PD's error equation."""
+        w, z = self.frequency, self.damping
+        import numpy as np
+
+        t = np.asarray(t, float)
+        if w == 0:
+            return e0 + e0_dot * t
+        if math.isclose(z, 1.0):
+            return (e0 + (e0_dot + w * e0) * t) * np.exp(-w * t)
+        if z < 1:
+            wd = w * math.sqrt(1 - z * z)
+            return np.exp(-z * w * t) * (e0 * np.cos(wd * t) + (e0_dot + z * w * e0) / wd * np.sin(wd * t))
+        s = w * math.sqrt(z * z - 1)
+        r1, r2 = -z * w + s, -z * w - s
+        c2 = (e0_dot - r1 * e0) / (r2 - r1)
+        return (e0 - c2) * np.exp(r1 * t) + c2 * np.exp(r2 * t)
+
+    def to_dict(self) -> dict:
+        return asdict(self)

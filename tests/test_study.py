@@ -88,7 +88,7 @@ def test_the_torso_robot_beside_the_point_mass_robot(reproduced):
     assert set(torso) == {"torso_rotor", "torso_norotor", "torso_nospring_rotor", "torso_nospring_norotor"}
     for c in torso.values():
         assert c["stance_end"] == "takeoff" and max(c["sync_error"].values()) <= 1e-9
-        assert c["motors"] == ["stance_hip", "swing_hip", "stance_knee", "swing_knee"]
+        assert c["motors"] == ["stance hip", "swing hip", "stance knee", "swing knee"]
         assert c["torso_pitch_peak_error"] <= 1e-9  # it starts upright and at rest: the PD holds it there
         # the torso task's share is part of each motor's torque, not more
         assert all(0 <= share <= peak + 1e-9 for share, peak in zip(c["torso_share"], c["peak_torque"]))

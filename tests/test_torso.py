@@ -121,8 +121,10 @@ def test_the_periodic_gait_with_the_torso(torso_gait):
     assert torso_gait.posture[4] == pytest.approx(0.0, abs=1e-12) and torso_gait.rates[4] == pytest.approx(0, abs=1e-9)
 
 
-def test_twenty_steps_with_the_torso_upright(torso, torso_gait, default_gait):
-    result = run(torso, default_gait, steps=20, robot_gait=torso_gait)
+@pytest.mark.parametrize("variant", ["torso", "torso_nospring"])
+def test_twenty_steps_with_the_torso_upright(variant, torso, torso_gait, default_gait):
+    robot = torso if variant == "torso" else build_biped(variant)
+    result = run(robot, default_gait, steps=20, robot_gait=torso_gait if variant == "torso" else None)
     assert result.end == "completed" and len(result.steps) == 20
     for s in result.steps:
         assert max(s.sync_error_rho, s.sync_error_gamma) <= 1e-8
@@ -131,3 +133,35 @@ def test_twenty_steps_with_the_torso_upright(torso, torso_gait, default_gait):
         assert -math.radians(5) <= lo <= hi <= math.radians(5)
         assert s.min_swing_clearance > 0
     assert max(s.torso_pitch_range[1] for s in result.steps) > math.radians(0.5)  # the torso does move in flight
+
+
+def test_the_torso_task_is_a_parameter_of_the_robot(default_gait):
+    leaning = build_biped("torso", torso=TorsoTask(pitch=0.1, frequency=60.0))
+    step = simulate_step(leaning, default_gait, with_flight=False)
+    s = step.steps[0]
+    assert s.q0[4] == pytest.approx(0.1, abs=1e-12)  # the touchdown posture holds the task's pitch
+    assert s.torso_pitch_peak_error <= 1e-9 and max(s.sync_error_rho, s.sync_error_gamma) <= 1e-9
+    from biped_slip.running.inputs import build_robot, robot_inputs
+
+    again = build_robot(robot_inputs(leaning))  # a run's inputs rebuild it
+    assert again.options.torso_task == TorsoTask(pitch=0.1, frequency=60.0)
+    with pytest.raises(ParameterError, match="no torso"):
+        build_biped("parallel", torso=TorsoTask())
+    with pytest.raises(ParameterError, match="frequency"):
+        TorsoTask(frequency=-1.0)
+
+
+def test_the_command_line_speaks_torso(tmp_path, capsys):
+    import json
+
+    from biped_slip.cli import main
+
+    assert main(["simulate", "--variant", "torso", "--torso-pitch", "0.05", "--out", str(tmp_path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["q0"][4] == pytest.approx(0.05) and d["torso_pitch_peak_error"] <= 1e-9
+    assert main(["simulate", "--variant", "parallel", "--torso-pitch", "0.05", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "no torso" in err and "Traceback" not in err
+    assert main(["model", "--variant", "torso", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert len(d["motors"]) == 4 and d["total_mass"] == pytest.approx(80.0) and d["torso"]["mass"] == 40.0

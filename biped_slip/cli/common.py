@@ -113,6 +113,42 @@ def add_model_args(p, own_robot: bool = True) -> None:
     )
 
 
+def add_torso_args(p) -> None:
+    """--torso-pitch, --torso-frequency, --torso-damping: the torso task of a robot with a torso."""
+    from ..records import TorsoTask
+
+    d = TorsoTask()
+    p.add_argument(
+        "--torso-pitch",
+        type=float,
+        default=None,
+        metavar="RAD",
+        help=f"a robot with a torso: the torso pitch it holds [rad] from the vertical, > 0 back (default {d.pitch:g})",
+    )
+    p.add_argument(
+        "--torso-frequency",
+        type=float,
+        default=None,
+        metavar="RAD_S",
+        help=f"the torso PD's natural frequency [rad/s] (default {d.frequency:g})",
+    )
+    p.add_argument(
+        "--torso-damping",
+        type=float,
+        default=None,
+        help=f"the torso PD's damping ratio (default {d.damping:g}: critical)",
+    )
+
+
+def torso_task(args):
+    """The TorsoTask the torso arguments ask for (None where none is given)."""
+    from ..records import TorsoTask
+
+    given = {k: getattr(args, f"torso_{k}", None) for k in ("pitch", "frequency", "damping")}
+    given = {k: v for k, v in given.items() if v is not None}
+    return TorsoTask(**given) if given else None
+
+
 def build_robot(args, stiffness=None):
     """The robot the model arguments name (with the limit arguments' motor limits, where the
     command has them)."""
@@ -127,6 +163,7 @@ def build_robot(args, stiffness=None):
             urdf_path=getattr(args, "urdf", None),
             srdf_path=getattr(args, "srdf", None),
             limits=limits,
+            torso=torso_task(args),
         )
 
     biped = build()

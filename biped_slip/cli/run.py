@@ -14,6 +14,7 @@ from .common import (
     add_limit_args,
     add_model_args,
     add_stance_args,
+    add_torso_args,
     build_robot,
     find_gait,
     option,
@@ -57,6 +58,7 @@ def add_parser(sub) -> None:
     p.add_argument("--no-feedback", action="store_true", help="the paper's law alone in stance")
     add_law_arg(p)
     add_stance_args(p, feedback=False)
+    add_torso_args(p)
     add_limit_args(p)
     option(
         p,

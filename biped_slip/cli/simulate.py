@@ -16,6 +16,7 @@ from .common import (
     add_limit_args,
     add_model_args,
     add_stance_args,
+    add_torso_args,
     build_robot,
     find_gait,
     float_list,
@@ -39,6 +40,7 @@ def add_parser(sub) -> None:
     p.add_argument("--zero-angular-momentum", action="store_true", help="also zero angular momentum about the CoM")
     add_law_arg(p, series=True)
     add_stance_args(p)
+    add_torso_args(p)
     add_limit_args(p)
     p.add_argument(
         "--series-stiffness",

@@ -410,9 +410,9 @@ def biped_law(biped, slip: SlipParams, qp: bool = False, **kwargs) -> Synchroniz
     kwargs.setdefault("limits", biped.motor_limits if biped.limited else None)
     torso = kwargs.pop("torso_task", None)
     if biped.torso_row is not None:
-        from .torso import TorsoLawTask, TorsoTask
+        from .torso import TorsoLawTask
 
-        kwargs["torso"] = TorsoLawTask(biped.torso_row, torso or TorsoTask(), biped.n_motors)
+        kwargs["torso"] = TorsoLawTask(biped.torso_row, torso or biped.options.torso_task, biped.n_motors)
     if qp:
         from .qp import QPSynchronizationLaw
 

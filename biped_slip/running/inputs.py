@@ -10,7 +10,7 @@ from ..assets import VARIANTS
 from ..errors import ParameterError
 from ..gait import PeriodicGait, find_periodic_gait
 from ..model import Biped, build_biped
-from ..records import ActuatorLimits
+from ..records import ActuatorLimits, TorsoTask
 from ..slip import SlipParams
 
 
@@ -26,6 +26,7 @@ def robot_inputs(biped: Biped) -> dict:
         "gear_ratio": o.gear_ratio,
         "stiffness": dict(o.stiffness),
         "limits": {name: lim.to_dict() for name, lim in o.limits},
+        "torso": o.torso.to_dict() if o.torso is not None else None,
     }
 
 
@@ -41,6 +42,7 @@ def build_robot(inputs: dict) -> Biped:
             urdf_path=inputs.get("urdf"),
             srdf_path=inputs.get("srdf"),
             limits=limits or None,
+            torso=TorsoTask(**inputs["torso"]) if inputs.get("torso") else None,
         )
     except TypeError as exc:
         raise ParameterError(f"the recorded robot {inputs!r} cannot be rebuilt: {exc}") from None
