@@ -194,7 +194,9 @@ class MujocoPlant:
         self.data.qvel[self.dadr] = vf
         self.data.time = float(t0)
         mujoco.mj_forward(self.model, self.data)
-        self.stance_foot = 1  # whose knee carries the stance stiffness
+        #: the physical foot MuJoCo's tree is rooted at (its geom "foot_1"): the stance foot, re-rooted
+        #: at each touchdown (see :meth:`_reroot`)
+        self.root_foot = 1
         self._set_springs(1)
         self.events: list = []
         self.fallen: str | None = None
@@ -209,6 +211,7 @@ class MujocoPlant:
         return float(self.data.time)
 
     def _set_springs(self, foot: int) -> None:
+        """The knees' stiffness for a stance on MuJoCo's foot ``foot`` (1: the root's)."""
         stiff = self.model.jnt_stiffness
         for dof, k in self._stiffness[foot]:
             jid = self.model.dof_jntid[dof]
@@ -216,10 +219,32 @@ class MujocoPlant:
                 stiff[jid, 0] = k
             else:
                 stiff[jid] = k
-        self.stance_foot = foot
+
+    def _reroot(self) -> None:
+        """Root MuJoCo's tree at the other foot (the one that just landed), the same physical state
+        in the other coordinates (the legs are identical, so one model serves both).
+
+        MuJoCo's constraint acceleration is J qacc: it leaves out Jdot qvel. For a foot at the end
+        of the chain that term is the centripetal acceleration of a leg turning at 10 to 20 rad/s
+        (about 150 m/s^2 in stance), so a stance on that foot sees a contact that pushes three times
+        too hard and chatters (the foot leaves the ground every other step, at any timestep, solver
+        or solref). A foot at the root, on the two slides, has no such term: the stance foot is
+        always the root here."""
+        mj, d, r = self._mj, self.data, self.options.foot_radius
+        q = np.array(d.qpos[self.qadr], float)
+        v = np.array(d.qvel[self.dadr], float)
+        q[1] -= r
+        q, v = self.frames.swap_root(q, v)
+        q[1] += r
+        d.qpos[self.qadr] = q
+        d.qvel[self.dadr] = v
+        d.qacc_warmstart[:] = 0.0
+        self.root_foot = 3 - self.root_foot
+        self._set_springs(1)
+        mj.mj_forward(self.model, d)
 
     def _contacts(self):
-        """(force (2, 2) on each foot [N], penetration (2,) [m], contact flags)."""
+        """(force (2, 2) on each physical foot [N], penetration (2,) [m], contact flags)."""
         mj, m, d = self._mj, self.model, self.data
         force, pen = np.zeros((2, 2)), np.zeros(2)
         for i in range(d.ncon):
@@ -233,6 +258,8 @@ class MujocoPlant:
                         f = -f
                     force[k] += f[:2]
                     pen[k] = max(pen[k], -c.dist)
+        if self.root_foot == 2:  # MuJoCo's geoms foot_1, foot_2 are the physical feet 2, 1
+            force, pen = force[::-1].copy(), pen[::-1].copy()
         flags = [bool(force[k, 1] > 0.0) for k in range(2)]
         return force, pen, flags
 
@@ -240,7 +267,7 @@ class MujocoPlant:
         """Hold the torques ``u`` [N m] (labelled for a stance on foot ``labels``) for ``dt`` [s]:
         MuJoCo's steps, the knees' springs following the contacts."""
         mj = self._mj
-        self.data.ctrl[:] = self.frames.torques(u, labels, 1)
+        self.data.ctrl[:] = self.frames.torques(u, labels, self.root_foot)
         steps = max(int(round(dt / self.options.timestep)), 1)
         for _ in range(steps):
             mj.mj_step(self.model, self.data)
@@ -250,11 +277,13 @@ class MujocoPlant:
             for k in range(2):
                 if flags[k] and not self._contact[k]:
                     self.events.append(("touchdown", self.t, k + 1, None))
-                    if k + 1 != self.stance_foot:
-                        self._set_springs(k + 1)
                 elif self._contact[k] and not flags[k]:
                     self.events.append(("takeoff", self.t, k + 1, None))
             self._contact = flags
+            landed = 3 - self.root_foot
+            if flags[landed - 1] and not flags[self.root_foot - 1]:  # a landing: it becomes the root
+                self._reroot()
+                self.data.ctrl[:] = self.frames.torques(u, labels, self.root_foot)
         if not np.all(np.isfinite(self.data.qpos)):
             self.fallen = "non_finite_state"
         elif self.data.qpos[self.qadr[1]] < -0.5:
@@ -267,7 +296,7 @@ class MujocoPlant:
         v = np.array(self.data.qvel[self.dadr], float)
         q[1] -= self.options.foot_radius  # the foot point, not the sphere's centre
         force, pen, flags = self._contacts()
-        q, v = self.frames.rooted(q, v, 1, root)
+        q, v = self.frames.rooted(q, v, self.root_foot, root)
         return Measurement(self.t, q, v, tuple(flags), force, pen)
 
     def take_peaks(self):

@@ -188,9 +188,15 @@ class SampledRun:
         xy, qs, vs = self._stance_coordinates(meas)
         x0 = polar_state(c.model, qs, vs)
         # the SLIP touches down where the robot does: a foot that lands early (the CoM farther
-        # than l0 from it) starts a SLIP whose rest length is that distance, else its leg would
-        # pull on the ground and the law lift the foot off again
-        slip = replace(c.slip, leg_length=float(x0[0])) if x0[0] > c.slip.leg_length else c.slip
+        # than l0 from it) starts a SLIP whose rest length is that distance (else its leg would
+        # pull on the ground and the law lift the foot off again) and decays back to l0
+        # (SlipParams.rest_excess: a rest length kept long would take off long, with the extra
+        # energy: in MuJoCo the apex then climbed 4 cm in 3 steps)
+        excess = float(x0[0]) - c.slip.leg_length
+        slip = replace(c.slip, rest_excess=excess) if excess > 0 else c.slip
+        H = flight_angular_momentum(self.robot, meas.q, meas.v)
+        if c.policy is not None:  # the terrain policy's stance: rest length, H_G and energy back to the gait's
+            slip = c.policy.stance_slip(c.slip, x0, H)
         try:
             stance = simulate_slip_stance(slip, x0)
             t_slip = float(stance.duration)
@@ -199,7 +205,7 @@ class SampledRun:
         reference = slip_stance_reference(slip, x0, duration=max(0.3, 3 * (t_slip if math.isfinite(t_slip) else 0.1)))
         q0, qd0 = self.robot.to_paper(qs, vs)
         self.steps.append(_Step(index, foot, meas.t, xy, q0, qd0, x0, t_slip, reference))
-        self.steps[-1].angular_momentum.append(flight_angular_momentum(self.robot, meas.q, meas.v))
+        self.steps[-1].angular_momentum.append(H)
         self._law, self._on_slip = c.stance_law(self.robot, slip=slip)
         self.plant.take_peaks()  # the step's peaks start here
         self.steps[-1].rhs_evaluations.append(self.plant.nfev)
@@ -238,7 +244,16 @@ class SampledRun:
             m, self._data[id(m)], meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u
         )
         try:
-            step.plan = plan_controller_flight(c, meas.q, meas.v, a)
+            if c.policy is None:
+                step.plan = plan_controller_flight(c, meas.q, meas.v, a)
+            else:  # the policy's touchdown angle for the measured take-off, over the ground it stands on
+                from types import SimpleNamespace
+
+                from ..running.flight import _aim
+
+                here = SimpleNamespace(foot_x=float(step.foot_xy[0]), foot_y=float(step.foot_xy[1]))
+                alpha, posture, height = _aim(c, meas.q, meas.v, here)
+                step.plan = plan_controller_flight(c, meas.q, meas.v, a, alpha, posture, height)
         except SlipFallError:
             step.end = "no_flight"
             return "failed"
@@ -394,8 +409,20 @@ def run_sampled(
     mujoco = mujoco or MujocoOptions()
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
+    from ..running.runs import terrain_policy
+
+    # the controller does not model MuJoCo's world (soft contact, a foot that is a sphere): there
+    # "auto" is the terrain policy (deadbeat angle, the stance's energy and H_G regulated)
+    deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
+    policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
     controller = Controller(
-        biped, gait.params, gait.touchdown_angle, options, law=law, target_posture=robot_gait.posture
+        biped,
+        gait.params,
+        gait.touchdown_angle,
+        options,
+        law=law,
+        target_posture=robot_gait.posture,
+        policy=terrain_policy(gait, policy_options, False, robot_gait.angular_momentum),
     )
     q, qd = robot_gait.posture, robot_gait.rates
     if plant == "pinocchio":
