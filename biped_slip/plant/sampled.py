@@ -183,8 +183,22 @@ class SampledRun:
         foot, _, qs, vs = self.robot.flight_to_stance(meas.q, meas.v)
         return np.asarray(foot, float), qs, vs
 
+    def _stuck(self, meas):
+        """The measured state with the stance foot (the coordinates' root) stopped as a rigid
+        impact would stop it (Pinocchio's impulse dynamics): a soft contact (MuJoCo's) spreads
+        the landing's impact over the first ms of the stance, after the tick that saw the
+        contact, so the SLIP, its H_G and energy targets start from the state that impact leads to."""
+        m = self.robot.flight_model
+        if float(np.linalg.norm(meas.v[:2])) <= 1e-9:
+            return meas
+        J = np.zeros((2, m.nv))
+        J[0, 0] = J[1, 1] = 1.0  # the root's slides: the stance foot's velocity
+        v = pin.impulseDynamics(m, self._data[id(m)], meas.q, meas.v, J, 0.0).copy()
+        return replace(meas, v=v)
+
     def _start_stance(self, meas, foot: int, index: int) -> None:
         c = self.controller
+        meas = self._stuck(meas)
         xy, qs, vs = self._stance_coordinates(meas)
         x0 = polar_state(c.model, qs, vs)
         # the SLIP touches down where the robot does: a foot that lands early (the CoM farther
@@ -220,7 +234,7 @@ class SampledRun:
         return pin.integrate(model, q, v * h + 0.5 * a * h * h), v + a * h, h
 
     def _stance_torques(self, meas, step: _Step) -> np.ndarray:
-        _, qs, vs = self._stance_coordinates(meas)
+        _, qs, vs = self._stance_coordinates(self._stuck(meas))
         r = self.robot
         qs, vs, h = self._ahead(r.model, r.springs, r.B, qs, vs)
         tau = meas.t + h - step.t0
