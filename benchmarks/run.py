@@ -342,8 +342,7 @@ def bench_running(quick: bool) -> dict:
 
 def bench_sampled(quick: bool) -> dict:
     """The controller sampled at 1 kHz (biped_slip.plant): wall time over simulated time for a run
-    on the project's engine (20 steps; 3 quick) and for MuJoCo's first step (the MuJoCo run does
-    not get past its first landing yet: see the README)."""
+    on the project's engine and on MuJoCo (20 steps each; 3 quick)."""
     from biped_slip.gait import find_periodic_gait
     from biped_slip.model import build_biped
     from biped_slip.plant import run_sampled
@@ -353,7 +352,7 @@ def bench_sampled(quick: bool) -> dict:
     robot_gait = find_robot_gait(biped, gait)
     steps = 3 if quick else 20
     out = {}
-    for plant, n in (("pinocchio", steps), ("mujoco", 1)):
+    for plant, n in (("pinocchio", steps), ("mujoco", steps)):
         result = None
 
         def go(plant=plant, n=n):

@@ -117,6 +117,45 @@ def test_mujoco_stance(default_gait):
     assert abs(s.stance_time - s.slip_stance_time) <= 2e-3
 
 
+def test_mujoco_runs_twenty_steps(robot_and_gait, default_gait):
+    """The issue's must-show on MuJoCo at 1 kHz: 20 steps, every apex within 1 cm of the gait's,
+    the stance foot travels at most 1 mm, the CoM within 1 mm of the SLIP in every stance, and the
+    peak torques within 20 % of the ideal run's, motor by motor."""
+    biped, rg = robot_and_gait
+    r = run_sampled(biped, default_gait, steps=20, control_rate=1000.0, robot_gait=rg, plant="mujoco")
+    assert r.end == "completed" and r.steps_completed == 20
+    apex0 = default_gait.to_dict()["apex_height"]
+    for s in r.steps:
+        assert abs(s.apex_height - apex0) <= 0.01 and abs(s.apex_speed - default_gait.vx) <= 0.02 * default_gait.vx
+        assert 0 < s.foot_slip <= 1e-3
+        assert s.sync_error_rho <= 1e-3 and s.sync_error_gamma * 0.69 <= 1e-3
+        assert 0 < s.penetration_peak <= 1e-4 and s.contact_force_peak > 0
+        assert abs(s.angular_momentum_change_in_stance) <= 0.5  # the soft impact's H_G change is not left to the flight
+    ideal = bs.run(biped, default_gait, steps=20, robot_gait=rg)
+    peak = np.max([s.peak_torque for s in r.steps], axis=0)
+    ideal_peak = np.max([s.peak_torque for s in ideal.steps], axis=0)
+    assert np.all(peak <= 1.2 * ideal_peak) and np.all(peak >= 0.8 * ideal_peak), (peak, ideal_peak)
+
+
+def test_mujoco_stance_foot_is_the_root_after_each_landing(default_gait):
+    """MuJoCo leaves J_dot qvel out of a contact's acceleration: the stance foot must be the tree's
+    root (no such term), so the plant re-roots at each landing; the re-rooted state is the same
+    physical state (the other foot's position, the CoM and the energy unchanged)."""
+    from biped_slip.plant.mujoco_world import MujocoPlant
+
+    biped = bs.build_biped("parallel")
+    rg = find_robot_gait(biped, default_gait, RunOptions())
+    plant = MujocoPlant(biped, rg.posture, rg.rates)
+    before = plant.measure(1)
+    com0 = np.array(plant.data.subtree_com[0])
+    plant._reroot()
+    assert plant.root_foot == 2
+    after = plant.measure(1)  # the same state, asked rooted at foot 1 again
+    np.testing.assert_allclose(after.q, before.q, atol=1e-12)
+    np.testing.assert_allclose(after.v, before.v, atol=1e-12)
+    np.testing.assert_allclose(plant.data.subtree_com[0], com0, atol=1e-12)
+
+
 def test_bad_inputs():
     biped = bs.build_biped("parallel")
     with pytest.raises(ParameterError, match="plant 'bullet'"):
