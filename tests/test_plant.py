@@ -156,6 +156,58 @@ def test_mujoco_stance_foot_is_the_root_after_each_landing(default_gait):
     np.testing.assert_allclose(plant.data.subtree_com[0], com0, atol=1e-12)
 
 
+def test_mujoco_world_has_the_ground_and_the_pushes(default_gait):
+    """The ground's flat pieces are boxes whose tops are its heights; a push is its impulse on the
+    hip exactly (in the air: the robot's momentum changes by it)."""
+    from biped_slip.plant.mujoco_world import MujocoPlant, build_mujoco_robot
+    from biped_slip.terrain.ground import parse_ground
+    from biped_slip.terrain.pushes import Push
+
+    biped = bs.build_biped("parallel")
+    model, *_ = build_mujoco_robot(biped, ground=parse_ground("3.0:-0.21,5.0:0.07"))
+    boxes = [model.geom(i) for i in range(model.ngeom) if model.geom(i).name.startswith("ground_")]
+    tops = [float(g.pos[1] + g.size[1]) for g in boxes]
+    assert tops == pytest.approx([0.0, -0.21, 0.07], abs=1e-12)
+    assert [float(g.pos[0] + g.size[0]) for g in boxes[:2]] == pytest.approx([3.0, 5.0], abs=1e-9)  # faces at the edges
+    rg = find_robot_gait(biped, default_gait, RunOptions())
+    plant = MujocoPlant(biped, rg.posture, rg.rates, pushes=(Push(0.0005, 40.0),))
+    plant.data.qpos[plant.qadr[1]] += 0.5  # in the air: no ground force
+    mujoco.mj_forward(plant.model, plant.data)
+
+    def momentum():
+        q, v = np.array(plant.data.qpos[plant.qadr]), np.array(plant.data.qvel[plant.dadr])
+        m = biped.flight_model
+        return pin.computeCentroidalMomentum(m, m.createData(), q, v).linear[0]
+
+    before = momentum()
+    plant.advance(np.zeros(biped.n_motors), 0.001, 1)
+    assert momentum() - before == pytest.approx(40.0, rel=1e-6)
+    assert [e[0] for e in plant.events if e[0] == "push"] == ["push"]
+
+
+def test_mujoco_blind_step_down(default_gait):
+    """A blind 5 cm step down under the second flight, in MuJoCo: the late landing reaches for the
+    ground, the robot is back on the gait (apex above the ground under it, speed) within 8 steps."""
+    from biped_slip.terrain.ground import parse_ground
+
+    biped = bs.build_biped("parallel")
+    rg = find_robot_gait(biped, default_gait, RunOptions())
+    r = run_sampled(
+        biped,
+        default_gait,
+        steps=8,
+        control_rate=1000.0,
+        robot_gait=rg,
+        plant="mujoco",
+        ground=parse_ground("3.0:-0.05"),
+    )
+    assert r.end == "completed" and r.extra["ground"] == {"edges": [3.0], "heights": [-0.05]}
+    assert [round(s.ground_height, 3) for s in r.steps][-3:] == [-0.05] * 3
+    apex0 = default_gait.to_dict()["apex_height"]
+    for s in r.steps[-3:]:
+        assert abs(s.apex_height - apex0) <= 0.01 and abs(s.apex_speed - default_gait.vx) <= 0.02 * default_gait.vx
+
+
 def test_bad_inputs():
     biped = bs.build_biped("parallel")
     with pytest.raises(ParameterError, match="plant 'bullet'"):

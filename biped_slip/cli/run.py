@@ -219,10 +219,12 @@ def run(args) -> int:
 
             if args.perturb_apex or args.model_error:
                 raise ParameterError("--perturb-apex and --model-error: not with a sampled controller (--control-rate)")
-            if not ground.flat or pushes or args.ground_known:
+            if args.ground_known:
+                raise ParameterError("--ground-known: not with a sampled controller (it is blind, as a robot is)")
+            if (not ground.flat or pushes) and args.plant != "mujoco":
                 raise ParameterError(
-                    "--ground, --ground-random, --ground-file, --ground-known and --push: not with a sampled "
-                    "controller (--control-rate, --plant mujoco) yet; they run on the project's engine"
+                    "--ground, --ground-random, --ground-file and --push with a sampled controller need "
+                    "--plant mujoco (the project's engine runs them continuous, without --control-rate)"
                 )
             result = run_sampled(
                 biped,
@@ -232,6 +234,8 @@ def run(args) -> int:
                 control_rate=rate,
                 plant=args.plant,
                 law=args.law,
+                ground=ground,
+                pushes=pushes,
             )
     out = writable(args.out)
     figures = [] if args.no_figures else write_figures(result, biped, out)

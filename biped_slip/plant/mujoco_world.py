@@ -78,9 +78,40 @@ class MujocoOptions:
             raise ParameterError(f"integrator = {self.integrator!r}: Euler, RK4 or implicitfast")
 
 
-def build_mujoco_robot(biped: Biped, options: MujocoOptions = MujocoOptions()):
+#: [m] how far a ground box reaches below its top, and beyond the last edge.
+GROUND_DEPTH, GROUND_REACH = 2.0, 200.0
+
+
+def _ground_geoms(spec, mujoco, ground, contact: dict) -> None:
+    """The ground: a plane along world +y when flat, else one box per flat piece of
+    :class:`~biped_slip.terrain.ground.Ground` (its top at the piece's height, vertical faces at the
+    edges, :data:`GROUND_DEPTH` deep, the outer pieces :data:`GROUND_REACH` long)."""
+    half = math.sqrt(0.5)
+    if ground is None or ground.flat:
+        spec.worldbody.add_geom(
+            name="ground",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0.0, 0.0, 1.0],
+            quat=[half, -half, 0.0, 0.0],  # its normal (local z) along world +y
+            **contact,
+        )
+        return
+    xs = [ground.edges[0] - GROUND_REACH, *ground.edges, ground.edges[-1] + GROUND_REACH]
+    tops = [0.0, *ground.heights]
+    for i, (a, b, top) in enumerate(zip(xs, xs[1:], tops)):
+        spec.worldbody.add_geom(
+            name=f"ground_{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.5 * (b - a), 0.5 * GROUND_DEPTH, 1.0],
+            pos=[0.5 * (a + b), top - 0.5 * GROUND_DEPTH, 0.0],
+            **contact,
+        )
+
+
+def build_mujoco_robot(biped: Biped, options: MujocoOptions = MujocoOptions(), ground=None):
     """(MjModel, foot geom ids (2,), qpos/dof addresses of the flight model's coordinates rooted at
-    foot 1 (nv,), knee joints' stiffness for a stance on foot 1 and on foot 2)."""
+    foot 1 (nv,), knee joints' stiffness for a stance on foot 1 and on foot 2); ``ground`` a
+    :class:`~biped_slip.terrain.ground.Ground` (None: flat)."""
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - mujoco is an extra
@@ -120,17 +151,13 @@ def build_mujoco_robot(biped: Biped, options: MujocoOptions = MujocoOptions()):
     fm = biped.flight_model
     swing = fm.frames[biped.frame_id("swing_foot", flight=True)]
     spec.body(swing.name).add_geom(name="foot_2", pos=[0.0, 0.0, 0.0], **contact)
-    half = math.sqrt(0.5)
-    spec.worldbody.add_geom(
-        name="ground",
-        type=mujoco.mjtGeom.mjGEOM_PLANE,
-        size=[0.0, 0.0, 1.0],
-        quat=[half, -half, 0.0, 0.0],  # its normal (local z) along world +y
+    ground_contact = dict(
         solref=[options.contact_time_constant, options.contact_damping_ratio],
         friction=[options.friction, 0.0, 0.0],
         contype=2,
         conaffinity=1,
     )
+    _ground_geoms(spec, mujoco, ground, ground_contact)
     # rotors and motors, as the project's flight model has them
     for jid in range(2, fm.njoints):
         j = spec.joint(fm.names[jid])
@@ -179,13 +206,33 @@ class MujocoPlant:
     options : the MuJoCo world.
     """
 
-    def __init__(self, biped: Biped, q, qd, foot=(0.0, 0.0), t0: float = 0.0, options: MujocoOptions = MujocoOptions()):
+    def __init__(
+        self,
+        biped: Biped,
+        q,
+        qd,
+        foot=(0.0, 0.0),
+        t0: float = 0.0,
+        options: MujocoOptions = MujocoOptions(),
+        ground=None,
+        pushes=(),
+    ):
         import mujoco
 
         self._mj = mujoco
         self.biped, self.options = biped, options
         self.frames = LegFrames(biped)
-        self.model, self.geoms, self.qadr, self.dadr, self._stiffness = build_mujoco_robot(biped, options)
+        self.model, self.geoms, self.qadr, self.dadr, self._stiffness = build_mujoco_robot(biped, options, ground)
+        #: the horizontal pushes on the hip (:class:`~biped_slip.terrain.pushes.Push`), each an
+        #: impulse spread over the one MuJoCo step that holds its time
+        self.pushes = tuple(sorted(pushes, key=lambda p: p.time))
+        self._pushed: set = set()
+        # a push acts at the hip mass, on the link that carries it (MuJoCo fuses the mass into it)
+        fm = biped.flight_model
+        self._hip_frame = biped.frame_id("hip_mass", flight=True)
+        link = fm.frames[fm.frames[self._hip_frame].parentFrame].parentFrame
+        self._hip_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, fm.frames[link].name)
+        self._fdata = fm.createData()
         self.data = mujoco.MjData(self.model)
         qs, vs = biped.to_pinocchio(q, qd)
         # the foot sphere's centre sits its radius above the ground
@@ -270,6 +317,7 @@ class MujocoPlant:
         self.data.ctrl[:] = self.frames.torques(u, labels, self.root_foot)
         steps = max(int(round(dt / self.options.timestep)), 1)
         for _ in range(steps):
+            self._push()
             mj.mj_step(self.model, self.data)
             force, pen, flags = self._contacts()
             self._peak_force = np.maximum(self._peak_force, force[:, 1])
@@ -288,6 +336,24 @@ class MujocoPlant:
             self.fallen = "non_finite_state"
         elif self.data.qpos[self.qadr[1]] < -0.5:
             self.fallen = "fell"
+
+    def _push(self) -> None:
+        """The pushes whose time falls in the coming MuJoCo step, as a force on the hip point held
+        over that step (impulse / timestep), in ``qfrc_applied`` (cleared otherwise)."""
+        d, dt = self.data, self.options.timestep
+        d.qfrc_applied[:] = 0.0
+        for i, p in enumerate(self.pushes):
+            if i in self._pushed or not (d.time - 1e-12 <= p.time < d.time + dt - 1e-12):
+                continue
+            self._pushed.add(i)
+            import pinocchio as pin
+
+            q = np.array(d.qpos[self.qadr], float)  # the hip from the description's kinematics
+            pin.framesForwardKinematics(self.biped.flight_model, self._fdata, q)
+            hip = np.array(self._fdata.oMf[self._hip_frame].translation)
+            force = np.array([p.impulse / dt, 0.0, 0.0])
+            self._mj.mj_applyFT(self.model, d, force, np.zeros(3), hip, self._hip_body, d.qfrc_applied)
+            self.events.append(("push", float(d.time), 0, p.impulse))
 
     def measure(self, root: int) -> Measurement:
         """The state rooted at foot ``root`` (the sphere centres lowered by their radius onto the

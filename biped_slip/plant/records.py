@@ -61,7 +61,9 @@ def step_summary(run, step, completed: bool) -> StepSummary:
     apex = apex_speed = None
     if flight_rows.size:
         c0, v0 = arr["com"][flight_rows[0]], arr["com_velocity"][flight_rows[0]]
-        apex = float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * run.controller.slip.gravity))
+        g = run.controller.slip.gravity
+        rise = max(v0[1], 0.0) / g  # [s] to the apex; its height above the ground under it
+        apex = float(c0[1] + max(v0[1], 0.0) ** 2 / (2 * g) - run.ground.height(float(c0[0] + v0[0] * rise)))
         apex_speed = float(v0[0])
     td = step.touchdown
     events = [Event("stance", step.t0, "stance")]
@@ -101,8 +103,9 @@ def step_summary(run, step, completed: bool) -> StepSummary:
         planned_flight_time=None if plan is None else plan.duration,
         apex_height=apex,
         apex_speed=apex_speed,
-        touchdown_angle=run.controller.touchdown_angle,
+        touchdown_angle=float(step.alpha) if math.isfinite(step.alpha) else run.controller.touchdown_angle,
         ground_height=float(step.foot_xy[1]),
+        pushes_felt=tuple(float(p) for p in step.pushes_felt),
         orientation_miss=None if plan is None else plan.orientation_miss,
         plan_bump=None if plan is None else float(np.max(np.abs(plan.shape.bump))),
         landing_foot_speed=td.get("foot_speed") if td else None,

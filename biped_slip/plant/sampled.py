@@ -77,6 +77,9 @@ class _Step:
     reference: Any
     rows: list = field(default_factory=list)
     takeoff_time: float | None = None
+    plan_t0: float = math.nan  # [s] when the flight's plan starts (take-off, or the last push)
+    alpha: float = math.nan  # [rad] the touchdown angle the flight is planned for
+    pushes_felt: list = field(default_factory=list)  # [N s] the pushes the plant reported in this step
     plan: Any = None
     flight_start: tuple = ()
     rhs_evaluations: list = field(default_factory=list)  # the plant's count at the start, at the end
@@ -99,7 +102,12 @@ class SampledRun:
         control_rate: float,
         hold: str = "midpoint",
         landing_speed: float = LANDING_SPEED,
+        ground=None,
     ):
+        from ..terrain.ground import FLAT
+
+        #: the world's ground (the records' apex heights are above it; the controller is blind to it)
+        self.ground = FLAT if ground is None else ground
         if not (math.isfinite(control_rate) and control_rate > 0):
             raise ParameterError(f"control rate {control_rate!r} Hz: it must be finite and > 0")
         if hold not in HOLDS:
@@ -127,10 +135,23 @@ class SampledRun:
         meas = self.plant.measure(1)
         self._start_stance(meas, 1, 0)
         phase = "stance"
+        seen = 0
         while True:
             step = self.steps[-1]
             if self.plant.fallen:
                 return self._fail(step, self.plant.fallen)
+            pushed = [e[3] for e in self.plant.events[seen:] if e[0] == "push"]
+            seen = len(self.plant.events)
+            if pushed:  # the robot measures its state: a push starts the stance anew or replans the flight
+                step.pushes_felt += pushed
+                if phase == "stance":
+                    step.end = "push"
+                    step.peaks = self.plant.take_peaks()
+                    step.rhs_evaluations.append(self.plant.nfev)
+                    self._start_stance(meas, step.foot, step.index + 1)
+                    continue
+                if self._plan_flight(meas, step) == "failed":
+                    return step.end
             if phase == "stance":
                 if not meas.contact[step.foot - 1] and self._stance_over(meas, step):
                     phase = self._start_flight(meas, step)
@@ -245,7 +266,6 @@ class SampledRun:
 
     # ------------------------------------------------------------------ flight
     def _start_flight(self, meas, step: _Step) -> str:
-        from ..running.planning import plan_controller_flight
 
         c, robot = self.controller, self.robot
         step.takeoff_time = meas.t
@@ -253,11 +273,19 @@ class SampledRun:
         if c.flight == "none":
             step.end = "takeoff"
             return "failed"
+        return self._plan_flight(meas, step)
+
+    def _plan_flight(self, meas, step: _Step) -> str:
+        """Plan the flight from the measured state (at take-off, or anew after a push)."""
+        from ..running.planning import plan_controller_flight
+
+        c, robot = self.controller, self.robot
         m = robot.flight_model
         a = pin.aba(
             m, self._data[id(m)], meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u
         )
         try:
+            step.alpha = c.touchdown_angle
             if c.policy is None:
                 step.plan = plan_controller_flight(c, meas.q, meas.v, a)
             else:  # the policy's touchdown angle for the measured take-off, over the ground it stands on
@@ -266,8 +294,8 @@ class SampledRun:
                 from ..running.flight import _aim
 
                 here = SimpleNamespace(foot_x=float(step.foot_xy[0]), foot_y=float(step.foot_xy[1]))
-                alpha, posture, height = _aim(c, meas.q, meas.v, here)
-                step.plan = plan_controller_flight(c, meas.q, meas.v, a, alpha, posture, height)
+                step.alpha, posture, height = _aim(c, meas.q, meas.v, here)
+                step.plan = plan_controller_flight(c, meas.q, meas.v, a, step.alpha, posture, height)
         except SlipFallError:
             step.end = "no_flight"
             return "failed"
@@ -277,21 +305,25 @@ class SampledRun:
         self._flight_law = ShapeTracking(c.model, step.plan.shape, meas.t, o.shape_frequency, o.shape_damping)
         self._lowering = self._guided = None
         step.flight_start = (np.array(meas.q, float), np.array(meas.v, float))
+        step.plan_t0 = meas.t
         return "flight"
 
     def _flight_torques(self, meas, step: _Step) -> np.ndarray:
         c, r = self.controller, self.robot
         o, plan = c.options, step.plan
-        tau = meas.t - step.takeoff_time
+        tau = meas.t - step.plan_t0
         if self._guided is None and o.guide_foot != "never" and tau >= o.guide_foot_from * plan.duration:
             self._guided = self._guide(meas, step, tau)
         law = self._guided or self._flight_law
-        if self._guided is None and tau > plan.duration:
+        if tau > plan.duration:  # a late landing (a lower ground than planned on)
             if self._lowering is None:
-                from ..running.flight import _lowering
+                from ..running.flight import _lowering, _reaching
 
                 y = np.concatenate([meas.q, meas.v])
-                self._lowering = _lowering(c, plan.shape, y, meas.t, step.takeoff_time)
+                if c.late_landing == "reach":  # the leg held at the touchdown angle from the ballistic CoM
+                    self._lowering = _reaching(c, plan, y, meas.t, law, step.alpha)
+                else:  # the foot lowered
+                    self._lowering = _lowering(c, plan.shape, y, meas.t, step.plan_t0)
             law = self._lowering
         self._foot_speed = float(np.linalg.norm(self.plant.frames.other_foot(meas.q, meas.v)[1]))
         q, v, h = self._ahead(r.flight_model, r.flight_springs, r.flight_B, meas.q, meas.v)
@@ -316,7 +348,7 @@ class SampledRun:
             plan.shape,
             path,
             meas.t,
-            step.takeoff_time,
+            step.plan_t0,
             o.shape_frequency,
             o.shape_damping,
             landing_speed=self.landing_speed,
@@ -399,12 +431,20 @@ def run_sampled(
     law: str = "paper",
     hold: str = "midpoint",
     landing_speed: float = LANDING_SPEED,
+    ground=None,
+    pushes=(),
 ):
     """Run ``biped`` for ``steps`` steps with the running controller sampled at ``control_rate``
     [Hz], on ``plant`` ("pinocchio": the project's engine with the torques held between ticks;
     "mujoco": MuJoCo with :class:`~biped_slip.plant.mujoco_world.MujocoOptions` ``mujoco``), from
     the robot's periodic gait (default: :func:`~biped_slip.running.find_robot_gait`). Returns a
-    :class:`~biped_slip.running.result.Result` of kind "run"."""
+    :class:`~biped_slip.running.result.Result` of kind "run".
+
+    ``ground`` (a :class:`~biped_slip.terrain.ground.Ground`, boxes in MuJoCo) and ``pushes``
+    (:class:`~biped_slip.terrain.pushes.Push`, a force on the hip over one MuJoCo step) need the
+    MuJoCo plant; the controller is blind to the ground (it plans each landing on the ground it
+    stands on) and measures the pushes' effect (a pushed stance starts anew, a pushed flight is
+    planned anew)."""
     from ..gait import find_periodic_gait
     from ..running.gait import find_robot_gait
     from ..running.inputs import gait_inputs, robot_inputs
@@ -419,6 +459,13 @@ def run_sampled(
         raise ParameterError(f"steps = {steps!r}: an integer >= 1")
     if biped.is_series:
         raise ParameterError("a sampled run needs a robot whose motors act on the links (parallel or nospring)")
+    from ..running.runs import check_pushes
+    from ..terrain.ground import FLAT
+
+    ground = FLAT if ground is None else ground
+    pushes = check_pushes(pushes)
+    if plant != "mujoco" and (not ground.flat or pushes):
+        raise ParameterError("a ground or pushes in a sampled run need the MuJoCo plant (--plant mujoco)")
     options = options or RunOptions()
     mujoco = mujoco or MujocoOptions()
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
@@ -428,15 +475,18 @@ def run_sampled(
     # the controller does not model MuJoCo's world (soft contact, a foot that is a sphere): there
     # "auto" is the terrain policy (deadbeat angle, the stance's energy and H_G regulated)
     deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
+    rough = not ground.flat or bool(pushes)
     policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
+    late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")
     controller = Controller(
         biped,
         gait.params,
         gait.touchdown_angle,
         options,
+        late_landing=late,
         law=law,
         target_posture=robot_gait.posture,
-        policy=terrain_policy(gait, policy_options, False, robot_gait.angular_momentum),
+        policy=terrain_policy(gait, policy_options, rough, robot_gait.angular_momentum),
     )
     q, qd = robot_gait.posture, robot_gait.rates
     if plant == "pinocchio":
@@ -444,8 +494,8 @@ def run_sampled(
             biped, q, qd, options=options.simulation, impact_speed_tolerance=options.impact_speed_tolerance
         )
     else:
-        world = MujocoPlant(biped, q, qd, options=mujoco)
-    sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed)
+        world = MujocoPlant(biped, q, qd, options=mujoco, ground=ground, pushes=pushes)
+    sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed, ground)
     end = sampled.run(int(steps))
     from .records import run_arrays, step_summary
 
@@ -464,8 +514,17 @@ def run_sampled(
         "hold": hold,
         "landing_speed": float(landing_speed),
         "mujoco": asdict(mujoco) if plant == "mujoco" else None,
+        "ground": ground.to_dict(),
+        "pushes": [p.to_dict() for p in pushes],
     }
-    extra = {"perturb_apex": 0.0, "model_error": 0.0, "control_rate": float(control_rate), "plant": plant}
+    extra = {
+        "perturb_apex": 0.0,
+        "model_error": 0.0,
+        "control_rate": float(control_rate),
+        "plant": plant,
+        "ground": ground.to_dict(),
+        "pushes": [p.to_dict() for p in pushes],
+    }
     return Result(
         "run",
         biped.summary(),

@@ -204,6 +204,8 @@ def replay(inputs: dict) -> Result:
                 mujoco=MujocoOptions(**inputs["mujoco"]) if inputs.get("mujoco") else None,
                 hold=inputs.get("hold", "midpoint"),
                 landing_speed=float(inputs.get("landing_speed", 0.0)),
+                ground=Ground.from_dict(inputs.get("ground")),
+                pushes=tuple(Push(**p) for p in inputs.get("pushes", ())),
                 **common,
             )
         return run(
