@@ -136,8 +136,9 @@ def figure(rows, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.0), gridspec_kw={"width_ratios": [1, 1, 0.8]})
     styles = {"parallel": "o", "nospring": "s"}
     for variant, marker in styles.items():
         for hold, ls in (("midpoint", "-"), ("sample", "--")):
@@ -154,12 +155,32 @@ def figure(rows, path: Path) -> None:
     axes[1].axhspan(0.8, 1.2, color="0.9", label="within 20 % of the ideal run")
     axes[1].set_ylabel("peak motor torque / ideal run's\n(the held-sample runs run away)")
     axes[1].set_ylim(0.7, 30)
-    for ax in axes:
+    for ax in axes[:2]:
         ax.set_xlabel("control rate [Hz] (own engine, torques held)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xticks(RATES, [f"{r / 1e3:g} k" for r in RATES])
+    # MuJoCo at 1 kHz: the CoM's largest distance from the SLIP [m] as its timestep shrinks
+    ax = axes[2]
+    for variant, marker in styles.items():
+        sel = [r for r in rows if r["variant"] == variant and r["plant"].startswith("mujoco")]
+        dt = [float(r["plant"].split("dt ")[1].split(" ms")[0]) for r in sel]
+        ax.plot(dt, [1e3 * r["sync_rho_m"] for r in sel], "-", marker=marker, label=f"{variant}: rho")
+        ax.plot(dt, [1e3 * 0.69 * r["sync_gamma_rad"] for r in sel], "--", marker=marker, label=f"{variant}: l0 x gamma")
+    ax.axhline(1.0, color="C3", lw=0.8, label="issue's bound, 1 mm")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xticks([0.05, 0.1, 0.2], ["0.05\n(solref 0.5)", "0.1\n(1)", "0.2\n(2)"])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel("MuJoCo timestep [ms] (solref [ms]), 1 kHz")
+    ax.set_ylabel("largest CoM error from the SLIP [mm]")
+    ax.set_title("MuJoCo, 20 steps", fontsize=9)
+    ax.set_ylim(0.05, 2.0)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("The sampled controller approaches the continuous one (10 m/s, 0.33 rad, 20 steps)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     fig.savefig(path, dpi=120)
 
 

@@ -239,3 +239,18 @@ def test_cli_sampled_run(capsys, tmp_path):
     ):
         code, _, err = run_catching(capsys, args)
         assert code == 2 and len(err.strip().splitlines()) == 1 and pattern in err, err
+
+
+def test_cli_sampled_simulate(capsys, tmp_path):
+    """`simulate --control-rate HZ` (and `--plant mujoco`): one step of the sampled controller from
+    the robot's gait, in simulate's JSON shape; what only the continuous step has is refused."""
+    for extra, rate in ((["--control-rate", "1000"], 1000.0), (["--plant", "mujoco"], 1000.0)):
+        code, out, _ = run_catching(capsys, ["simulate", *extra, "--json", "--out", str(tmp_path)])
+        d = json.loads(out)
+        assert code == 0 and d["stance_end"] == "takeoff" and d["end"] == "touchdown"
+        assert max(d["sync_error"].values()) <= (SAMPLED_SYNC if "--control-rate" in extra else 1e-3)
+        assert isinstance(d["contact_force_peak"], float) and (tmp_path / "step_parallel.npz").is_file()
+    code, _, err = run_catching(
+        capsys, ["simulate", "--control-rate", "1000", "--q0", "0.9,-1.1,-0.2,-1.3", "--out", str(tmp_path)]
+    )
+    assert code == 2 and "--q0" in err and len(err.strip().splitlines()) == 1

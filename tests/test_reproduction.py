@@ -19,6 +19,10 @@ deviation, relative unless said):
 * ``noise`` (synchronization errors ~1e-15, the gait residual ~1e-12, take-off time differences
   ~1e-13): absolute 1e-10 and below 1e-9.
 
+Numbers that are zero in exact arithmetic (a torso pitch held at 0, H_G's change in a synchronized
+stance, ~1e-9) are compared absolutely at 1e-12 (``ZERO_ATOL``); the peak friction ratio is in
+the edge class with the friction coefficient needed (the same quantity). The torso cases were not
+in the rounding-spread measurement; their keys fall in the classes above by what they are.
 The tolerances are about ten times the worst measured spread (``python benchmarks/rounding_spread.py``). What is bit-exact (the same process and
 inputs, a Dask cluster against local processes) is tested bit for bit elsewhere.
 """
@@ -34,7 +38,18 @@ RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.js
 # wall-clock times; the solver's evaluation count; the paper's claim (16 bounded runs of 20 steps:
 # reproduce's, too slow for the suite; tests/test_study.py checks it shrunk to one speed)
 NOT_COMPARED = {"seconds", "rhs_evaluations", "paper_claim"}
-NOISE = {"sync_error", "rho", "gamma", "residual", "takeoff_time_difference", "torso_pitch_peak_error"}
+NOISE = {
+    "sync_error",
+    "rho",
+    "gamma",
+    "residual",
+    "takeoff_time_difference",
+    "torso_pitch_peak_error",
+    "landing_foot_height",
+}
+#: A smooth or sampled number this close to zero is rounding (a torso pitch that is 0 in exact
+#: arithmetic comes out 0 or -2.2e-16): compared absolutely, not relative to itself.
+ZERO_ATOL = 1e-12
 SAMPLED = {
     "peak_torque",
     "peak_joint_torque",
@@ -49,7 +64,7 @@ SAMPLED = {
     "torso_share",
     "torso_pitch_range",
 }
-EDGE = {"min_normal_force_interior", "friction_coefficient_needed"}
+EDGE = {"min_normal_force_interior", "friction_coefficient_needed", "friction_ratio_peak"}
 TIMES = {"time"}
 #: Tolerances per class (see the module docstring for the measured spread behind each).
 SMOOTH_RTOL, SAMPLED_RTOL, TIME_ATOL = 1e-10, 4e-6, 1e-10
@@ -93,10 +108,10 @@ def _compare(ours, ref, path, bad, kind="smooth", scale=None):
         edge_tol = EDGE_FORCE_RTOL * scale if force else EDGE_RTOL * abs(ref)
         ok = {
             "noise": diff <= 1e-10 and abs(ours) <= 1e-9,
-            "sampled": diff <= SAMPLED_RTOL * abs(ref),
+            "sampled": diff <= max(SAMPLED_RTOL * abs(ref), ZERO_ATOL),
             "edge": diff <= edge_tol,
             "time": diff <= TIME_ATOL,  # [s]
-            "smooth": diff <= SMOOTH_RTOL * abs(ref),
+            "smooth": diff <= max(SMOOTH_RTOL * abs(ref), ZERO_ATOL),
         }[kind]
         if not ok:
             bad.append((path, ours, ref, kind))

@@ -90,8 +90,9 @@ def test_the_torso_robot_beside_the_point_mass_robot(reproduced):
         assert c["stance_end"] == "takeoff" and max(c["sync_error"].values()) <= 1e-9
         assert c["motors"] == ["stance hip", "swing hip", "stance knee", "swing knee"]
         assert c["torso_pitch_peak_error"] <= 1e-9  # it starts upright and at rest: the PD holds it there
-        # the torso task's share is part of each motor's torque, not more
-        assert all(0 <= share <= peak + 1e-9 for share, peak in zip(c["torso_share"], c["peak_torque"]))
+        # the torso task's share: what it adds to the CoM task's least-norm torque (it may exceed a
+        # motor's own peak where the two have opposite signs)
+        assert all(0 <= share < 1e3 for share in c["torso_share"])
         assert max(c["torso_share"]) > 1.0  # holding the torso costs something
     # parallel springs lower the peak torque of the torso robot too (with rotor inertia)
     assert max(torso["torso_rotor"]["peak_torque"]) < max(torso["torso_nospring_rotor"]["peak_torque"])

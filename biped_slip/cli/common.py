@@ -113,6 +113,33 @@ def add_model_args(p, own_robot: bool = True) -> None:
     )
 
 
+def add_plant_args(p) -> None:
+    """--control-rate, --plant: the controller sampled at a rate, on the project's engine or MuJoCo."""
+    p.add_argument(
+        "--control-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="sample the controller at HZ from the measured state, its torques held between ticks "
+        f"(default: continuous on the project's engine, {defaults.CONTROL_RATE:g} Hz on MuJoCo)",
+    )
+    option(
+        p,
+        "--plant",
+        source=defaults,
+        field="PLANT",
+        choices=("pinocchio", "mujoco"),
+        help="the physics the controller drives (default %(default)s; mujoco: MuJoCo's soft, frictional contact)",
+    )
+
+
+def control_rate(args):
+    """[Hz] the control rate the plant arguments ask for (None: continuous)."""
+    if args.control_rate is None and args.plant == "mujoco":
+        return defaults.CONTROL_RATE
+    return args.control_rate
+
+
 def add_torso_args(p) -> None:
     """--torso-pitch, --torso-frequency, --torso-damping: the torso task of a robot with a torso."""
     from ..records import TorsoTask

@@ -13,9 +13,11 @@ from .common import (
     add_law_arg,
     add_limit_args,
     add_model_args,
+    add_plant_args,
     add_stance_args,
     add_torso_args,
     build_robot,
+    control_rate,
     find_gait,
     option,
     print_json,
@@ -86,22 +88,7 @@ def add_parser(sub) -> None:
         metavar="FRACTION",
         help="the fraction of each flight where the foot is checked and guidance may start (default %(default)g)",
     )
-    p.add_argument(
-        "--control-rate",
-        type=float,
-        default=None,
-        metavar="HZ",
-        help="sample the controller at HZ from the measured state, its torques held between ticks "
-        f"(default: continuous on the project's engine, {defaults.CONTROL_RATE:g} Hz on MuJoCo)",
-    )
-    option(
-        p,
-        "--plant",
-        source=defaults,
-        field="PLANT",
-        choices=("pinocchio", "mujoco"),
-        help="the physics the controller drives (default %(default)s; mujoco: MuJoCo's soft, frictional contact)",
-    )
+    add_plant_args(p)
     add_world_args(p, o)
     p.add_argument(
         "--replay",
@@ -196,9 +183,7 @@ def run(args) -> int:
             allocation=args.allocation,
             friction=args.friction,
         )
-        rate = args.control_rate
-        if rate is None and args.plant == "mujoco":
-            rate = defaults.CONTROL_RATE
+        rate = control_rate(args)
         gait = find_gait(args)
         ground, pushes = world_args(args, gait)
         if rate is None:

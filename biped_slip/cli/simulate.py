@@ -15,9 +15,11 @@ from .common import (
     add_law_arg,
     add_limit_args,
     add_model_args,
+    add_plant_args,
     add_stance_args,
     add_torso_args,
     build_robot,
+    control_rate,
     find_gait,
     float_list,
     numbers,
@@ -41,6 +43,7 @@ def add_parser(sub) -> None:
     add_law_arg(p, series=True)
     add_stance_args(p)
     add_torso_args(p)
+    add_plant_args(p)
     add_limit_args(p)
     p.add_argument(
         "--series-stiffness",
@@ -78,19 +81,23 @@ def run(args) -> int:
     gait = find_gait(args)
     options = SimulationOptions(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
     initial = InitialStateOptions(zero_angular_momentum=args.zero_angular_momentum)
+    rate = control_rate(args)
     try:
-        result = simulate_step(
-            biped,
-            gait,
-            q0=args.q0,
-            law=args.law,
-            options=options,
-            initial=initial,
-            motor_offset=args.motor_offset,
-            allocation=args.allocation,
-            friction=args.friction,
-            feedback_frequency=args.feedback_frequency,
-        )
+        if rate is not None:
+            result = _sampled_step(biped, gait, args, rate)
+        else:
+            result = simulate_step(
+                biped,
+                gait,
+                q0=args.q0,
+                law=args.law,
+                options=options,
+                initial=initial,
+                motor_offset=args.motor_offset,
+                allocation=args.allocation,
+                friction=args.friction,
+                feedback_frequency=args.feedback_frequency,
+            )
     except SynchronizationImpossible as exc:
         verdict = {
             "variant": biped.variant,
@@ -117,6 +124,22 @@ def run(args) -> int:
     else:
         _print(biped, summary, path)
     return 0 if summary["stance_end"] == "takeoff" else 1
+
+
+def _sampled_step(biped, gait, args, rate: float):
+    """One step of the running controller sampled at ``rate`` [Hz] on ``args.plant``: it starts from
+    the robot's periodic gait (not the IK of the continuous step) and plans its flight."""
+    from ..errors import ParameterError
+    from ..plant import run_sampled
+    from ..running.options import RunOptions
+
+    if args.q0 is not None or args.law == "dynamic-extension" or args.series_stiffness is not None:
+        raise ParameterError(
+            "--control-rate and --plant run the running controller from its periodic gait: not with --q0, "
+            "--series-stiffness or the dynamic extension"
+        )
+    options = RunOptions(allocation=args.allocation, friction=args.friction)
+    return run_sampled(biped, gait, steps=1, options=options, control_rate=rate, plant=args.plant, law=args.law)
 
 
 def _print(biped, s: dict, path) -> None:

@@ -8,7 +8,8 @@ plant (the world) that it does not model exactly.
 * :mod:`biped_slip.plant.mujoco_world` - MuJoCo as the plant: an MJCF from the description (a
   planar root, foot spheres, a ground plane), its soft frictional contact;
 * :mod:`biped_slip.plant.sampled` - the sampled controller (stance law, flight plan and tracking,
-  switched by a contact estimate) and the tick loop that runs it on a plant into a
+  switched by a contact estimate) and the tick loop that runs it on a plant;
+* :mod:`biped_slip.plant.runs` - a sampled run from the robot's gait into a
   :class:`~biped_slip.running.result.Result`.
 """
 
@@ -19,7 +20,7 @@ _EXPORTS = {
     "OwnPlant": ".own",
     "MujocoPlant": ".mujoco_world",
     "MujocoOptions": ".mujoco_world",
-    "run_sampled": ".sampled",
+    "run_sampled": ".runs",
     "PLANTS": ".sampled",
 }
 __all__ = sorted(_EXPORTS)

@@ -1,0 +1,138 @@
+"""A run of the sampled controller on a plant (:func:`run_sampled`), into a
+:class:`~biped_slip.running.result.Result` of the usual format."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, replace
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import Biped
+from ..running.controller import Controller
+from .sampled import LANDING_SPEED, PLANTS, SampledRun
+
+
+def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant: str, rough: bool) -> Controller:
+    """The running controller of a sampled run. The controller does not model MuJoCo's world (soft
+    contact, a foot that is a sphere): there "auto" is the terrain policy (deadbeat angle, each
+    stance's energy and H_G regulated); on a ground that is not flat or with pushes a late landing
+    reaches for the ground (as in the continuous run)."""
+    from ..running.runs import terrain_policy
+
+    deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
+    policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
+    late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")
+    return Controller(
+        biped,
+        gait.params,
+        gait.touchdown_angle,
+        options,
+        late_landing=late,
+        law=law,
+        target_posture=robot_gait.posture,
+        policy=terrain_policy(gait, policy_options, rough, robot_gait.angular_momentum),
+    )
+
+
+def run_sampled(
+    biped: Biped,
+    gait=None,
+    steps: int = 20,
+    options=None,
+    control_rate: float = 1000.0,
+    plant: str = "pinocchio",
+    mujoco=None,
+    robot_gait=None,
+    law: str = "paper",
+    hold: str = "midpoint",
+    landing_speed: float = LANDING_SPEED,
+    ground=None,
+    pushes=(),
+):
+    """Run ``biped`` for ``steps`` steps with the running controller sampled at ``control_rate``
+    [Hz], on ``plant`` ("pinocchio": the project's engine with the torques held between ticks;
+    "mujoco": MuJoCo with :class:`~biped_slip.plant.mujoco_world.MujocoOptions` ``mujoco``), from
+    the robot's periodic gait (default: :func:`~biped_slip.running.find_robot_gait`). Returns a
+    :class:`~biped_slip.running.result.Result` of kind "run".
+
+    ``ground`` (a :class:`~biped_slip.terrain.ground.Ground`, boxes in MuJoCo) and ``pushes``
+    (:class:`~biped_slip.terrain.pushes.Push`, a force on the hip over one MuJoCo step) need the
+    MuJoCo plant; the controller is blind to the ground (it plans each landing on the ground it
+    stands on) and measures the pushes' effect (a pushed stance starts anew, a pushed flight is
+    planned anew)."""
+    from ..gait import find_periodic_gait
+    from ..running.gait import find_robot_gait
+    from ..running.inputs import gait_inputs, robot_inputs
+    from ..running.options import RunOptions
+    from ..running.result import Result
+    from .mujoco_world import MujocoOptions, MujocoPlant
+    from .own import OwnPlant
+
+    if plant not in PLANTS:
+        raise ParameterError(f"plant {plant!r}: one of {', '.join(PLANTS)}")
+    if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+        raise ParameterError(f"steps = {steps!r}: an integer >= 1")
+    if biped.is_series:
+        raise ParameterError("a sampled run needs a robot whose motors act on the links (parallel or nospring)")
+    from ..running.runs import check_pushes
+    from ..terrain.ground import FLAT
+
+    ground = FLAT if ground is None else ground
+    pushes = check_pushes(pushes)
+    if plant != "mujoco" and (not ground.flat or pushes):
+        raise ParameterError("a ground or pushes in a sampled run need the MuJoCo plant (--plant mujoco)")
+    options = options or RunOptions()
+    mujoco = mujoco or MujocoOptions()
+    gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
+    robot_gait = robot_gait or find_robot_gait(biped, gait, options)
+    controller = sampled_controller(biped, gait, robot_gait, options, law, plant, not ground.flat or bool(pushes))
+    q, qd = robot_gait.posture, robot_gait.rates
+    if plant == "pinocchio":
+        world = OwnPlant(
+            biped, q, qd, options=options.simulation, impact_speed_tolerance=options.impact_speed_tolerance
+        )
+    else:
+        world = MujocoPlant(biped, q, qd, options=mujoco, ground=ground, pushes=pushes)
+    sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed, ground)
+    end = sampled.run(int(steps))
+    from .records import run_arrays, step_summary
+
+    summaries = [step_summary(sampled, st, st.end == "touchdown") for st in sampled.steps]
+    inputs = {
+        "kind": "run",
+        "robot": robot_inputs(biped),
+        "gait": gait_inputs(gait),
+        "steps": int(steps),
+        "perturb_apex": 0.0,
+        "model_error": 0.0,
+        "law": law,
+        "options": options.to_dict(),
+        "control_rate": float(control_rate),
+        "plant": plant,
+        "hold": hold,
+        "landing_speed": float(landing_speed),
+        "mujoco": asdict(mujoco) if plant == "mujoco" else None,
+        "ground": ground.to_dict(),
+        "pushes": [p.to_dict() for p in pushes],
+    }
+    extra = {
+        "perturb_apex": 0.0,
+        "model_error": 0.0,
+        "control_rate": float(control_rate),
+        "plant": plant,
+        "ground": ground.to_dict(),
+        "pushes": [p.to_dict() for p in pushes],
+    }
+    return Result(
+        "run",
+        biped.summary(),
+        inputs,
+        gait.to_dict(),
+        summaries,
+        int(steps),
+        end,
+        run_arrays(sampled),
+        robot_gait.to_dict(),
+        extra,
+    )
