@@ -167,7 +167,9 @@ def figure(rows, path: Path) -> None:
         sel = [r for r in rows if r["variant"] == variant and r["plant"].startswith("mujoco")]
         dt = [float(r["plant"].split("dt ")[1].split(" ms")[0]) for r in sel]
         ax.plot(dt, [1e3 * r["sync_rho_m"] for r in sel], "-", marker=marker, label=f"{variant}: rho")
-        ax.plot(dt, [1e3 * 0.69 * r["sync_gamma_rad"] for r in sel], "--", marker=marker, label=f"{variant}: l0 x gamma")
+        ax.plot(
+            dt, [1e3 * 0.69 * r["sync_gamma_rad"] for r in sel], "--", marker=marker, label=f"{variant}: l0 x gamma"
+        )
     ax.axhline(1.0, color="C3", lw=0.8, label="issue's bound, 1 mm")
     ax.set_xscale("log")
     ax.set_yscale("log")

@@ -244,7 +244,7 @@ def test_cli_sampled_run(capsys, tmp_path):
 def test_cli_sampled_simulate(capsys, tmp_path):
     """`simulate --control-rate HZ` (and `--plant mujoco`): one step of the sampled controller from
     the robot's gait, in simulate's JSON shape; what only the continuous step has is refused."""
-    for extra, rate in ((["--control-rate", "1000"], 1000.0), (["--plant", "mujoco"], 1000.0)):
+    for extra in (["--control-rate", "1000"], ["--plant", "mujoco"]):
         code, out, _ = run_catching(capsys, ["simulate", *extra, "--json", "--out", str(tmp_path)])
         d = json.loads(out)
         assert code == 0 and d["stance_end"] == "takeoff" and d["end"] == "touchdown"

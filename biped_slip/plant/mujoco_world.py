@@ -204,6 +204,8 @@ class MujocoPlant:
     biped : the robot (its description, rotors, gear ratios, springs).
     q, qd : paper coordinates of the stance on foot 1 at ``t0`` [s], foot 1 at ``foot`` [m].
     options : the MuJoCo world.
+    ground : a :class:`~biped_slip.terrain.ground.Ground` (boxes; None: a flat plane).
+    pushes : :class:`~biped_slip.terrain.pushes.Push` impulses on the hip.
     """
 
     def __init__(

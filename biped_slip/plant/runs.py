@@ -116,23 +116,8 @@ def run_sampled(
         "ground": ground.to_dict(),
         "pushes": [p.to_dict() for p in pushes],
     }
-    extra = {
-        "perturb_apex": 0.0,
-        "model_error": 0.0,
-        "control_rate": float(control_rate),
-        "plant": plant,
-        "ground": ground.to_dict(),
-        "pushes": [p.to_dict() for p in pushes],
-    }
+    extra = {k: inputs[k] for k in ("perturb_apex", "model_error", "control_rate", "plant", "ground", "pushes")}
+    arrays = run_arrays(sampled)
     return Result(
-        "run",
-        biped.summary(),
-        inputs,
-        gait.to_dict(),
-        summaries,
-        int(steps),
-        end,
-        run_arrays(sampled),
-        robot_gait.to_dict(),
-        extra,
+        "run", biped.summary(), inputs, gait.to_dict(), summaries, int(steps), end, arrays, robot_gait.to_dict(), extra
     )
