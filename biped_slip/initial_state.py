@@ -231,7 +231,8 @@ def touchdown_velocity(
         Ag = pin.computeCentroidalMap(biped.model, biped.data, q)
         A = np.vstack([J, Ag[5]])
         b = np.append(b, 0.0 if angular_momentum is None else float(angular_momentum))
-    if biped.torso_row is not None and torso_rate is not None:  # a torso: its pitch rate too
+    torso = biped.torso_row is not None and torso_rate is not None
+    if torso:  # a torso: its pitch rate too
         A = np.vstack([A, biped.torso_row])
         b = np.append(b, float(torso_rate))
     v, G = least_kinetic_energy_rates(M, A, b)
@@ -240,7 +241,7 @@ def touchdown_velocity(
         what = (
             "CoM velocity"
             + (", angular momentum" if zero_angular_momentum or angular_momentum is not None else "")
-            + (", torso rate" if len(b) > 2 and biped.torso_row is not None and torso_rate is not None else "")
+            + (", torso rate" if torso else "")
         )
         raise UnreachableError(
             f"posture q = ({', '.join(f'{x:.4g}' for x in np.asarray(q_paper)[biped.link_coordinates])}) rad is singular: the "

@@ -22,6 +22,7 @@ SRDF with :func:`pinocchio.loadRotorParameters` and overridable. Gravity is (0, 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Mapping
 
@@ -141,10 +142,11 @@ class Biped:
         out = {i for joint, terms in cmap.items() if joint not in motors for i in terms}
         return np.array(sorted(out), int)
 
-    @property
+    @cached_property
     def torso_row(self) -> np.ndarray | None:
         """(n,) r with the torso pitch theta_T = r . q on the stance model's coordinates (the link
-        ``torso``'s absolute angle), or None for a robot without a torso."""
+        ``torso``'s absolute angle), or None for a robot without a torso (derived from the stance
+        model's joint chain once: the law, the touchdown rates and every step's record ask for it)."""
         from .control.torso import pitch_row
 
         return pitch_row(self.model)

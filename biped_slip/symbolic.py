@@ -358,8 +358,13 @@ class SymbolicBiped:
         return cls(variant, SymbolicParams.from_biped(biped))
 
     def __init__(self, variant: str = "parallel", params: SymbolicParams | None = None):
-        structures = {"parallel": "legs", "nospring": "legs", "series": "series", "torso": "torso"}
-        structures["torso_nospring"] = "torso"
+        structures = {
+            "parallel": "legs",
+            "nospring": "legs",
+            "series": "series",
+            "torso": "torso",
+            "torso_nospring": "torso",
+        }
         if variant not in structures:
             raise UnknownVariantError(f"unknown variant {variant!r}: valid variants are {', '.join(structures)}")
         params = params or SymbolicParams()

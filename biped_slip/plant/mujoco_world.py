@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import BipedSlipError, ParameterError
 from ..model import Biped
@@ -348,8 +349,6 @@ class MujocoPlant:
             if i in self._pushed or not (d.time - 1e-12 <= p.time < d.time + dt - 1e-12):
                 continue
             self._pushed.add(i)
-            import pinocchio as pin
-
             q = np.array(d.qpos[self.qadr], float)  # the hip from the description's kinematics
             pin.framesForwardKinematics(self.biped.flight_model, self._fdata, q)
             hip = np.array(self._fdata.oMf[self._hip_frame].translation)

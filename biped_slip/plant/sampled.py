@@ -227,11 +227,12 @@ class SampledRun:
         # pull on the ground and the law lift the foot off again) and decays back to l0
         # (SlipParams.rest_excess: a rest length kept long would take off long, with the extra
         # energy: in MuJoCo the apex then climbed 4 cm in 3 steps)
-        excess = float(x0[0]) - c.slip.leg_length
-        slip = replace(c.slip, rest_excess=excess) if excess > 0 else c.slip
         H = flight_angular_momentum(self.robot, meas.q, meas.v)
         if c.policy is not None:  # the terrain policy's stance: rest length, H_G and energy back to the gait's
             slip = c.policy.stance_slip(c.slip, x0, H)
+        else:
+            excess = float(x0[0]) - c.slip.leg_length
+            slip = replace(c.slip, rest_excess=excess) if excess > 0 else c.slip
         try:
             stance = simulate_slip_stance(slip, x0)
             t_slip = float(stance.duration)
@@ -289,12 +290,9 @@ class SampledRun:
             if c.policy is None:
                 step.plan = plan_controller_flight(c, meas.q, meas.v, a)
             else:  # the policy's touchdown angle for the measured take-off, over the ground it stands on
-                from types import SimpleNamespace
-
                 from ..running.flight import _aim
 
-                here = SimpleNamespace(foot_x=float(step.foot_xy[0]), foot_y=float(step.foot_xy[1]))
-                step.alpha, posture, height = _aim(c, meas.q, meas.v, here)
+                step.alpha, posture, height = _aim(c, meas.q, meas.v, float(step.foot_xy[1]))
                 step.plan = plan_controller_flight(c, meas.q, meas.v, a, step.alpha, posture, height)
         except SlipFallError:
             step.end = "no_flight"

@@ -114,7 +114,7 @@ def _fly_with_pushes(robot, controller, state, qf, vf, a, slip_c, t0, ground, pu
     local = [p for p in pushes if p.time >= state.time + t0]
     hip = robot.frame_id("hip_mass", flight=True)
     while True:
-        aim = _aim(controller, qf, vf, state)
+        aim = _aim(controller, qf, vf, state.foot_y)
         try:
             plan = plan_controller_flight(controller, qf, vf, a, *aim)
         except SlipFallError:
@@ -144,17 +144,17 @@ def com_state(biped: Biped, qf, vf) -> np.ndarray:
     return np.r_[d.com[0][:2], d.vcom[0][:2]]
 
 
-def _aim(controller: Controller, qf, vf, state: StepState):
+def _aim(controller: Controller, qf, vf, height: float):
     """(touchdown angle [rad], its posture, the ground height [m] the landing is planned on): the
     controller's, or its terrain policy's choice for the CoM state at take-off above the ground the
-    landing is planned on: the one it stands on (blind), or, with ``controller.known_ground``, the
+    landing is planned on: the one it stands on (``height`` [m], blind), or, with ``controller.known_ground``, the
     ground under the predicted landing point (a few fixed-point passes: the landing point moves
     with the ground's height)."""
     policy = controller.policy
     if policy is None:
         return controller.touchdown_angle, controller.target_posture, 0.0
     com = com_state(controller.model, qf, vf)
-    slip, height = controller.slip, state.foot_y
+    slip = controller.slip
     alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
     known = controller.known_ground
     for _ in range(SIGHTED_PASSES if known is not None else 0):
