@@ -317,9 +317,15 @@ def slip_stance_reference(
     if not sol.success:
         raise SlipFallError(f"the SLIP reference could not be integrated: {sol.message}")
     f = stance_rhs(params)
-    X = sol.y.T.tolist()
-    D = [f(float(t), x) for t, x in zip(grid, sol.y.T)]
-    h = grid[1] - grid[0]
+    return hermite_reference(grid, sol.y.T.tolist(), [f(float(t), x) for t, x in zip(grid, sol.y.T)])
+
+
+def hermite_reference(grid, X, D):
+    """``reference(t) -> state``: the cubic Hermite interpolant of the states ``X`` and their
+    derivatives ``D`` (lists of lists of floats) at the equally spaced times ``grid`` [s], in Python
+    floats; past the grid's end, the last interval's cubic extrapolated (the stance references)."""
+    samples, duration = len(grid), float(grid[-1])
+    h = float(grid[1] - grid[0])
 
     def reference(t: float):
         k = min(max(int(t / h), 0), samples - 2)

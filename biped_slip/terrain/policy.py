@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 
 from ..errors import ParameterError, SlipFallError
-from ..slip import SlipParams, polar_to_cartesian, rest_length_at, simulate_slip_stance, touchdown_state
+from ..slip import SlipParams, polar_to_cartesian, rest_length_at, touchdown_state
+from ..slip_fixed_step import FixedStepStance, fixed_step_stance
 
 #: [m] a leg this much longer than l0 at contact starts a SLIP whose rest length starts there.
 REST_TOLERANCE = 1e-6
@@ -145,7 +147,7 @@ class TerrainPolicy:
     def apex_miss(self, stance: SlipParams, x0) -> float:
         """[m] the apex after the stance of ``stance`` from ``x0`` less the gait's (NaN: no take-off)."""
         try:
-            to = polar_to_cartesian(*simulate_slip_stance(stance, x0).takeoff)
+            to = polar_to_cartesian(*_stance(stance, x0).takeoff)
         except SlipFallError:
             return math.nan
         return float(to[1] + max(to[3], 0.0) ** 2 / (2 * stance.gravity)) - self.apex_height
@@ -172,7 +174,7 @@ class TerrainPolicy:
         gap = self.angular_momentum - float(angular_momentum)
         if abs(gap) < H_DEADBAND:
             return base
-        duration = HIP_TORQUE_SHARE * simulate_slip_stance(base, x0).duration
+        duration = HIP_TORQUE_SHARE * _stance(base, x0).duration
         if duration <= 0:  # a leg that arrives extending at its rest length: no stance to act in
             return base
         amplitude = _clip(-2.0 * gap / duration, self.max_hip_torque)  # H_G changes by -A T / 2
@@ -185,10 +187,10 @@ class TerrainPolicy:
         wanted = self.energy_gain * (self.target_energy(slip) - specific_energy(base, x0))
         if abs(wanted) < ENERGY_DEADBAND:
             return base
-        plain = simulate_slip_stance(base, x0)
+        plain = _stance(base, x0)
         done = specific_energy(base, plain.takeoff, plain.duration) - specific_energy(base, x0)  # hip torque, rest
         wanted -= done
-        squeeze = base.stiffness / base.mass * (base.leg_length - float(np.min(plain.x[0]))) ** 2
+        squeeze = base.stiffness / base.mass * (base.leg_length - plain.min_length) ** 2
         epsilon = _clip(wanted / max(squeeze, 1e-9), self.max_hysteresis)
         e0, g0 = 0.0, 0.0  # secant on the energy the hysteresis adds (0 at epsilon = 0)
         for _ in range(SECANT_STEPS):
@@ -235,7 +237,7 @@ class TerrainPolicy:
         grid = a0 + ANGLE_SEARCH * np.linspace(-1.0, 1.0, 9)
         alpha, values = _nearest_root(lambda a: miss(a, stance), grid, a0, 1e-10)
         if alpha is None:  # no angle in reach returns the apex: the one that comes nearest (the gait's if none)
-            finite = [(abs(v), a) for v, a in zip(values, grid) if math.isfinite(v)]
+            finite = [(abs(v), a) for v, a in zip(values, grid) if v is not None and math.isfinite(v)]
             return float(min(finite)[1]) if finite else a0
         refined, _ = _nearest_root(miss, [alpha - REFINE_BRACKET, alpha + REFINE_BRACKET], alpha, 1e-10)
         return alpha if refined is None else refined
@@ -244,17 +246,21 @@ class TerrainPolicy:
 def _nearest_root(f, grid, centre: float, xtol: float):
     """The root of ``f`` in the bracket of consecutive ``grid`` points, f changing sign, nearest
     ``centre`` (brentq), with the values on the grid; (None, values) where f changes sign nowhere (a
-    NaN, where f has no value, brackets nothing)."""
+    NaN, where f has no value, brackets nothing). The brackets are tried nearest first and ``f``
+    evaluated only where one is tried (a value not needed is None)."""
     from scipy.optimize import brentq
 
-    values = [f(float(x)) for x in grid]
-    pairs = [
-        (abs(grid[i] + grid[i + 1] - 2 * centre), i) for i in range(len(grid) - 1) if values[i] * values[i + 1] < 0
-    ]
-    if not pairs:
-        return None, values
-    i = min(pairs)[1]
-    return float(brentq(f, grid[i], grid[i + 1], xtol=xtol)), values
+    values: list[float | None] = [None] * len(grid)
+
+    def value(i: int) -> float:
+        if values[i] is None:
+            values[i] = f(float(grid[i]))
+        return values[i]  # type: ignore[return-value]
+
+    for _, i in sorted((abs(grid[i] + grid[i + 1] - 2 * centre), i) for i in range(len(grid) - 1)):
+        if value(i) * value(i + 1) < 0:
+            return float(brentq(f, grid[i], grid[i + 1], xtol=xtol)), values
+    return None, values
 
 
 def specific_energy(slip: SlipParams, x, t: float = 0.0) -> float:
@@ -270,8 +276,20 @@ def specific_energy(slip: SlipParams, x, t: float = 0.0) -> float:
 
 def stance_energy_change(slip: SlipParams, x0) -> float:
     """[J/kg] what the SLIP's stance from ``x0`` gains between touchdown and take-off."""
-    st = simulate_slip_stance(slip, x0)
+    st = _stance(slip, x0)
     return specific_energy(slip, st.takeoff, st.duration) - specific_energy(slip, x0)
+
+
+def _stance(slip: SlipParams, x0) -> FixedStepStance:
+    """The stance of ``slip`` from ``x0`` by :func:`~biped_slip.slip_fixed_step.fixed_step_stance`,
+    remembered: the searches ask for the same stance more than once (the energy correction's last
+    secant step is the stance whose apex is asked next)."""
+    return _remembered_stance(slip, tuple(float(v) for v in np.asarray(x0, float).ravel()))
+
+
+@lru_cache(maxsize=256)
+def _remembered_stance(slip: SlipParams, x0: tuple) -> FixedStepStance:
+    return fixed_step_stance(slip, x0)
 
 
 def _clip(value: float, bound: float) -> float:
