@@ -38,7 +38,8 @@ from ..errors import ParameterError, SlipFallError
 from ..model import Biped
 from ..running.controller import Controller
 from ..running.stance import polar_state
-from ..slip import polar_to_cartesian, simulate_slip_stance, slip_stance_reference
+from ..slip import polar_to_cartesian
+from ..slip_fixed_step import fixed_step_reference, fixed_step_stance
 
 #: The plants a sampled run can drive.
 PLANTS = ("pinocchio", "mujoco")
@@ -233,12 +234,11 @@ class SampledRun:
         else:
             excess = float(x0[0]) - c.slip.leg_length
             slip = replace(c.slip, rest_excess=excess) if excess > 0 else c.slip
-        try:
-            stance = simulate_slip_stance(slip, x0)
-            t_slip = float(stance.duration)
+        try:  # by RK4 at a fixed step (to 1e-8 of RK45's at rtol 1e-12, a test; 6 times faster)
+            t_slip = fixed_step_stance(slip, x0).duration
         except SlipFallError:
             t_slip = math.nan
-        reference = slip_stance_reference(slip, x0, duration=max(0.3, 3 * (t_slip if math.isfinite(t_slip) else 0.1)))
+        reference = fixed_step_reference(slip, x0, duration=max(0.3, 3 * (t_slip if math.isfinite(t_slip) else 0.1)))
         q0, qd0 = self.robot.to_paper(qs, vs)
         self.steps.append(_Step(index, foot, meas.t, xy, q0, qd0, x0, t_slip, reference))
         self.steps[-1].angular_momentum.append(H)
