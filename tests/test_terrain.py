@@ -256,7 +256,9 @@ def test_blind_1cm_step_up_is_survived(parallel, default_gait):
     the speed the impact cost comes back (energy regulation) and the run is back on the gait."""
     r = run(parallel, default_gait, steps=14, ground=parse_ground("3.0:0.01"))
     assert r.end == "completed" and back_on_gait(r, default_gait)
-    assert r.steps[1].impulse > 1.0 and r.steps[2].ground_height == pytest.approx(0.01, abs=1e-6)
+    # a blind contact is found with the foot contact_tolerance (1 um) into the ground
+    early = 0.01 - RunOptions().contact_tolerance
+    assert r.steps[1].impulse > 1.0 and r.steps[2].ground_height == pytest.approx(early, abs=1e-9)
     assert r.steps[2].stance_time < 1e-9 and r.steps[2].slip_rest_length > 0.69 + 0.01
     assert r.steps[2].impulse < 0.01 and r.steps[3].stance_time > 0.04
 

@@ -20,7 +20,14 @@ from ..control import ControlLaw, biped_law
 from ..dynamics import frame_position, ground_force
 from ..errors import ParameterError
 from ..model import Biped
-from ..slip import SlipParams, rest_length_at, simulate_slip_stance, slip_accelerations, stance_accelerations
+from ..slip import (
+    SlipParams,
+    rest_length_at,
+    simulate_slip_stance,
+    slip_accelerations,
+    stance_accelerations,
+    unloads_at_once,
+)
 from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences, violated_at_start
 from .options import SimulationOptions
@@ -232,6 +239,16 @@ def simulate_robot_stance(
             None,
             None,
             system.nfev,
+        )
+    if unloads_at_once(slip, y0[2 * biped.n :]):
+        # the SLIP's rest length shrinks faster than its leg: it leaves the ground at once, and so does
+        # the robot that follows it (its normal force is zero there and negative just after; left to
+        # the event, a dip of the force inside the solver's first step went unseen and the ground
+        # pulled the robot for a whole stance)
+        t0 = np.array([0.0])
+        events = [Event("slip_takeoff", 0.0, "stance"), Event("takeoff", 0.0, "stance")]
+        return StanceSolution(
+            t0, y0[:, None], events, "takeoff", None, y0[2 * biped.n :], 0.0, system.nfev, system.record
         )
     limit = options.stance_time_limit if t_end is None else min(options.stance_time_limit, t_end)
     sol = solve_ivp(system.rhs, (0.0, limit), y0, events=specs, **options.ivp())
