@@ -130,6 +130,8 @@ FOLD_MOTOR = "swing_knee"
 SWING_FOLD = -0.3
 #: [rad] the swing fold on a rough world (RunOptions.rough_swing_fold)
 ROUGH_SWING_FOLD = -0.8
+#: [rad] the deepest swing fold a rough world's flight plan deepens to, to close its orientation
+ROUGH_FOLD_LIMIT = -2.0
 #: Under motor limits, a flight plan whose predicted torques take more than this share of a bound
 #: is reshaped, with at most this many Nelder-Mead iterations.
 LIMIT_MARGIN = 0.98

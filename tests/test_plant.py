@@ -185,26 +185,28 @@ def test_mujoco_world_has_the_ground_and_the_pushes(default_gait):
     assert [e[0] for e in plant.events if e[0] == "push"] == ["push"]
 
 
-def test_mujoco_blind_step_down(default_gait):
-    """A blind 5 cm step down under the second flight, in MuJoCo: the late landing reaches for the
-    ground, the robot is back on the gait (apex above the ground under it, speed) within 8 steps."""
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_mujoco_blind_21cm_step_down(variant, default_gait):
+    """The issue's must-show: a blind 21 cm step down at 3.0 m, in MuJoCo at 1 kHz: the late landing
+    reaches for the ground, 20 steps, the last 5 back on the gait (apex above the ground under it
+    within 1 cm, speed within 2 %)."""
     from biped_slip.terrain.ground import parse_ground
 
-    biped = bs.build_biped("parallel")
+    biped = bs.build_biped(variant)
     rg = find_robot_gait(biped, default_gait, RunOptions())
     r = run_sampled(
         biped,
         default_gait,
-        steps=8,
+        steps=20,
         control_rate=1000.0,
         robot_gait=rg,
         plant="mujoco",
-        ground=parse_ground("3.0:-0.05"),
+        ground=parse_ground("3.0:-0.21"),
     )
-    assert r.end == "completed" and r.extra["ground"] == {"edges": [3.0], "heights": [-0.05]}
-    assert [round(s.ground_height, 3) for s in r.steps][-3:] == [-0.05] * 3
+    assert r.end == "completed" and r.extra["ground"] == {"edges": [3.0], "heights": [-0.21]}
+    assert [round(s.ground_height, 3) for s in r.steps][-5:] == [-0.21] * 5
     apex0 = default_gait.to_dict()["apex_height"]
-    for s in r.steps[-3:]:
+    for s in r.steps[-5:]:
         assert abs(s.apex_height - apex0) <= 0.01 and abs(s.apex_speed - default_gait.vx) <= 0.02 * default_gait.vx
 
 

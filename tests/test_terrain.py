@@ -249,6 +249,32 @@ def test_blind_5cm_step_down_is_survived(variant, default_gait):
     assert r.steps[3].angular_momentum_about_com == pytest.approx(r.steps[0].angular_momentum_about_com, abs=1e-3)
 
 
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_blind_21cm_step_down_is_survived(variant, default_gait):
+    """Blind, a 21 cm step down (30 % of the leg) at 3.0 m, the issue's must-show: the impact stance
+    leaves the swing leg far behind, and the next flight's plan deepens its swing fold until the
+    orientation closes (at -0.8 rad it missed by 0.12 rad, landed 21 ms early at 6.5 m/s and fell);
+    20 steps, the last 5 back on the gait; every other flight keeps the rough world's fold."""
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=parse_ground("3.0:-0.21"))
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    fold = RunOptions().rough_swing_fold
+    deeper = [s.index for s in r.steps if s.swing_fold < fold - 1e-9]
+    assert deeper == [2] and r.steps[2].swing_fold >= RunOptions().rough_fold_limit
+    assert all(abs(s.orientation_miss) <= 1e-9 for s in r.steps)
+    assert all(s.swing_fold == pytest.approx(fold, abs=1e-12) for s in r.steps if s.index != 2)
+
+
+def test_fold_ladder():
+    from biped_slip.running.planning import fold_ladder
+
+    assert fold_ladder(-0.8, None) == [-0.8]
+    assert fold_ladder(-0.8, -0.8) == [-0.8] and fold_ladder(-0.8, 0.0) == [-0.8]
+    assert fold_ladder(-0.8, -1.5) == [-0.8, -1.0, -1.2, -1.4]
+    assert fold_ladder(-0.8, -2.0)[-1] == -2.0
+    with pytest.raises(ParameterError, match="fold_limit"):
+        RunOptions(fold_limit=-4.0)
+
+
 def test_blind_1cm_step_up_is_survived(parallel, default_gait):
     """Blind, a 1 cm step up: the foot meets the higher ground early, still descending, the leg
     long; its SLIP starts unloaded at that length with a rest length that shrinks faster than the

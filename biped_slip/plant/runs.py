@@ -17,12 +17,14 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
     """The running controller of a sampled run. The controller does not model MuJoCo's world (soft
     contact, a foot that is a sphere): there "auto" is the terrain policy (deadbeat angle, each
     stance's energy and H_G regulated); on a ground that is not flat or with pushes a late landing
-    reaches for the ground (as in the continuous run)."""
+    reaches for the ground and the flights fold the swing leg as the continuous run's do."""
     from ..running.runs import terrain_policy
 
     deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
     policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
     late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")
+    if rough:  # the rough world's swing fold and its ladder, as the continuous run's (RunOptions.for_world)
+        options = replace(options, swing_fold=options.rough_swing_fold, fold_limit=options.rough_fold_limit)
     return Controller(
         biped,
         gait.params,

@@ -115,6 +115,14 @@ class RunOptions:
         leg swings forward from a stance the policy may have put at a steep angle (a known 5 cm
         step up lands at 0.5 rad; with -0.3 rad its foot then scuffs the ground early in the next
         flight).
+    fold_limit, rough_fold_limit : float or None
+        [rad] the deepest swing fold a flight plan may use where the orientation bump alone does not
+        close the orientation (:func:`~biped_slip.running.planning.plan_flight`: the fold deepens in
+        0.2 rad steps, the first that closes it kept); None: the fold as given. ``fold_limit`` is
+        flat ground's (default None: the flat runs as they were), ``rough_fold_limit`` a rough
+        world's (default -2.0: after a blind 21 cm step down, the impact stance leaves the swing leg
+        1.4 rad behind, and the flight closes its orientation at -1.4 rad where -0.8 misses by
+        0.12 rad and lands early).
     late_landing : str
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's
@@ -156,6 +164,8 @@ class RunOptions:
     max_hysteresis: float = defaults.MAX_HYSTERESIS
     max_hip_torque: float = defaults.MAX_HIP_TORQUE
     rough_swing_fold: float = defaults.ROUGH_SWING_FOLD
+    fold_limit: float | None = None
+    rough_fold_limit: float | None = defaults.ROUGH_FOLD_LIMIT
     late_landing: str = "auto"
     reach_transition: float = defaults.REACH_TRANSITION
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
@@ -176,6 +186,10 @@ class RunOptions:
         for name in ("swing_fold", "rough_swing_fold"):
             if not (isinstance(getattr(self, name), (int, float)) and math.isfinite(getattr(self, name))):
                 raise ParameterError(f"{name} = {getattr(self, name)!r} rad: it must be finite")
+        for name in ("fold_limit", "rough_fold_limit"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float)) and -math.pi < value <= 0):
+                raise ParameterError(f"{name} = {value!r} rad: None or a fold in (-pi, 0]")
         if self.guide_foot not in defaults.GUIDE_FOOT_MODES:
             raise ParameterError(f"guide_foot = {self.guide_foot!r}: one of {', '.join(defaults.GUIDE_FOOT_MODES)}")
         if not 0 < self.guide_foot_from < 1:
@@ -216,13 +230,15 @@ class RunOptions:
 
     def for_world(self, rough: bool) -> "RunOptions":
         """The options with "auto" resolved for a world that is ``rough`` (a ground that is not
-        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold``."""
+        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold`` and
+        ``fold_limit`` = ``rough_fold_limit``."""
         from dataclasses import replace
 
         policy = self.touchdown_policy if self.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
         late = self.late_landing if self.late_landing != "auto" else ("reach" if rough else "lower")
         fold = self.rough_swing_fold if rough else self.swing_fold
-        return replace(self, touchdown_policy=policy, late_landing=late, swing_fold=fold)
+        limit = self.rough_fold_limit if rough else self.fold_limit
+        return replace(self, touchdown_policy=policy, late_landing=late, swing_fold=fold, fold_limit=limit)
 
     def to_dict(self) -> dict:
         """Every option, nested ones included, as JSON (what :meth:`from_dict` reads back)."""

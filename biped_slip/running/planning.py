@@ -44,6 +44,7 @@ class FlightPlan:
     landing_com_velocity: np.ndarray
     utilization: float | None = None
     reshaped: bool = False
+    swing_fold: float = 0.0  # [rad] the landing knee's mid-flight bump the plan used
 
 
 def flight_shape(biped: Biped, q_pin, v_pin, a_pin=None):
@@ -90,6 +91,7 @@ def plan_controller_flight(
         o.orientation_motor,
         o.swing_fold,
         memory=controller.memory,
+        fold_limit=o.fold_limit,
         limit_margin=o.limit_margin,
         fit_iterations=o.plan_fit_iterations,
         ground_height=ground_height,
@@ -111,6 +113,7 @@ def plan_flight(
     fit_to_limits: bool = True,
     fit_iterations: int = 150,
     ground_height: float = 0.0,
+    fold_limit: float | None = None,
 ) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
 
@@ -118,7 +121,11 @@ def plan_flight(
     start acceleration. orientation_motor : the motor whose shape coordinate's bump closes the
     orientation. swing_fold [rad] : a bump on the landing leg's knee
     (:data:`~biped_slip.defaults.FOLD_MOTOR`; negative: more flexion at mid-flight), so its foot
-    clears the ground when the flight is low.
+    clears the ground when the flight is low. fold_limit [rad] : where the orientation bump alone
+    cannot close the orientation (:func:`~biped_slip.control.flight.close_orientation` leaves a
+    miss), the fold deepens in steps of :data:`FOLD_STEP` down to this, the first that closes it
+    kept (else the one that misses least): a folded leg turns the body differently, and a swing leg
+    left far behind by an impact stance needs it (None: the fold as given).
 
     Under motor limits, a plan whose predicted torques take more than ``limit_margin`` of a bound
     is reshaped (:func:`fit_plan_to_limits`; ``memory`` carries the last reshaping to the next
@@ -142,14 +149,21 @@ def plan_flight(
     qd_t = touchdown_velocity(controller, q_t, v_land, angular_momentum=H)
     s1, v1, a1, theta1 = target_in_flight_labels(controller, slip, q_t, qd_t)
     s = controller.shape_joints
-    bump = np.zeros(s.size)
-    bump[controller.shape_index(FOLD_MOTOR)] = swing_fold
-    plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
-    plan, miss = close_orientation(
-        controller, plan, float(qf[2]), H, float(theta1), controller.shape_index(orientation_motor)
-    )
+    best = None
+    for fold in fold_ladder(swing_fold, fold_limit):
+        bump = np.zeros(s.size)
+        bump[controller.shape_index(FOLD_MOTOR)] = fold
+        plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
+        plan, miss = close_orientation(
+            controller, plan, float(qf[2]), H, float(theta1), controller.shape_index(orientation_motor)
+        )
+        if best is None or abs(miss) < abs(best[1]):
+            best = (plan, miss, fold)
+        if abs(miss) <= ORIENTATION_CLOSED:
+            break
+    plan, miss, fold = best
     if not fit_to_limits or not any(lim.torque_limited for lim in controller.motor_limits):
-        return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land)
+        return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold)
     fit = fit_plan_to_limits(
         controller,
         plan,
@@ -163,7 +177,27 @@ def plan_flight(
         target=limit_margin,
         maxiter=fit_iterations,
     )
-    return FlightPlan(T, fit.plan, q_t, qd_t, H, fit.orientation_miss, v_land, fit.utilization, fit.reshaped)
+    return FlightPlan(
+        T, fit.plan, q_t, qd_t, H, fit.orientation_miss, v_land, fit.utilization, fit.reshaped, swing_fold=fold
+    )
+
+
+#: [rad] the steps in which a plan's swing fold deepens toward ``fold_limit`` (:func:`plan_flight`).
+FOLD_STEP = 0.2
+#: [rad] an orientation miss at most this is closed.
+ORIENTATION_CLOSED = 1e-9
+
+
+def fold_ladder(swing_fold: float, fold_limit: float | None) -> list[float]:
+    """The swing folds [rad] a plan tries in turn: ``swing_fold``, then deeper by :data:`FOLD_STEP`
+    down to ``fold_limit`` (none deeper where it is None or not below ``swing_fold``)."""
+    folds = [float(swing_fold)]
+    if fold_limit is not None:
+        k = 1
+        while swing_fold - k * FOLD_STEP >= fold_limit - 1e-12:
+            folds.append(round(swing_fold - k * FOLD_STEP, 12))
+            k += 1
+    return folds
 
 
 @dataclass(frozen=True)

@@ -116,8 +116,8 @@ class StepSummary:
         torque amplitude [N m] (the H_G regulation; 0: none).
     pushes_felt : tuple
         [N s] the pushes on the hip during the step (a push in stance ends the step's record).
-    orientation_miss, plan_bump : float
-        [rad] the flight plan's orientation miss and its largest bump.
+    orientation_miss, plan_bump, swing_fold : float
+        [rad] the flight plan's orientation miss, its largest bump and the swing fold it used.
     min_trailing_foot_height : float
         [m] in flight.
     foot_path_offset, foot_path_deviation, foot_guided
@@ -192,6 +192,7 @@ class StepSummary:
     pushes_felt: tuple = ()
     orientation_miss: float | None = None
     plan_bump: float | None = None
+    swing_fold: float | None = None
     min_trailing_foot_height: float | None = None
     foot_path_offset: tuple | None = None
     foot_path_deviation: float | None = None
