@@ -41,9 +41,6 @@ def save_gif(
         raise ParameterError(f"fps = {fps}: it must be in [1, 60]")
     n_frames = int(math.ceil(playback.duration / speed_factor * fps)) + 1
     with matplotlib.rc_context(STYLE):
-        fig = Figure(figsize=(6.4, 3.9 if biped.has_torso else 3.0), dpi=dpi)
-        FigureCanvasAgg(fig)
-        ax = fig.subplots()
         com_robot, com_slip = np.asarray(playback.robot_com), np.asarray(playback.slip_com)
         x_lo, x_hi = float(com_robot[:, 0].min()) - 2.0, float(com_robot[:, 0].max()) + 2.0
         from .terrain.ground import Ground
@@ -51,6 +48,13 @@ def save_gif(
         ground = Ground.from_dict(playback.result.extra.get("ground"))  # the run's (flat if none)
         gx, gy = ground.outline(x_lo, x_hi)
         low = min(0.0, float(gy.min()))
+        top = 1.6 if biped.has_torso else 1.0
+        # the axes are drawn to scale: a ground below 0 makes them taller, and the figure with them
+        # (else the x label falls off the frame)
+        height = (3.9 if biped.has_torso else 3.0) * (top + 0.15 - low) / (top + 0.15)
+        fig = Figure(figsize=(6.4, height), dpi=dpi)
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
         ax.fill_between(gx, low - 0.4, gy, color="0.85", lw=0)
         ax.plot(gx, gy, color="0.3", lw=1.0)
         ax.plot(com_robot[:, 0], com_robot[:, 1], color=ROBOT_COLOR, lw=0.8, alpha=0.5)
@@ -65,7 +69,6 @@ def save_gif(
         scale_text = ax.text(0, 0, "1 m", fontsize=7, ha="center", va="bottom")
         clock = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=7, va="top")
         ax.set_aspect("equal")
-        top = 1.6 if biped.has_torso else 1.0
         ax.set_ylim(low - 0.15, top)
         ax.set_yticks([0.0, 0.5, 1.0, 1.5][: 4 if biped.has_torso else 3])
         ax.set_ylabel("y [m]")
