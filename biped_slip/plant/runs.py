@@ -17,14 +17,17 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
     """The running controller of a sampled run. The controller does not model MuJoCo's world (soft
     contact, a foot that is a sphere): there "auto" is the terrain policy (deadbeat angle, each
     stance's energy and H_G regulated); on a ground that is not flat or with pushes a late landing
-    reaches for the ground and the flights fold the swing leg as the continuous run's do."""
+    reaches for the ground (as in the continuous run), and a flight's swing fold deepens where its
+    orientation does not close."""
     from ..running.runs import terrain_policy
 
     deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
     policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
     late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")
-    if rough:  # the rough world's swing fold and its ladder, as the continuous run's (RunOptions.for_world)
-        options = replace(options, swing_fold=options.rough_swing_fold, fold_limit=options.rough_fold_limit)
+    if rough:  # the fold deepens where a flight's orientation does not close (RunOptions.fold_limit);
+        # the fold itself stays the flat one: the rough world's -0.8 lost the no-spring robot to a 5 cm
+        # step down in MuJoCo (its next flight's orientation missed by 3.3 rad), -0.3 keeps it
+        options = replace(options, fold_limit=options.rough_fold_limit)
     return Controller(
         biped,
         gait.params,
