@@ -1,15 +1,18 @@
-"""One SLIP stance by fixed-step RK4 on Python floats: the fast path of the terrain policy's searches.
+"""One SLIP stance by fixed-step RK4 on Python floats: the fast path of the terrain policy's searches
+and of the sampled controller's SLIP references.
 
 :func:`biped_slip.slip.simulate_slip_stance` (scipy's RK45 at rtol 1e-10, the reference) costs about
-8 ms a stance, nearly all of it the solver's per-step overhead on a four-state system; the terrain
-policy runs a hundred or more stances per step in its root-finds. :func:`fixed_step_stance`
+2.3 ms a stance (8 ms under a profiler), nearly all of it the solver's per-step overhead on a
+four-state system; the terrain policy runs a hundred or more stances per step in its root-finds,
+and this path about 0.28 ms. :func:`fixed_step_stance`
 integrates the same equations (:func:`biped_slip.slip.stance_accelerations`: hysteresis, hip torque
 and decaying rest length included) with classical RK4 at a fixed step, the spring period over
 ``steps_per_period``, on scalars, and locates the take-off on the cubic Hermite interpolant of the
 step's end states, as :func:`biped_slip.slip_batch.batch_stance` does for many plain stances at once.
 A fixed step makes the result a smooth function of the parameters and the initial state (an adaptive
 step's accept/reject pattern puts steps of its own tolerance into it), which is what a root-find on
-it needs. Its error against the reference is a test.
+it needs. Its error against the reference is a test (1.2e-8 m of apex, 5e-10 s of stance time;
+:func:`fixed_step_reference` 1.1e-8 over the stance).
 """
 
 from __future__ import annotations

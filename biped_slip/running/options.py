@@ -118,8 +118,8 @@ class RunOptions:
     fold_limit, rough_fold_limit : float or None
         [rad] the deepest swing fold a flight plan may use where the orientation bump alone does not
         close the orientation (:func:`~biped_slip.running.planning.plan_flight`: the fold deepens in
-        0.2 rad steps, the first that closes it kept); None: the fold as given. ``fold_limit`` is
-        flat ground's (default None: the flat runs as they were), ``rough_fold_limit`` a rough
+        0.2 rad steps, the first that closes it kept, the fold as given where none does); None: the
+        fold as given. ``fold_limit`` is flat ground's (default None: the flat runs as they were), ``rough_fold_limit`` a rough
         world's (default -2.0: after a blind 21 cm step down, the impact stance leaves the swing leg
         1.4 rad behind, and the flight closes its orientation at -1.4 rad where -0.8 misses by
         0.12 rad and lands early).

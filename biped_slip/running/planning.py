@@ -124,8 +124,9 @@ def plan_flight(
     clears the ground when the flight is low. fold_limit [rad] : where the orientation bump alone
     cannot close the orientation (:func:`~biped_slip.control.flight.close_orientation` leaves a
     miss), the fold deepens in steps of :data:`FOLD_STEP` down to this, the first that closes it
-    kept (else the one that misses least): a folded leg turns the body differently, and a swing leg
-    left far behind by an impact stance needs it (None: the fold as given).
+    kept (where none does, the fold as given: a deeper fold that only missed less lost a known 2 cm
+    step up at 7 m/s): a folded leg turns the body differently, and a swing leg left far behind by an
+    impact stance needs it (None: the fold as given).
 
     Under motor limits, a plan whose predicted torques take more than ``limit_margin`` of a bound
     is reshaped (:func:`fit_plan_to_limits`; ``memory`` carries the last reshaping to the next
@@ -149,7 +150,7 @@ def plan_flight(
     qd_t = touchdown_velocity(controller, q_t, v_land, angular_momentum=H)
     s1, v1, a1, theta1 = target_in_flight_labels(controller, slip, q_t, qd_t)
     s = controller.shape_joints
-    best = None
+    first = None
     for fold in fold_ladder(swing_fold, fold_limit):
         bump = np.zeros(s.size)
         bump[controller.shape_index(FOLD_MOTOR)] = fold
@@ -157,11 +158,11 @@ def plan_flight(
         plan, miss = close_orientation(
             controller, plan, float(qf[2]), H, float(theta1), controller.shape_index(orientation_motor)
         )
-        if best is None or abs(miss) < abs(best[1]):
-            best = (plan, miss, fold)
+        first = first or (plan, miss, fold)
         if abs(miss) <= ORIENTATION_CLOSED:
             break
-    plan, miss, fold = best
+    else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse)
+        plan, miss, fold = first
     if not fit_to_limits or not any(lim.torque_limited for lim in controller.motor_limits):
         return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold)
     fit = fit_plan_to_limits(
