@@ -4,8 +4,8 @@ For each robot, speed and knowledge of the ground (blind, or the planner reading
 step heights, down and up, in shares of the leg length l0: each rung a run over a single step of
 the ground, ``steps_after`` steps past it, with the step's edge at each of ``edges`` (in stride
 lengths from the first stance foot: under the second flight, at three places, because where the
-edge falls in the stride decides how the foot meets it: at 7 m/s with the ground known, a 2.1 cm
-step up 1.9 strides out fell once where 1.5 and 1.7 strides did not). A rung is survived when every
+edge falls in the stride decides how the foot meets it: blind at 7 m/s, a 4.8 cm step up 1.5 or
+1.7 strides out is survived and one 1.9 strides out is not). A rung is survived when every
 edge's run completes and its last 5 steps are back on the gait: the apex within 1 cm of the
 gait's, the speed within 2 %. The largest survived step is the highest rung below the first
 failed one; a speed whose flat run fails is reported as no gait.
