@@ -416,8 +416,9 @@ def design_study(
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
     grid; the robustness study at 10 m/s, one rung (1.5 mm) at one edge position, 5 steps past it).
-    ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`)."""
-    motor = motor or paper_motor()
+    ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`), and the
+    robustness study's (default none: no limits)."""
+    given, motor = motor, motor or paper_motor()
     if name == "gear-ratio":
         return gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=workers, motor=motor)
     if name == "speed":
@@ -435,8 +436,10 @@ def design_study(
         from .terrain.robustness import RUNGS, robustness_study
 
         if small:
-            return robustness_study(speeds=(10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,))
-        return robustness_study(workers=workers)
+            return robustness_study(
+                speeds=(10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=given
+            )
+        return robustness_study(workers=workers, motor=given)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 

@@ -341,6 +341,25 @@ def test_run_cli_bad_world_is_one_line(capsys, tmp_path, args, words):
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
+def test_robustness_study_under_a_motor(tmp_path):
+    """The study under a motor: every run's robot gets its limits, the result records them, and a
+    motor far too weak for the gait (5 N m against the 80 N m the stance needs) leaves no gait to
+    be robust about (the flat run fails, every largest step is None)."""
+    from biped_slip.records import ActuatorLimits
+    from biped_slip.terrain.robustness import robustness_study
+
+    weak = ActuatorLimits(peak_torque=5.0)
+    d = robustness_study(
+        speeds=(10.0,), variants=("parallel",), rungs=(0.0015,), steps_after=5, workers=1, edges=(1.7,), motor=weak
+    )
+    assert d["motor"]["peak_torque"] == 5.0 and d["motor"]["stall_torque"] is None
+    assert not d["flat"][0]["survived"] and all(r["largest"] is None for r in d["largest"])
+    from biped_slip import plots
+
+    fig = plots.robustness_study(d)
+    assert "peak 5 N m" in fig._suptitle.get_text()
+
+
 def test_robustness_study_shrunk(tmp_path):
     """The study's machinery on one rung each way: a 1 mm step, blind and known, both ways."""
     from biped_slip.terrain.robustness import robustness_study

@@ -16,8 +16,9 @@ def add_parser(sub) -> None:
     )
     add_limit_args(
         p,
-        "the gear-ratio and speed studies' motor (rotor side, every joint the same; none given: the paper's "
-        f"{defaults.MOTOR_PEAK_POWER / 1e3:g} kW as the peak of a line from a {defaults.MOTOR_STALL_TORQUE:g} N m stall torque)",
+        "the studies' motor (rotor side, every joint the same; none given: for the gear-ratio and speed studies "
+        f"the paper's {defaults.MOTOR_PEAK_POWER / 1e3:g} kW as the peak of a line from a "
+        f"{defaults.MOTOR_STALL_TORQUE:g} N m stall torque, for the robustness study no limits)",
         default_text="the paper's motor",
     )
     p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")

@@ -289,6 +289,16 @@ def springs_study(results: list, title=None):
 
 
 @_styled
+def _motor_text(motor: dict | None) -> str:
+    """The robustness figure's note of the motor its runs had (none: no limits)."""
+    if not motor:
+        return ""
+    names = {"peak_torque": "peak {:g} N m", "stall_torque": "stall {:g} N m", "no_load_speed": "no-load {:g} rad/s"}
+    names.update({"peak_power": "peak power {:g} W", "max_speed": "max speed {:g} rad/s"})
+    parts = [names[k].format(v) for k, v in motor.items() if v is not None]
+    return "\nunder a motor (rotor side, every joint): " + ", ".join(parts)
+
+
 def robustness_study(d: dict, title=None):
     """The largest blind and sighted step down and up each robot survived, in % of the leg length,
     against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines (the series a few
@@ -329,11 +339,13 @@ def robustness_study(d: dict, title=None):
     axes[0].set_ylabel("largest step survived [% of leg length l0]")
     for ax in axes:
         ax.axhline(100 * max(d["rungs"]), color="0.75", lw=6, alpha=0.4, zorder=0)  # the ladder's top
-    axes[1].legend(loc="center right", fontsize=8)
+    if axes[1].get_legend_handles_labels()[0]:  # none where no speed has a gait
+        axes[1].legend(loc="center right", fontsize=8)
     fig.suptitle(
         title
         or f"Robustness: the largest single step survived ({d['steps_after']} steps after it, back on the gait; "
-        f"grey band: the ladder's top, {100 * max(d['rungs']):g} %)",
+        f"grey band: the ladder's top, {100 * max(d['rungs']):g} %)"
+        + _motor_text(d.get("motor")),
         fontsize=10,
     )
     fig.tight_layout()

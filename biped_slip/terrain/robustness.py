@@ -35,10 +35,18 @@ ANCHORS = (
 
 
 def robustness_case(
-    variant: str, speed: float, angle: float, height: float, known: bool, steps_after: int, edge_strides: float = 1.7
+    variant: str,
+    speed: float,
+    angle: float,
+    height: float,
+    known: bool,
+    steps_after: int,
+    edge_strides: float = 1.7,
+    motor=None,
 ) -> dict:
     """One rung: the run over a step of ``height`` [m] (negative: down) at ``edge_strides`` stride
-    lengths from the first stance foot, and what it reached."""
+    lengths from the first stance foot, and what it reached; ``motor``: every motor's
+    :class:`~biped_slip.records.ActuatorLimits` (None: the description's, no limits)."""
     from ..gait import find_periodic_gait
     from ..model import build_biped
     from ..running import run
@@ -48,7 +56,7 @@ def robustness_case(
     stride = gait.stride_length
     edge = edge_strides * stride
     ground = Ground((edge,), (height,)) if height else Ground()
-    r = run(build_biped(variant), gait, steps=steps_after + 3, ground=ground, ground_known=known)
+    r = run(build_biped(variant, limits=motor), gait, steps=steps_after + 3, ground=ground, ground_known=known)
     last = [s for s in r.steps if s.completed][-LAST_STEPS:]
     back = (
         r.end == "completed"
@@ -83,10 +91,12 @@ def robustness_study(
     steps_after: int = defaults.STEPS,
     workers: int | None = defaults.STUDY_WORKERS,
     edges=EDGES,
+    motor=None,
 ) -> dict:
     """The largest step down and up survived, blind and sighted, per robot and speed (the touchdown
     angle per speed by :func:`~biped_slip.design_studies.most_stable_touchdown_angle`; 0.33 rad at
-    10 m/s, the paper's); every rung's row is kept (``cases``)."""
+    10 m/s, the paper's); every rung's row is kept (``cases``). ``motor``: every motor's
+    :class:`~biped_slip.records.ActuatorLimits` (None: no limits), recorded as ``motor``."""
     from ..design_studies import most_stable_touchdown_angle
     from ..parallel import process_pool
 
@@ -95,7 +105,7 @@ def robustness_study(
     l0 = defaults.SLIP_LEG_LENGTH
     angles = {v: (defaults.TOUCHDOWN_ANGLE if v == defaults.SPEED else most_stable_touchdown_angle(v)) for v in speeds}
     cases = [
-        (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e))
+        (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e), motor)
         for variant in variants
         for v in speeds
         if angles[v] is not None
@@ -105,13 +115,17 @@ def robustness_study(
         for e in edges
     ]
     flat = [
-        (variant, float(v), angles[v], 0.0, False, steps_after) for variant in variants for v in speeds if angles[v]
+        (variant, float(v), angles[v], 0.0, False, steps_after, 1.7, motor)
+        for variant in variants
+        for v in speeds
+        if angles[v]
     ]
     cases = flat + cases
     with process_pool(workers) as pool:
         rows = [_case(c) for c in cases] if pool is None else list(pool.map(_case, cases, chunksize=1))
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
     out["steps_after"], out["edge_strides"] = steps_after, list(edges)
+    out["motor"] = None if motor is None else motor.to_dict()
     out["flat"] = [{"variant": r["variant"], "speed": r["speed"], "survived": r["survived"]} for r in rows[: len(flat)]]
     rows = rows[len(flat) :]
     out["anchors"] = [{"label": a, "share": s} for a, s in ANCHORS]
