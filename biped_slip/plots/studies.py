@@ -288,7 +288,6 @@ def springs_study(results: list, title=None):
     return fig
 
 
-@_styled
 def _motor_text(motor: dict | None) -> str:
     """The robustness figure's note of the motor its runs had (none: no limits)."""
     if not motor:
@@ -299,6 +298,7 @@ def _motor_text(motor: dict | None) -> str:
     return "\nunder a motor (rotor side, every joint): " + ", ".join(parts)
 
 
+@_styled
 def robustness_study(d: dict, title=None):
     """The largest blind and sighted step down and up each robot survived, in % of the leg length,
     against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines (the series a few
