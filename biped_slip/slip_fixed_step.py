@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from .errors import ParameterError, SlipFallError
-from .slip import SlipParams, hermite_reference, slip_accelerations, unloads_at_once
+from .slip import SlipParams, hermite_reference, rest_length_at, slip_accelerations, unloads_at_once
 
 #: RK4 steps per spring period 2 pi sqrt(m/k) (about 100 over a stance at the paper's numbers).
 STEPS_PER_PERIOD = 400
@@ -47,14 +48,11 @@ class FixedStepStance:
         [s] touchdown to take-off.
     min_length : float
         [m] the shortest leg over the step ends.
-    steps : int
-        RK4 steps taken.
     """
 
     takeoff: np.ndarray
     duration: float
     min_length: float
-    steps: int
 
 
 def fixed_step_stance(params: SlipParams, x0, steps_per_period: int = STEPS_PER_PERIOD) -> FixedStepStance:
@@ -79,25 +77,19 @@ def fixed_step_stance(params: SlipParams, x0, steps_per_period: int = STEPS_PER_
     if unloads_at_once(params, x):
         state = np.array(x)
         state.setflags(write=False)
-        return FixedStepStance(state, 0.0, x[0], 0)
-    l0, delta, tau = params.leg_length, params.rest_excess, params.rest_decay_time
+        return FixedStepStance(state, 0.0, x[0])
+    delta, tau = params.rest_excess, params.rest_decay_time
     f = _accelerations(params)
-
-    def rest(t: float) -> float:
-        return l0 + delta * math.exp(-t / tau) if delta else l0
-
-    h_coarse = 2.0 * math.pi * math.sqrt(params.mass / params.stiffness) / steps_per_period
-    zone = HYSTERESIS_ZONE * params.hysteresis_speed if params.hysteresis else -1.0
+    rest = partial(rest_length_at, params)
+    h_coarse, zone = _step_and_zone(params, steps_per_period)
     l, a, ld, ad = x
     t = 0.0
     p1, q1 = f(t, l, a, ld, ad)
     lmin = l
-    n = 0
     while t < T_MAX:
         # the hysteretic stiffness turns over abs(l_dot) ~ v_h, within about one coarse step: finer there
         h = h_coarse / HYSTERESIS_REFINE if abs(ld) < zone else h_coarse
         l1, a1, ld1, ad1, p5, q5 = _rk4_step(f, t, h, l, a, ld, ad, p1, q1)
-        n += 1
         if not math.isfinite(l1) or l1 * math.cos(a1) <= 0.0:
             raise SlipFallError(
                 f"the SLIP fell in stance (CoM reached the ground at t = {t + h:.4f} s) from touchdown state "
@@ -109,7 +101,7 @@ def fixed_step_stance(params: SlipParams, x0, steps_per_period: int = STEPS_PER_
             th = _takeoff_fraction(s0, d0, s1, d1, h, t, rest, delta, tau)
             state = np.array([_hermite(s0[i], d0[i], s1[i], d1[i], h, th) for i in range(4)])
             state.setflags(write=False)
-            return FixedStepStance(state, t + th * h, lmin, n)
+            return FixedStepStance(state, t + th * h, lmin)
         t, l, a, ld, ad, p1, q1 = t + h, l1, a1, ld1, ad1, p5, q5
     raise SlipFallError(f"the SLIP leg did not leave the ground within {T_MAX} s")
 
@@ -129,8 +121,8 @@ def fixed_step_reference(params: SlipParams, x0, duration: float, samples: int =
     f = _accelerations(params)
     grid = np.linspace(0.0, float(duration), int(samples))
     spacing = float(grid[1] - grid[0])
-    coarse = max(1, math.ceil(spacing / (2.0 * math.pi * math.sqrt(params.mass / params.stiffness) / STEPS_PER_PERIOD)))
-    zone = HYSTERESIS_ZONE * params.hysteresis_speed if params.hysteresis else -1.0
+    h_coarse, zone = _step_and_zone(params, STEPS_PER_PERIOD)
+    coarse = max(1, math.ceil(spacing / h_coarse))
     l, a, ld, ad = (float(v) for v in np.asarray(x0, float).ravel())
     p1, q1 = f(0.0, l, a, ld, ad)
     X, D = [[l, a, ld, ad]], [[ld, ad, p1, q1]]
@@ -146,6 +138,13 @@ def fixed_step_reference(params: SlipParams, x0, duration: float, samples: int =
         X.append([l, a, ld, ad])
         D.append([ld, ad, p1, q1])
     return hermite_reference(grid, X, D)
+
+
+def _step_and_zone(params: SlipParams, steps_per_period: int) -> tuple[float, float]:
+    """([s] the coarse RK4 step, the spring period over ``steps_per_period``; [m/s] the leg speed
+    below which the steps are :data:`HYSTERESIS_REFINE` times finer, -1 without hysteresis)."""
+    h = 2.0 * math.pi * math.sqrt(params.mass / params.stiffness) / steps_per_period
+    return h, (HYSTERESIS_ZONE * params.hysteresis_speed if params.hysteresis else -1.0)
 
 
 def _rk4_step(f, t: float, h: float, l: float, a: float, ld: float, ad: float, p1: float, q1: float):
