@@ -255,16 +255,35 @@ class _PredictedFlight:
         self.theta0 = float(qf[2])
         self.foot = controller.frame_id("swing_foot", flight=True)
 
-    def foot_at(self, t: float, theta: float) -> np.ndarray:
-        """The landing foot's world position [m] at ``t`` [s] from take-off, base orientation ``theta``."""
+    def configuration(self, t: float, theta: float) -> np.ndarray:
+        """The flight model's q at ``t`` [s] from take-off, base orientation ``theta`` [rad] (its base
+        is the trailing foot A, placed so that the CoM is on its parabola)."""
         m, d = self.m, self.d
         qi = pin.neutral(m)
         qi[self.s] = self.plan(t)[0]
         qi[2] = theta
         rel = pin.centerOfMass(m, d, qi)[:2]  # the CoM with the foot A at the origin
         qi[:2] = self.c0 + self.vc0 * t - np.array([0.0, 0.5 * self.g * t * t]) - rel
-        pin.framesForwardKinematics(m, d, qi)
-        return d.oMf[self.foot].translation[:2].copy()
+        return qi
+
+    def foot_at(self, t: float, theta: float) -> np.ndarray:
+        """The landing foot's world position [m] at ``t`` [s] from take-off, base orientation ``theta``."""
+        pin.framesForwardKinematics(self.m, self.d, self.configuration(t, theta))
+        return self.d.oMf[self.foot].translation[:2].copy()
+
+    def orientations(self, fine) -> np.ndarray:
+        """The base orientation [rad] on the grid ``fine`` [s] from take-off (starting at 0):
+        theta_dot = (H - A_s . s_dot) / A_theta integrated by Simpson."""
+        from scipy.integrate import cumulative_simpson
+
+        m, d, s = self.m, self.d, self.s
+        q = pin.neutral(m)
+        rate = np.empty(len(fine))
+        for i, t in enumerate(fine):
+            sig, sig_dot, _ = self.plan(t)
+            q[s] = sig
+            rate[i] = orientation_rate(m, d, q, s, sig_dot, self.H)
+        return self.theta0 + cumulative_simpson(rate, x=fine, initial=0.0)
 
 
 def predict_foot_position(controller: Biped, plan: QuinticPlan, qf, vf, t: float) -> np.ndarray:
@@ -280,24 +299,31 @@ def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: floa
     from the take-off state (qf, vf), for t in [``t_from``, plan.duration] [s] from take-off: the CoM
     ballistic, the orientation from H_G conservation, the shape the plan's. Returns a spline of the
     foot's (x, y) [m] (its derivatives are the velocity and the acceleration)."""
-    from scipy.integrate import cumulative_simpson
     from scipy.interpolate import make_interp_spline
 
     flight = _PredictedFlight(controller, plan, qf, vf)
-    m, d, s = flight.m, flight.d, flight.s
-    q = pin.neutral(m)
     T = plan.duration
-    # the orientation: theta_dot = (H - A_s . s_dot) / A_theta on a fine grid, integrated by Simpson
-    fine = np.linspace(0.0, T, 4 * samples + 1)
-    rate = np.empty(fine.size)
-    for i, t in enumerate(fine):
-        sig, sig_dot, _ = plan(t)
-        q[s] = sig
-        rate[i] = orientation_rate(m, d, q, s, sig_dot, flight.H)
-    theta = make_interp_spline(fine, flight.theta0 + cumulative_simpson(rate, x=fine, initial=0.0), k=5)
+    fine = np.linspace(0.0, T, 4 * samples + 1)  # the orientation on a grid four times finer
+    theta = make_interp_spline(fine, flight.orientations(fine), k=5)
     grid = np.linspace(t_from, T, samples)
     feet = np.array([flight.foot_at(t, float(theta(t))) for t in grid])
     return make_interp_spline(grid, feet, k=5)
+
+
+def predict_feet(controller: Biped, plan: QuinticPlan, qf, vf, samples: int = 121):
+    """Both feet's world paths over the flight that ``plan`` predicts (see :func:`predict_foot_path`),
+    at ``samples`` times from take-off to touchdown: (t [s], the landing foot (samples, 2) [m], the
+    trailing foot (samples, 2) [m], the flight model's configurations (samples, nq))."""
+    flight = _PredictedFlight(controller, plan, qf, vf)
+    fine = np.linspace(0.0, plan.duration, 4 * (samples - 1) + 1)
+    theta = flight.orientations(fine)[::4]
+    t = fine[::4]
+    qs = np.array([flight.configuration(float(ti), float(th)) for ti, th in zip(t, theta)])
+    landing = np.empty((samples, 2))
+    for i, qi in enumerate(qs):
+        pin.framesForwardKinematics(flight.m, flight.d, qi)
+        landing[i] = flight.d.oMf[flight.foot].translation[:2]
+    return t, landing, qs[:, :2].copy(), qs
 
 
 class FootGuidedTracking(ShapeTracking):
