@@ -80,6 +80,11 @@ class TerrainPolicy:
         [N m] the largest hip torque amplitude a stance may use.
     rest_decay_time : float
         [s] how fast the rest length of a leg that arrived longer than l0 returns to l0.
+    rest_decay_margin : float
+        >= 0: that rest length decays no faster than the leg shortens over this margin (its time
+        constant at least margin * excess / abs(l_dot)), so the leg stays loaded from contact
+        (0: ``rest_decay_time`` alone; a leg shortening slower than excess / rest_decay_time then
+        unloads at once, the robot flies on).
     adapt_stiffness : bool
         a stance whose SLIP would not take off to the gait's apex (an early or late contact) gets
         the stiffness that does, within :data:`STIFFNESS_RANGE` of k (deadbeat only).
@@ -95,6 +100,7 @@ class TerrainPolicy:
     max_hip_torque: float = 5000.0
     adapt_stiffness: bool = True
     rest_decay_time: float = 0.01
+    rest_decay_margin: float = 0.0
 
     def __post_init__(self):
         for name in ("apex_height", "speed", "nominal_angle"):
@@ -104,6 +110,8 @@ class TerrainPolicy:
             raise ParameterError(f"energy_gain = {self.energy_gain!r}: a share of the energy gap in [0, 1]")
         if not 0 <= self.max_hysteresis < 1:
             raise ParameterError(f"max_hysteresis = {self.max_hysteresis!r}: it must be in [0, 1)")
+        if not (math.isfinite(self.rest_decay_margin) and self.rest_decay_margin >= 0):
+            raise ParameterError(f"rest_decay_margin = {self.rest_decay_margin!r}: it must be finite and >= 0")
         if not (math.isfinite(self.max_hip_torque) and self.max_hip_torque >= 0):
             raise ParameterError(f"max_hip_torque = {self.max_hip_torque!r} N m: it must be finite and >= 0")
 
@@ -132,9 +140,13 @@ class TerrainPolicy:
         that came early or late starts a stance the touchdown angle was not chosen for)."""
         x0 = np.asarray(x0, float)
         excess = float(x0[0]) - slip.leg_length
+
         base = slip
         if excess > REST_TOLERANCE:  # a long leg: unloaded at contact, its rest length back to l0
-            base = replace(slip, rest_excess=excess, rest_decay_time=self.rest_decay_time)
+            tau = self.rest_decay_time
+            if x0[2] < 0 and self.rest_decay_margin:  # no faster than the leg shortens: loaded
+                tau = max(tau, self.rest_decay_margin * excess / -float(x0[2]))
+            base = replace(slip, rest_excess=excess, rest_decay_time=tau)
         try:
             base = self._hip_torque(base, x0, angular_momentum)
             tuned = self._hysteresis(slip, base, x0)
