@@ -161,6 +161,8 @@ ORIENTATION_NODES = 48
 #: off it in any direction), "always" or "never".
 GUIDE_FOOT = "late"
 GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
+#: The landing leg's swings (:attr:`~biped_slip.running.options.RunOptions.swing`).
+SWINGS = ("fold", "clearance")
 #: The fraction of the flight where the landing foot is checked against its predicted path, and
 #: from which it may be guided. With a 2 to 5 % lighter hip in the controller's model, 0.8 lands
 #: the foot with 0.3 to 4.7 N s (median per step) against 1.2 to 5.4 N s at 0.6.

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from .. import defaults
-from ..defaults import GUIDE_FOOT_MODES
+from ..defaults import GUIDE_FOOT_MODES, SWINGS
 from ..running.options import TOUCHDOWN_POLICIES, RunOptions
 from .common import (
     add_gait_args,
@@ -69,6 +69,32 @@ def add_parser(sub) -> None:
         field="swing_fold",
         type=float,
         help="extra landing-knee flexion at mid-flight [rad] (default %(default)g)",
+    )
+    option(
+        p,
+        "--swing",
+        source=o,
+        field="swing",
+        choices=SWINGS,
+        help="the landing leg's swing: fold (the plan's knee fold) or clearance (shaped for blind steps up: "
+        "the foot high until over its landing point, slow where a higher ground meets it; default %(default)s)",
+    )
+    option(
+        p,
+        "--max-hysteresis",
+        source=o,
+        field="max_hysteresis",
+        type=float,
+        help="the largest SLIP hysteresis the energy regulation may use, in [0, 1) (default %(default)g)",
+    )
+    option(
+        p,
+        "--rest-decay-margin",
+        source=o,
+        field="rest_decay_margin",
+        type=float,
+        help="a leg that lands long keeps its SLIP loaded: its rest length shrinks at most at its speed / this "
+        "(default %(default)g: at the policy's fixed decay time)",
     )
     option(
         p,
@@ -178,6 +204,9 @@ def run(args) -> int:
             touchdown_policy=args.touchdown_policy,
             feedback_frequency=0.0 if args.no_feedback else args.feedback_frequency,
             swing_fold=args.swing_fold,
+            swing=args.swing,
+            max_hysteresis=args.max_hysteresis,
+            rest_decay_margin=args.rest_decay_margin,
             guide_foot=args.guide_foot,
             guide_foot_from=args.guide_foot_from,
             allocation=args.allocation,

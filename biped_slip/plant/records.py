@@ -109,6 +109,7 @@ def step_summary(run, step, completed: bool) -> StepSummary:
         orientation_miss=None if plan is None else plan.orientation_miss,
         plan_bump=None if plan is None else float(np.max(np.abs(plan.shape.bump))),
         swing_fold=None if plan is None else plan.swing_fold,
+        swing_shaped=None if plan is None else plan.swing_shaped,
         landing_foot_speed=td.get("foot_speed") if td else None,
         impulse=float(np.linalg.norm(td["impulse"])) if td and td.get("impulse") is not None else None,
         impulse_vector=tuple(td["impulse"].tolist()) if td and td.get("impulse") is not None else None,

@@ -397,6 +397,7 @@ def _outputs(
             "orientation_miss": None if plan is None else plan.orientation_miss,
             "plan_bump": None if plan is None else float(np.max(np.abs(plan.shape.bump))),
             "swing_fold": None if plan is None else plan.swing_fold,
+            "swing_shaped": None if plan is None else plan.swing_shaped,
             "peak_torque_flight": peak_u,
             "peak_power_flight": peak_p,
             "peak_joint_torque_flight": tuple(float(x) for x in np.max(np.abs(u * gears), axis=0)),

@@ -123,6 +123,23 @@ class RunOptions:
         world's (default -2.0: after a blind 21 cm step down, the impact stance leaves the swing leg
         1.4 rad behind, and the flight closes its orientation at -1.4 rad where -0.8 misses by
         0.12 rad and lands early).
+    swing : str
+        the landing leg's swing: "fold" (default: the plan's knee fold, ``swing_fold`` or
+        ``rough_swing_fold``) or "clearance" (:mod:`biped_slip.running.swing`: a shape found once per
+        run on the flat fold that keeps the foot high until it is over its landing point and slow
+        where a higher ground would meet it, for blind steps up).
+    swing_torque_factor : float
+        the clearance swing's predicted flight torques at most this times the plain plan's (>= 1).
+    swing_clearance : float or None
+        [m] the clearance swing's landing foot stays this high until its last descent (None, the
+        default: the robot's stored shape, 0.10 m parallel and 0.12 m without springs; a robot or gait
+        with none stored: 0.10 m).
+    rest_decay_margin : float
+        >= 0: a leg that arrives longer than l0 and shortening at l_dot has its SLIP rest length
+        decay no faster than abs(l_dot) / this (its time constant at least margin * excess /
+        abs(l_dot)), so it stays loaded instead of unloading at once (0, the default: the decay time
+        :data:`~biped_slip.defaults` gives; 1.5 with the clearance swing, whose foot meets a step up
+        with the leg 5 to 13 cm long).
     late_landing : str
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's
@@ -168,6 +185,10 @@ class RunOptions:
     rough_fold_limit: float | None = defaults.ROUGH_FOLD_LIMIT
     late_landing: str = "auto"
     reach_transition: float = defaults.REACH_TRANSITION
+    swing: str = "fold"
+    swing_torque_factor: float = 3.0
+    swing_clearance: float | None = None
+    rest_decay_margin: float = 0.0
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
 
     def __post_init__(self):
@@ -225,18 +246,24 @@ class RunOptions:
             raise ParameterError(f"max_hip_torque = {self.max_hip_torque!r} N m: it must be finite and >= 0")
         if not (isinstance(self.reach_transition, (int, float)) and 0 < self.reach_transition < math.inf):
             raise ParameterError(f"reach_transition = {self.reach_transition!r} s: it must be finite and > 0")
+        from .swing import check_swing
+
+        check_swing(self.swing, self.swing_torque_factor, self.swing_clearance)
+        if not (isinstance(self.rest_decay_margin, (int, float)) and 0 <= self.rest_decay_margin < math.inf):
+            raise ParameterError(f"rest_decay_margin = {self.rest_decay_margin!r}: it must be finite and >= 0")
         if not isinstance(self.simulation, SimulationOptions):
             raise ParameterError(f"simulation = {self.simulation!r}: a SimulationOptions")
 
     def for_world(self, rough: bool) -> "RunOptions":
         """The options with "auto" resolved for a world that is ``rough`` (a ground that is not
-        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold`` and
-        ``fold_limit`` = ``rough_fold_limit``."""
+        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold`` (not
+        with the clearance swing, which is shaped on the flat fold) and ``fold_limit`` =
+        ``rough_fold_limit``."""
         from dataclasses import replace
 
         policy = self.touchdown_policy if self.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
         late = self.late_landing if self.late_landing != "auto" else ("reach" if rough else "lower")
-        fold = self.rough_swing_fold if rough else self.swing_fold
+        fold = self.rough_swing_fold if rough and self.swing == "fold" else self.swing_fold
         limit = self.rough_fold_limit if rough else self.fold_limit
         return replace(self, touchdown_policy=policy, late_landing=late, swing_fold=fold, fold_limit=limit)
 

@@ -45,6 +45,7 @@ class FlightPlan:
     utilization: float | None = None
     reshaped: bool = False
     swing_fold: float = 0.0  # [rad] the landing knee's mid-flight bump the plan used
+    swing_shaped: bool = False  # the plan has the run's swing shape (RunOptions.swing "clearance")
 
 
 def flight_shape(biped: Biped, q_pin, v_pin, a_pin=None):
@@ -73,29 +74,49 @@ def target_in_flight_labels(controller: Biped, slip: SlipParams, q_t, qd_t):
 
 
 def plan_controller_flight(
-    controller, qf, vf, accelerations_at_takeoff, touchdown_angle=None, target_posture=None, ground_height=0.0
+    controller,
+    qf,
+    vf,
+    accelerations_at_takeoff,
+    touchdown_angle=None,
+    target_posture=None,
+    ground_height=0.0,
 ) -> FlightPlan:
     """:func:`plan_flight` with everything else from ``controller`` (a
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
     posture, options and plan memory); a policy's ``touchdown_angle`` [rad] and ``target_posture``
-    replace the controller's, and ``ground_height`` [m] is the ground the plan lands on."""
+    replace the controller's, and ``ground_height`` [m] is the ground the plan lands on. With
+    ``options.swing`` "clearance", every plan takes the run's swing shape
+    (:func:`~biped_slip.running.swing.run_swing`: the stored one for the robot's gait, or one found
+    on the run's first flight), kept in the controller's memory."""
     o = controller.options
-    return plan_flight(
-        controller.model,
-        qf,
-        vf,
-        controller.slip,
-        controller.touchdown_angle if touchdown_angle is None else touchdown_angle,
-        controller.target_posture if target_posture is None else target_posture,
-        accelerations_at_takeoff,
-        o.orientation_motor,
-        o.swing_fold,
-        memory=controller.memory,
-        fold_limit=o.fold_limit,
-        limit_margin=o.limit_margin,
-        fit_iterations=o.plan_fit_iterations,
-        ground_height=ground_height,
-    )
+
+    def plan(swing=None) -> FlightPlan:
+        return plan_flight(
+            controller.model,
+            qf,
+            vf,
+            controller.slip,
+            controller.touchdown_angle if touchdown_angle is None else touchdown_angle,
+            controller.target_posture if target_posture is None else target_posture,
+            accelerations_at_takeoff,
+            o.orientation_motor,
+            o.swing_fold,
+            memory=controller.memory,
+            fold_limit=o.fold_limit,
+            limit_margin=o.limit_margin,
+            fit_iterations=o.plan_fit_iterations,
+            ground_height=ground_height,
+            swing=swing,
+        )
+
+    if o.swing != "clearance":
+        return plan()
+    if "swing" not in controller.memory:
+        from .swing import run_swing
+
+        controller.memory["swing"] = run_swing(controller, plan(), qf, vf)
+    return plan(controller.memory["swing"])
 
 
 def plan_flight(
@@ -114,6 +135,7 @@ def plan_flight(
     fit_iterations: int = 150,
     ground_height: float = 0.0,
     fold_limit: float | None = None,
+    swing=None,
 ) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
 
@@ -132,7 +154,9 @@ def plan_flight(
     is reshaped (:func:`fit_plan_to_limits`; ``memory`` carries the last reshaping to the next
     flight); ``fit_to_limits`` False keeps the plain plan (the periodic gait's search: its fixed
     point is the plain plan's, and a reshaping keeps the end states). ``ground_height`` [m]: the
-    ground the landing is planned on (a blind controller: the one it stands on).
+    ground the landing is planned on (a blind controller: the one it stands on). ``swing``: a
+    :class:`~biped_slip.running.swing.SwingShape` each fold's plan takes where it still closes the
+    orientation and keeps the feet clear (None: the plain plan).
 
     Raises
     ------
@@ -151,20 +175,19 @@ def plan_flight(
     s1, v1, a1, theta1 = target_in_flight_labels(controller, slip, q_t, qd_t)
     s = controller.shape_joints
     first = None
+    k_orient = controller.shape_index(orientation_motor)
     for fold in fold_ladder(swing_fold, fold_limit):
         bump = np.zeros(s.size)
         bump[controller.shape_index(FOLD_MOTOR)] = fold
         plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
-        plan, miss = close_orientation(
-            controller, plan, float(qf[2]), H, float(theta1), controller.shape_index(orientation_motor)
-        )
-        first = first or (plan, miss, fold)
+        plan, miss, shaped = _closed(controller, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
+        first = first or (plan, miss, fold, shaped)
         if abs(miss) <= ORIENTATION_CLOSED:
             break
     else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse)
-        plan, miss, fold = first
+        plan, miss, fold, shaped = first
     if not fit_to_limits or not any(lim.torque_limited for lim in controller.motor_limits):
-        return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold)
+        return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
     fit = fit_plan_to_limits(
         controller,
         plan,
@@ -179,8 +202,33 @@ def plan_flight(
         maxiter=fit_iterations,
     )
     return FlightPlan(
-        T, fit.plan, q_t, qd_t, H, fit.orientation_miss, v_land, fit.utilization, fit.reshaped, swing_fold=fold
+        T,
+        fit.plan,
+        q_t,
+        qd_t,
+        H,
+        fit.orientation_miss,
+        v_land,
+        fit.utilization,
+        fit.reshaped,
+        swing_fold=fold,
+        swing_shaped=shaped,
     )
+
+
+def _closed(controller: Biped, plan: QuinticPlan, qf, vf, H: float, theta: float, k_orient: int, swing, ground=0.0):
+    """(plan, orientation miss [rad], shaped): ``plan`` with its orientation closed, with the swing
+    shape ``swing`` (:class:`~biped_slip.running.swing.SwingShape`) where that closes too and keeps
+    the feet clear of the ``ground`` [m] it lands on (:func:`~biped_slip.running.swing.swing_is_clear`),
+    else plain."""
+    if swing is not None:
+        from .swing import swing_is_clear
+
+        shaped, miss = close_orientation(controller, swing.apply(plan, k_orient), float(qf[2]), H, theta, k_orient)
+        if abs(miss) <= ORIENTATION_CLOSED and swing_is_clear(controller, shaped, qf, vf, ground):
+            return shaped, miss, True
+    closed, miss = close_orientation(controller, plan, float(qf[2]), H, theta, k_orient)
+    return closed, miss, False
 
 
 #: [rad] the steps in which a plan's swing fold deepens toward ``fold_limit`` (:func:`plan_flight`).

@@ -130,6 +130,8 @@ def run(
         "allocation": options.allocation,
         "friction": options.friction if math.isfinite(options.friction) else None,
     }
+    if "swing" in controller.memory:  # the clearance swing the run's flights took (swing_shaped)
+        extra["swing"] = controller.memory["swing"].to_dict()
     return Result(
         "run", biped.summary(), inputs, gait.to_dict(), summaries, int(steps), end, arrays, robot_gait.to_dict(), extra
     )
@@ -170,6 +172,7 @@ def terrain_policy(
         deadbeat=deadbeat,
         angular_momentum=angular_momentum if deadbeat else None,
         max_hip_torque=options.max_hip_torque,
+        rest_decay_margin=options.rest_decay_margin,
     )
 
 

@@ -118,6 +118,8 @@ class StepSummary:
         [N s] the pushes on the hip during the step (a push in stance ends the step's record).
     orientation_miss, plan_bump, swing_fold : float
         [rad] the flight plan's orientation miss, its largest bump and the swing fold it used.
+    swing_shaped : bool
+        the flight plan took the run's clearance swing (``RunOptions.swing``; None: no plan).
     min_trailing_foot_height : float
         [m] in flight.
     foot_path_offset, foot_path_deviation, foot_guided
@@ -193,6 +195,7 @@ class StepSummary:
     orientation_miss: float | None = None
     plan_bump: float | None = None
     swing_fold: float | None = None
+    swing_shaped: bool | None = None
     min_trailing_foot_height: float | None = None
     foot_path_offset: tuple | None = None
     foot_path_deviation: float | None = None

@@ -1,0 +1,368 @@
+"""A swing shaped for ground the controller does not see (``RunOptions.swing`` "clearance").
+
+The plain flight plan (:func:`~biped_slip.running.planning.plan_flight`) brings the landing foot to
+rest on its landing point at touchdown, but on its way it skims the ground: at 10 m/s it is below
+7 cm for the last 35 % of the flight, still moving at 18 m/s, so a blind 7 cm step up meets it at
+that speed (1.9 kJ of kinetic energy lost in the impact, and the run falls). The clearance swing
+keeps the foot high until it is nearly over its landing point and brings it down nearly vertically
+and slowly: the speed at which a ground h higher would meet it, for h in :data:`MEET_HEIGHTS`,
+drops from 9.6 to 22.5 m/s to 3.4 to 5.3 m/s on the parallel robot, and from 8.7 to 20.4 m/s to 3.0
+to 3.2 m/s on the one without springs (the stored shapes).
+
+The swing is a shape added to every flight's plan: a bump on each shape coordinate but the
+orientation motor's, and :data:`~biped_slip.running.planning.FIT_TERMS` shape terms per coordinate
+(:class:`~biped_slip.control.plans.QuinticPlan`'s ``terms``); they vanish with their first two
+derivatives at take-off and at touchdown, so every flight keeps its end states (the torques stay
+continuous across both) and the orientation motor's bump still closes the orientation. A shape is
+found on a run's first flight (Nelder-Mead, :func:`shape_swing`): it minimizes the largest meeting
+speed (from :data:`SPEED_FROM` up) plus :data:`DISTANCE_WEIGHT` times the largest horizontal
+distance of a meeting point from the landing point, subject to: the predicted flight torques at
+most ``torque_factor`` times the plain plan's, the landing foot above ``clearance`` until its last
+descent and never below its landing height before touchdown, and the trailing foot never below
+the ground it left. The shapes of the default gaits are stored (:func:`run_swing`,
+:func:`store_swing`), so that every machine flies the same one. A flight whose shaped plan would
+put a foot below its ground (one far from the flight the shape was found on: after an impact, or
+planned anew from mid-flight after a push) flies its plain plan (:func:`swing_is_clear`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.flight import close_orientation, predict_feet, predict_flight_torques
+from ..control.plans import QuinticPlan
+from ..defaults import SWINGS
+from ..errors import ParameterError
+from ..model import Biped
+
+#: [m] the heights above the landing point at which a higher ground would meet the foot: the
+#: meeting points' distance from the landing point is scored at all, their speed from
+#: :data:`SPEED_FROM` on (lower, the foot is nearly down and slow in any swing).
+MEET_HEIGHTS = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09)
+SPEED_FROM = 0.03
+#: [m/s per m] the weight of a meeting point's horizontal distance from the landing point.
+DISTANCE_WEIGHT = 20.0
+#: the predicted flight's samples in the search.
+SAMPLES = 301
+#: the Nelder-Mead iterations of :func:`shape_swing` at most.
+MAX_ITERATIONS = 600
+#: [m] how far below its reference a foot may dip and still count as clear (numerical noise).
+CLEAR_TOLERANCE = 1e-4
+#: [m] the clearance a shape is found at where none is given (the stored ones: 0.10 m for the
+#: parallel robot, 0.12 m for the one without springs, the clearances whose shapes survive a blind
+#: 7 cm step up; at 0.12 m the parallel robot's foot dips under 7 cm and rises again before its last
+#: descent, and trips on the step's face).
+DEFAULT_CLEARANCE = 0.10
+#: shape terms per coordinate (as the limit fit's, :data:`~biped_slip.running.planning.FIT_TERMS`).
+TERMS = 2
+
+
+@dataclass(frozen=True)
+class SwingShape:
+    """A swing shape and what it does on the flight it was found on (SI units).
+
+    bump : (m,) [rad] added to a plan's bump on every shape coordinate (the orientation motor's is
+    then the closure's); terms : (TERMS, m) [rad] the shape terms; meet_speeds, plain_meet_speeds :
+    [m/s] the landing foot's speed where a ground :data:`MEET_HEIGHTS` higher would meet it, shaped
+    and plain; meet_distances : [m] those meeting points' horizontal distance before the landing
+    point (shaped); peak_torque, plain_peak_torque : [N m] the largest predicted motor torque of
+    the flight, shaped and plain; evaluations : the flights predicted in the search; qf, vf : the
+    take-off state (flight model) it was found on."""
+
+    bump: np.ndarray
+    terms: np.ndarray
+    meet_speeds: tuple
+    plain_meet_speeds: tuple
+    meet_distances: tuple
+    peak_torque: float
+    plain_peak_torque: float
+    evaluations: int
+    qf: tuple = ()
+    vf: tuple = ()
+
+    def apply(self, plan: QuinticPlan, orientation_coordinate: int) -> QuinticPlan:
+        """``plan`` with this swing (the orientation coordinate's bump left as it was)."""
+        bump = np.array(plan.bump, float)
+        free = np.arange(bump.size) != orientation_coordinate
+        bump[free] += self.bump[free]
+        return plan.with_bump(bump).with_terms(self.terms)
+
+    def to_dict(self) -> dict:
+        return {
+            "bump": self.bump.tolist(),
+            "terms": self.terms.tolist(),
+            "qf": list(self.qf),
+            "vf": list(self.vf),
+            "meet_heights": list(MEET_HEIGHTS),
+            "meet_speeds": list(self.meet_speeds),
+            "plain_meet_speeds": list(self.plain_meet_speeds),
+            "meet_distances": list(self.meet_distances),
+            "peak_torque": self.peak_torque,
+            "plain_peak_torque": self.plain_peak_torque,
+            "evaluations": self.evaluations,
+        }
+
+
+def swing_from_dict(data: dict) -> SwingShape:
+    """The :class:`SwingShape` of :meth:`SwingShape.to_dict`."""
+    return SwingShape(
+        np.array(data["bump"], float),
+        np.array(data["terms"], float),
+        tuple(data["meet_speeds"]),
+        tuple(data["plain_meet_speeds"]),
+        tuple(data["meet_distances"]),
+        float(data["peak_torque"]),
+        float(data["plain_peak_torque"]),
+        int(data["evaluations"]),
+        tuple(data["qf"]),
+        tuple(data["vf"]),
+    )
+
+
+def check_swing(swing: str, torque_factor: float, clearance: float | None) -> None:
+    """A clear error for swing options out of range."""
+    if swing not in SWINGS:
+        raise ParameterError(f"swing = {swing!r}: one of {', '.join(SWINGS)}")
+    if not (isinstance(torque_factor, (int, float)) and 1 <= torque_factor < np.inf):
+        raise ParameterError(
+            f"swing_torque_factor = {torque_factor!r}: a finite factor >= 1 of the plain swing's torque"
+        )
+    if clearance is not None and not (isinstance(clearance, (int, float)) and 0 < clearance < 0.5):
+        raise ParameterError(f"swing_clearance = {clearance!r} m: None or a height in (0, 0.5)")
+
+
+def meetings(t, landing, heights=MEET_HEIGHTS):
+    """For each height h [m] above the landing point: the sample where the landing foot last comes
+    down through h (a ground h higher meets it there), its speed [m/s] and its horizontal distance
+    [m] before the landing point. Returns (indices, speeds, distances)."""
+    velocity = np.gradient(landing, t, axis=0)
+    y = landing[:, 1] - landing[-1, 1]
+    index = []
+    for h in heights:
+        above = np.flatnonzero(y > h)
+        index.append(int(above[-1]) + 1 if above.size else 0)
+    index = np.array(index)
+    return index, np.hypot(*velocity[index].T), landing[-1, 0] - landing[index, 0]
+
+
+def _clearance_miss(landing, trailing, clearance: float) -> float:
+    """[m] how far the feet break the swing's constraints (0: none): the landing foot below
+    ``clearance`` before its last descent through it or below its landing height before touchdown,
+    the trailing foot below the height it left."""
+    y = landing[:, 1] - landing[-1, 1]
+    above = np.flatnonzero(y > clearance)
+    early = y[: above[-1]] if above.size else y[:0]
+    miss = max(0.0, clearance - float(early.min())) if early.size else 0.0
+    miss += max(0.0, -float(y[:-1].min()))
+    miss += max(0.0, float(trailing[0, 1] - trailing[1:, 1].min()))
+    return miss
+
+
+def swing_is_clear(
+    controller: Biped, plan: QuinticPlan, qf, vf, ground_height: float = -np.inf, samples: int = SAMPLES
+) -> bool:
+    """Whether ``plan`` keeps the landing foot above its landing height until touchdown and the
+    trailing foot above the height it starts at or ``ground_height`` [m], whichever is lower (a
+    plan from mid-flight, after a push: the trailing foot may come down toward the ground), within
+    :data:`CLEAR_TOLERANCE`."""
+    _, landing, trailing, _ = predict_feet(controller, plan, qf, vf, samples)
+    y = landing[:-1, 1] - landing[-1, 1]
+    floor = min(float(trailing[0, 1]), ground_height)
+    return bool(y.min() > -CLEAR_TOLERANCE and (trailing[1:, 1] - floor).min() > -CLEAR_TOLERANCE)
+
+
+def shape_swing(
+    controller: Biped,
+    plan: QuinticPlan,
+    qf,
+    vf,
+    theta_target: float,
+    angular_momentum: float,
+    orientation_coordinate: int,
+    torque_factor: float = 3.0,
+    clearance: float = DEFAULT_CLEARANCE,
+    maxiter: int = MAX_ITERATIONS,
+) -> SwingShape:
+    """The swing shape for the flight of the closed plain ``plan`` from the take-off state (qf, vf)
+    on the controller's model (``theta_target`` [rad] the touchdown orientation, ``angular_momentum``
+    [kg m^2/s] its H_G, ``orientation_coordinate`` the shape coordinate whose bump closes it). See
+    the module's docstring for the objective and the constraints."""
+    from scipy.optimize import minimize
+
+    m = plan.bump.size
+    free = np.arange(m) != orientation_coordinate  # the closure sets the orientation coordinate's bump
+
+    def unpack(p):
+        bump = np.zeros(m)
+        bump[free] = p[: m - 1]
+        return bump, np.reshape(p[m - 1 :], (TERMS, m))
+
+    def shaped(p):
+        swing = SwingShape(*unpack(p), (), (), (), 0.0, 0.0, 0)
+        candidate = swing.apply(plan, orientation_coordinate)
+        return close_orientation(
+            controller, candidate, float(qf[2]), angular_momentum, theta_target, orientation_coordinate
+        )
+
+    def score(candidate):
+        t, landing, trailing, _ = predict_feet(controller, candidate, qf, vf, SAMPLES)
+        _, speeds, distances = meetings(t, landing)
+        torque = float(np.max(np.abs(predict_flight_torques(controller, candidate, qf, vf)[1])))
+        return speeds, distances, torque, _clearance_miss(landing, trailing, clearance)
+
+    plain_speeds, _, plain_torque, _ = score(plan)
+    scored = np.array(MEET_HEIGHTS) >= SPEED_FROM - 1e-12
+    x0 = np.zeros(m - 1 + TERMS * m)
+    best: dict = {"value": np.inf, "p": x0, "n": 0}
+
+    def cost(p):
+        p = np.array(p)
+        best["n"] += 1
+        candidate, miss = shaped(p)
+        speeds, distances, torque, broken = score(candidate)
+        value = (
+            float(np.max(speeds[scored]))
+            + DISTANCE_WEIGHT * float(np.max(np.abs(distances)))
+            + 100.0 * max(torque / plain_torque - torque_factor, 0.0)
+            + 1000.0 * (abs(miss) + broken)
+        )
+        if value < best["value"]:
+            best.update(value=value, p=p, speeds=speeds, distances=distances, torque=torque)
+        return value
+
+    simplex = np.vstack([x0] + [x0 + 0.3 * e for e in np.eye(x0.size)])
+    minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "initial_simplex": simplex})
+    bump, terms = unpack(best["p"])
+    return SwingShape(
+        bump,
+        terms.copy(),
+        tuple(float(v) for v in best["speeds"]),
+        tuple(float(v) for v in plain_speeds),
+        tuple(float(v) for v in best["distances"]),
+        float(best["torque"]),
+        plain_torque,
+        int(best["n"]),
+        tuple(float(x) for x in qf),
+        tuple(float(x) for x in vf),
+    )
+
+
+#: The stored swing shapes (:func:`run_swing`), found by :func:`store_swing`.
+STORE = "swing_shapes.json"
+#: [rad, rad/s, m, m/s] how near a run's first take-off state must be to a stored shape's.
+STATE_TOLERANCE = 1e-6
+
+
+def _robot_digest(biped: Biped) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(biped.summary(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _store_path():
+    from importlib.resources import files
+
+    return files("biped_slip").joinpath(STORE)
+
+
+def _entry_matches(entry: dict, biped: Biped, qf, vf, torque_factor: float, clearance: float | None) -> bool:
+    return (
+        entry["robot"] == _robot_digest(biped)
+        and entry["torque_factor"] == torque_factor
+        and (clearance is None or entry["clearance"] == clearance)
+        and np.allclose(entry["qf"], qf, rtol=0.0, atol=STATE_TOLERANCE)
+        and np.allclose(entry["vf"], vf, rtol=0.0, atol=STATE_TOLERANCE)
+    )
+
+
+def stored_swing(biped: Biped, qf, vf, torque_factor: float, clearance: float | None) -> SwingShape | None:
+    """The stored swing shape found on the flight from (qf, vf) of this robot with these options
+    (``clearance`` None: at any clearance; None: none is stored)."""
+    import json
+
+    for entry in json.loads(_store_path().read_text())["shapes"]:
+        if _entry_matches(entry, biped, qf, vf, torque_factor, clearance):
+            return swing_from_dict(entry)
+    return None
+
+
+def run_swing(controller, plain, qf, vf) -> SwingShape:
+    """The swing shape of a run whose first flight is the closed plain plan ``plain`` (a
+    :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf): the stored one where this
+    robot and options have one for this take-off (the default gaits: ``swing_shapes.json``, so
+    that every machine flies the same shape; ``swing_clearance`` None: the one stored at any
+    clearance), else :func:`shape_swing` on it (about two minutes; ``swing_clearance`` None:
+    :data:`DEFAULT_CLEARANCE`)."""
+    from .planning import target_in_flight_labels
+
+    o, model = controller.options, controller.model
+    stored = stored_swing(model, qf, vf, o.swing_torque_factor, o.swing_clearance)
+    if stored is not None:
+        return stored
+    theta = float(target_in_flight_labels(model, controller.slip, plain.target_q, plain.target_qd)[3])
+    k_orient = model.shape_index(o.orientation_motor)
+    return shape_swing(
+        model,
+        plain.shape,
+        qf,
+        vf,
+        theta,
+        plain.angular_momentum,
+        k_orient,
+        o.swing_torque_factor,
+        DEFAULT_CLEARANCE if o.swing_clearance is None else o.swing_clearance,
+    )
+
+
+def store_swing(
+    variant: str = "parallel",
+    speed: float = 10.0,
+    touchdown_angle: float = 0.33,
+    torque_factor: float = 3.0,
+    clearance: float = DEFAULT_CLEARANCE,
+) -> dict:
+    """Find the swing shape of ``variant``'s default run at ``speed`` [m/s] and ``touchdown_angle``
+    [rad] (its first flight) and store it in ``swing_shapes.json`` (replacing the one stored for
+    the same robot, options and take-off). Returns the entry. A developer's tool: the file is part
+    of the package."""
+    import json
+
+    from ..gait import find_periodic_gait
+    from ..model import build_biped
+    from .options import RunOptions
+    from .runs import run
+
+    biped = build_biped(variant)
+    gait = find_periodic_gait(speed, touchdown_angle=touchdown_angle)
+    options = RunOptions(swing="clearance", swing_torque_factor=torque_factor, swing_clearance=clearance)
+    path = _store_path()
+    data = json.loads(path.read_text())
+    digest = _robot_digest(biped)
+
+    def same(entry):
+        return entry["robot"] == digest and entry["torque_factor"] == torque_factor and entry["clearance"] == clearance
+
+    kept = [e for e in data["shapes"] if not same(e)]
+    path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
+    found = run(biped, gait, steps=1, options=options).extra["swing"]
+    entry = {
+        "robot": digest,
+        "variant": variant,
+        "speed": speed,
+        "touchdown_angle": touchdown_angle,
+        "torque_factor": torque_factor,
+        "clearance": clearance,
+        **found,
+    }
+    path.write_text(json.dumps({**data, "shapes": [*kept, entry]}, indent=1) + "\n")
+    return entry
+
+
+if __name__ == "__main__":  # python -m biped_slip.running.swing VARIANT [CLEARANCE]
+    import sys
+
+    args = sys.argv[1:] or ["parallel"]
+    print(store_swing(args[0], clearance=float(args[1]) if len(args) > 1 else DEFAULT_CLEARANCE)["meet_speeds"])

@@ -1,0 +1,137 @@
+"""The clearance swing (biped_slip.running.swing): where a higher ground meets the landing foot,
+that a shape keeps every flight's end states, and the blind steps it lets both robots survive."""
+
+import json
+
+import numpy as np
+import pytest
+from test_cli import run_catching
+from test_terrain import back_on_gait
+
+import biped_slip as bs
+from biped_slip.control.plans import QuinticPlan
+from biped_slip.errors import ParameterError
+from biped_slip.running import run
+from biped_slip.running.options import RunOptions
+from biped_slip.running.swing import MEET_HEIGHTS, SPEED_FROM, SwingShape, meetings
+from biped_slip.terrain import parse_ground, parse_pushes
+
+#: The options of the blind step-up runs: the clearance swing, a hysteresis that may return the
+#: impact's energy within a few steps, and a long-landing leg kept loaded.
+BLIND_STEP_UP = RunOptions(swing="clearance", max_hysteresis=0.5, rest_decay_margin=1.5)
+
+
+def test_meetings_on_a_straight_descent():
+    """A foot coming down a straight line (2, -0.1) m/s onto its landing point (2, 0): a ground h
+    higher meets it 20 h before the landing point, at the line's speed."""
+    t = np.linspace(0.0, 1.0, 1001)
+    landing = np.c_[2.0 * t, 0.1 * (1.0 - t)]
+    index, speeds, distances = meetings(t, landing, heights=(0.02, 0.05))
+    assert np.allclose(t[index], [0.8, 0.5], atol=1.5e-3)
+    assert np.allclose(speeds, np.hypot(2.0, 0.1), rtol=1e-9)
+    assert np.allclose(distances, [0.4, 1.0], atol=3e-3)
+
+
+def test_a_swing_shape_keeps_the_end_states():
+    """Every flight keeps its take-off and touchdown states (angles, rates, accelerations) under
+    a swing shape, and the orientation coordinate's bump stays the closure's."""
+    rng = np.random.default_rng(3)
+    start, end = (rng.normal(size=3) for _ in range(3)), (rng.normal(size=3) for _ in range(3))
+    plan = QuinticPlan.between(0.13, tuple(start), tuple(end), bump=np.array([0.0, 0.2, -0.3]))
+    shape = SwingShape(rng.normal(size=3), rng.normal(size=(2, 3)), (), (), (), 0.0, 0.0, 0)
+    shaped = shape.apply(plan, orientation_coordinate=1)
+    # at touchdown tau = t / T rounds: 9e-12 rad/s and 1.7e-10 rad/s^2 here, 4e-14 of the terms'
+    # acceleration scale (64 / T^2 = 3.8e3 rad/s^2 per rad)
+    for t in (0.0, plan.duration):
+        for a, b in zip(shaped(t), plan(t)):
+            assert np.allclose(a, b, rtol=0, atol=1e-9)
+    assert shaped.bump[1] == plan.bump[1] and not np.allclose(shaped(0.06)[0], plan(0.06)[0])
+
+
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_the_clearance_swing_runs_the_gait_on_flat_ground(variant, default_gait):
+    """On flat ground the shaped flights land where and when the plain ones do, at rest: the run
+    is the gait. The stored shape's claims: a ground 3 to 9 cm higher would meet the foot at a
+    quarter of the plain swing's largest or less, for at most 3 times its peak flight torque."""
+    r = run(bs.build_biped(variant), default_gait, steps=3, options=RunOptions(swing="clearance"))
+    assert r.end == "completed" and all(s.swing_shaped for s in r.steps)
+    for s in r.steps:
+        assert s.apex_height == pytest.approx(default_gait.apex_height, abs=1e-6)
+        assert s.apex_speed == pytest.approx(default_gait.vx, abs=1e-6) and s.impulse < 1e-6
+    swing = r.extra["swing"]
+    scored = np.array(swing["meet_heights"]) >= SPEED_FROM - 1e-12
+    shaped, plain = np.array(swing["meet_speeds"])[scored], np.array(swing["plain_meet_speeds"])[scored]
+    assert np.all(shaped < 0.25 * plain.max()) and np.all(shaped < 6.0) and plain.max() > 15.0
+    assert swing["peak_torque"] <= RunOptions().swing_torque_factor * swing["plain_peak_torque"] * (1 + 1e-9)
+    assert len(swing["meet_heights"]) == len(MEET_HEIGHTS)
+
+
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+def test_blind_7cm_step_up_with_the_clearance_swing(variant, default_gait):
+    """The issue's blind 7 cm step up (10 % of the leg) at 3.0 m: with the fold swing the foot
+    meets the step's top at 19 m/s or more and the run falls within 4 steps; with the clearance
+    swing it meets it at under 6 m/s, and the run is back on the gait by its last 5 steps."""
+    ground = parse_ground("3.0:0.07")
+    folded = run(bs.build_biped(variant), default_gait, steps=4, ground=ground)
+    assert folded.end != "completed" and folded.steps[1].landing_foot_speed > 15.0
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground, options=BLIND_STEP_UP)
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    assert r.steps[2].ground_height == pytest.approx(0.07, abs=1e-5) and r.steps[1].landing_foot_speed < 6.0
+
+
+@pytest.mark.parametrize("variant", ["parallel", "nospring"])
+@pytest.mark.parametrize("world", ["3.0:-0.21", "3.0:0.05", "push:1.0:40", "push:1.0:-40"])
+def test_the_clearance_swing_keeps_the_other_blind_worlds(variant, world, default_gait):
+    """The other must-shows under the clearance swing: the 21 cm step down, a 5 cm step up and the
+    +-40 N s pushes (a flight planned anew after a push keeps the shape where its trailing foot
+    stays above the ground, not above the height it was pushed at)."""
+    ground, pushes = parse_ground("100:0.0"), ()
+    if world.startswith("push"):
+        pushes = parse_pushes([world[5:]])
+    else:
+        ground = parse_ground(world)
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground, pushes=pushes, options=BLIND_STEP_UP)
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+
+
+@pytest.mark.parametrize(
+    "field, value, words",
+    [
+        ("swing", "high", "swing = 'high'"),
+        ("swing_torque_factor", 0.5, "swing_torque_factor"),
+        ("swing_clearance", 0.0, "swing_clearance"),
+        ("rest_decay_margin", -1.0, "rest_decay_margin"),
+    ],
+)
+def test_bad_swing_options_name_the_problem(field, value, words):
+    with pytest.raises(ParameterError, match=words):
+        RunOptions(**{field: value})
+
+
+def test_cli_blind_7cm_step_up_with_the_clearance_swing(tmp_path, capsys):
+    code, out, err = run_catching(
+        capsys,
+        [
+            "run",
+            "--steps",
+            "20",
+            "--ground",
+            "3.0:0.07",
+            "--swing",
+            "clearance",
+            "--max-hysteresis",
+            "0.5",
+            "--rest-decay-margin",
+            "1.5",
+            "--no-figures",
+            "--json",
+            "--out",
+            str(tmp_path),
+        ],
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["end"] == "completed" and data["steps_completed"] == 20
+    assert all(s["swing_shaped"] for s in data["steps"][:2])
+    saved = json.loads((tmp_path / "run.json").read_text())
+    assert saved["inputs"]["options"]["swing"] == "clearance" and "meet_speeds" in saved["swing"]
