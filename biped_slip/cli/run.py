@@ -72,32 +72,6 @@ def add_parser(sub) -> None:
     )
     option(
         p,
-        "--swing",
-        source=o,
-        field="swing",
-        choices=SWINGS,
-        help="the landing leg's swing: fold (the plan's knee fold) or clearance (shaped for blind steps up: "
-        "the foot high until over its landing point, slow where a higher ground meets it; default %(default)s)",
-    )
-    option(
-        p,
-        "--max-hysteresis",
-        source=o,
-        field="max_hysteresis",
-        type=float,
-        help="the largest SLIP hysteresis the energy regulation may use, in [0, 1) (default %(default)g)",
-    )
-    option(
-        p,
-        "--rest-decay-margin",
-        source=o,
-        field="rest_decay_margin",
-        type=float,
-        help="a leg that lands long keeps its SLIP loaded: its rest length shrinks at most at its speed / this "
-        "(default %(default)g: at the policy's fixed decay time)",
-    )
-    option(
-        p,
         "--guide-foot",
         source=o,
         field="guide_foot",
@@ -130,8 +104,35 @@ def add_parser(sub) -> None:
 
 
 def add_world_args(p, o: RunOptions) -> None:
-    """The world's options: the ground (a profile, random, a file; known or blind), the pushes and
-    the touchdown policy."""
+    """The world's options: the ground (a profile, random, a file; known or blind), the pushes, the
+    touchdown policy, and how the robot meets a ground it does not see (the swing, the energy
+    regulation's bound, a long landing leg's rest length)."""
+    option(
+        p,
+        "--swing",
+        source=o,
+        field="swing",
+        choices=SWINGS,
+        help="the landing leg's swing: fold (the plan's knee fold) or clearance (shaped for blind steps up: "
+        "the foot high until over its landing point, slow where a higher ground meets it; default %(default)s)",
+    )
+    option(
+        p,
+        "--max-hysteresis",
+        source=o,
+        field="max_hysteresis",
+        type=float,
+        help="the largest SLIP hysteresis the energy regulation may use, in [0, 1) (default %(default)g)",
+    )
+    option(
+        p,
+        "--rest-decay-margin",
+        source=o,
+        field="rest_decay_margin",
+        type=float,
+        help="a leg that lands long keeps its SLIP loaded: its rest length shrinks at most at its speed / this "
+        "(default %(default)g: at the policy's fixed decay time)",
+    )
     terrain = p.add_mutually_exclusive_group()
     terrain.add_argument(
         "--ground",

@@ -123,6 +123,15 @@ def run(
         "options": options.to_dict(),
         **world,
     }
+    extra = _run_extra(world, perturb_apex, model_error, options, controller)
+    return Result(
+        "run", biped.summary(), inputs, gait.to_dict(), summaries, int(steps), end, arrays, robot_gait.to_dict(), extra
+    )
+
+
+def _run_extra(world: dict, perturb_apex, model_error, options: RunOptions, controller: Controller) -> dict:
+    """The run-level fields of a run's JSON beyond the inputs: the world, the perturbations, the
+    allocation and friction, and the clearance swing its flights took (``swing_shaped``)."""
     extra = {
         **world,
         "perturb_apex": float(perturb_apex),
@@ -130,11 +139,9 @@ def run(
         "allocation": options.allocation,
         "friction": options.friction if math.isfinite(options.friction) else None,
     }
-    if "swing" in controller.memory:  # the clearance swing the run's flights took (swing_shaped)
+    if "swing" in controller.memory:
         extra["swing"] = controller.memory["swing"].to_dict()
-    return Result(
-        "run", biped.summary(), inputs, gait.to_dict(), summaries, int(steps), end, arrays, robot_gait.to_dict(), extra
-    )
+    return extra
 
 
 def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:
