@@ -66,6 +66,24 @@ def test_the_clearance_swing_runs_the_gait_on_flat_ground(variant, default_gait)
     assert len(swing["meet_heights"]) == len(MEET_HEIGHTS)
 
 
+def test_a_run_without_a_stored_shape_finds_its_own(default_gait, monkeypatch):
+    """A torque factor no stored shape has: the run finds its shape on its first flight (a short
+    search here). The search starts from the plain swing, so its best is no worse; it keeps within
+    the torque factor, and the shaped run is still the gait on flat ground."""
+    import biped_slip.running.swing as swing
+
+    monkeypatch.setattr(swing, "MAX_ITERATIONS", 12)
+    options = RunOptions(swing="clearance", swing_torque_factor=2.0)
+    r = run(bs.build_biped("parallel"), default_gait, steps=2, options=options)
+    found = r.extra["swing"]
+    scored = np.array(found["meet_heights"]) >= SPEED_FROM - 1e-12
+    assert 12 < found["evaluations"] <= 9 + 12 * 11  # the simplex, then at most n + 2 per iteration
+    assert max(np.array(found["meet_speeds"])[scored]) <= max(np.array(found["plain_meet_speeds"])[scored])
+    assert found["peak_torque"] <= 2.0 * found["plain_peak_torque"] * (1 + 1e-9)
+    assert r.end == "completed" and all(s.swing_shaped for s in r.steps)
+    assert all(s.apex_height == pytest.approx(default_gait.apex_height, abs=1e-6) for s in r.steps)
+
+
 @pytest.mark.parametrize("variant", ["parallel", "nospring"])
 def test_blind_7cm_step_up_with_the_clearance_swing(variant, default_gait):
     """The issue's blind 7 cm step up (10 % of the leg) at 3.0 m: with the fold swing the foot

@@ -314,6 +314,7 @@ def run_swing(controller, plain, qf, vf) -> SwingShape:
         k_orient,
         o.swing_torque_factor,
         DEFAULT_CLEARANCE if o.swing_clearance is None else o.swing_clearance,
+        maxiter=MAX_ITERATIONS,
     )
 
 
