@@ -153,3 +153,16 @@ def test_cli_blind_7cm_step_up_with_the_clearance_swing(tmp_path, capsys):
     assert all(s["swing_shaped"] for s in data["steps"][:2])
     saved = json.loads((tmp_path / "run.json").read_text())
     assert saved["inputs"]["options"]["swing"] == "clearance" and "meet_speeds" in saved["swing"]
+
+
+def test_the_stored_shapes_ship_with_the_package():
+    """The default gaits' shapes are package data (a wheel without them would search for minutes)."""
+    from biped_slip.running.swing import _store_path
+
+    shapes = json.loads(_store_path().read_text())["shapes"]
+    assert {(s["variant"], s["speed"], s["touchdown_angle"]) for s in shapes} == {
+        ("parallel", 10.0, 0.33),
+        ("nospring", 10.0, 0.33),
+    }
+    for s in shapes:
+        assert np.shape(s["terms"]) == (2, 3) and len(s["bump"]) == 3 and len(s["qf"]) == len(s["vf"]) == 6
