@@ -59,6 +59,7 @@ def test_the_clearance_swing_runs_the_gait_on_flat_ground(variant, default_gait)
         assert s.apex_height == pytest.approx(default_gait.apex_height, abs=1e-6)
         assert s.apex_speed == pytest.approx(default_gait.vx, abs=1e-6) and s.impulse < 1e-6
     swing = r.extra["swing"]
+    assert swing["stored"]  # the package's shape, not one searched for minutes
     scored = np.array(swing["meet_heights"]) >= SPEED_FROM - 1e-12
     shaped, plain = np.array(swing["meet_speeds"])[scored], np.array(swing["plain_meet_speeds"])[scored]
     assert np.all(shaped < 0.25 * plain.max()) and np.all(shaped < 6.0) and plain.max() > 15.0
@@ -76,6 +77,7 @@ def test_a_run_without_a_stored_shape_finds_its_own(default_gait, monkeypatch):
     options = RunOptions(swing="clearance", swing_torque_factor=2.0)
     r = run(bs.build_biped("parallel"), default_gait, steps=2, options=options)
     found = r.extra["swing"]
+    assert not found["stored"]
     scored = np.array(found["meet_heights"]) >= SPEED_FROM - 1e-12
     assert 12 < found["evaluations"] <= 9 + 12 * 11  # the simplex, then at most n + 2 per iteration
     assert max(np.array(found["meet_speeds"])[scored]) <= max(np.array(found["plain_meet_speeds"])[scored])
@@ -166,3 +168,18 @@ def test_the_stored_shapes_ship_with_the_package():
     }
     for s in shapes:
         assert np.shape(s["terms"]) == (2, 3) and len(s["bump"]) == 3 and len(s["qf"]) == len(s["vf"]) == 6
+
+
+def test_the_robot_digest_reads_the_files_not_their_paths(tmp_path, monkeypatch):
+    """A stored shape is found from any install: the robot's digest hashes its URDF and SRDF by
+    contents (the summary holds their paths, which differ between an editable install and a wheel)."""
+    import shutil
+
+    from biped_slip.running.swing import _robot_digest
+
+    robot = bs.build_biped("parallel")
+    digest, summary = _robot_digest(robot), robot.summary()
+    moved = {k: shutil.copy(summary[k], tmp_path) for k in ("urdf", "srdf")}
+    monkeypatch.setattr(robot, "summary", lambda: {**summary, **moved})
+    assert robot.summary()["urdf"] != summary["urdf"] and _robot_digest(robot) == digest
+    assert _robot_digest(bs.build_biped("parallel", rotor_inertia=0.002)) != digest

@@ -69,7 +69,8 @@ class SwingShape:
     and plain; meet_distances : [m] those meeting points' horizontal distance before the landing
     point (shaped); peak_torque, plain_peak_torque : [N m] the largest predicted motor torque of
     the flight, shaped and plain; evaluations : the flights predicted in the search; qf, vf : the
-    take-off state (flight model) it was found on."""
+    take-off state (flight model) it was found on; stored : read from ``swing_shapes.json`` (False:
+    found by this run)."""
 
     bump: np.ndarray
     terms: np.ndarray
@@ -81,6 +82,7 @@ class SwingShape:
     evaluations: int
     qf: tuple = ()
     vf: tuple = ()
+    stored: bool = False
 
     def apply(self, plan: QuinticPlan, orientation_coordinate: int) -> QuinticPlan:
         """``plan`` with this swing (the orientation coordinate's bump left as it was)."""
@@ -102,11 +104,12 @@ class SwingShape:
             "peak_torque": self.peak_torque,
             "plain_peak_torque": self.plain_peak_torque,
             "evaluations": self.evaluations,
+            "stored": self.stored,
         }
 
 
 def swing_from_dict(data: dict) -> SwingShape:
-    """The :class:`SwingShape` of :meth:`SwingShape.to_dict`."""
+    """The stored :class:`SwingShape` of :meth:`SwingShape.to_dict` (an entry of the store)."""
     return SwingShape(
         np.array(data["bump"], float),
         np.array(data["terms"], float),
@@ -118,6 +121,7 @@ def swing_from_dict(data: dict) -> SwingShape:
         int(data["evaluations"]),
         tuple(data["qf"]),
         tuple(data["vf"]),
+        stored=True,
     )
 
 
@@ -256,10 +260,17 @@ STATE_TOLERANCE = 1e-6
 
 
 def _robot_digest(biped: Biped) -> str:
+    """A digest of the robot: its summary, with its URDF and SRDF files by their contents (their
+    paths differ between installs)."""
     import hashlib
     import json
+    from pathlib import Path
 
-    return hashlib.sha256(json.dumps(biped.summary(), sort_keys=True).encode()).hexdigest()[:16]
+    summary = dict(biped.summary())
+    for key in ("urdf", "srdf"):
+        if isinstance(summary.get(key), str) and Path(summary[key]).is_file():
+            summary[key] = hashlib.sha256(Path(summary[key]).read_bytes()).hexdigest()
+    return hashlib.sha256(json.dumps(summary, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def _store_path():
@@ -349,6 +360,7 @@ def store_swing(
     kept = [e for e in data["shapes"] if not same(e)]
     path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
     found = run(biped, gait, steps=1, options=options).extra["swing"]
+    found.pop("stored")
     entry = {
         "robot": digest,
         "variant": variant,
