@@ -48,10 +48,14 @@ def save_gif(
         ground = Ground.from_dict(playback.result.extra.get("ground"))  # the run's (flat if none)
         gx, gy = ground.outline(x_lo, x_hi)
         low = min(0.0, float(gy.min()))
-        top = 1.6 if biped.has_torso else 1.0
-        # the axes are drawn to scale: a ground below 0 makes them taller, and the figure with them
-        # (else the x label falls off the frame)
-        height = (3.9 if biped.has_torso else 3.0) * (top + 0.15 - low) / (top + 0.15)
+        usual = 1.6 if biped.has_torso else 1.0
+        # a flight well above the usual (a bounce on a blind step up) keeps the robot in the frame,
+        # a folded knee up to 0.3 m above the CoM and the legend above it (the gait keeps the usual)
+        high = float(com_robot[:, 1].max()) + 0.4
+        top = high if high > usual + 0.1 else usual
+        # the axes are drawn to scale: a ground below 0 or a higher flight makes them taller, and
+        # the figure with them (else the x label falls off the frame)
+        height = (3.9 if biped.has_torso else 3.0) * (top + 0.15 - low) / (usual + 0.15)
         fig = Figure(figsize=(6.4, height), dpi=dpi)
         FigureCanvasAgg(fig)
         ax = fig.subplots()
@@ -70,7 +74,7 @@ def save_gif(
         clock = ax.text(0.01, 0.95, "", transform=ax.transAxes, fontsize=7, va="top")
         ax.set_aspect("equal")
         ax.set_ylim(low - 0.15, top)
-        ax.set_yticks([0.0, 0.5, 1.0, 1.5][: 4 if biped.has_torso else 3])
+        ax.set_yticks(np.arange(0.0, top + 1e-9, 0.5))
         ax.set_ylabel("y [m]")
         ax.set_xlabel("x [m]")
         handles, labels = [stance_leg, swing_leg, slip_mass], ["robot: stance leg", "swing leg", "SLIP"]
