@@ -174,18 +174,21 @@ def plan_flight(
     qd_t = touchdown_velocity(controller, q_t, v_land, angular_momentum=H)
     s1, v1, a1, theta1 = target_in_flight_labels(controller, slip, q_t, qd_t)
     s = controller.shape_joints
-    first = None
+    first, nearest = None, None
     k_orient = controller.shape_index(orientation_motor)
     for fold in fold_ladder(swing_fold, fold_limit):
         bump = np.zeros(s.size)
         bump[controller.shape_index(FOLD_MOTOR)] = fold
         plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
-        plan, miss, shaped = _closed(controller, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
+        plan, miss, shaped, near = _closed(controller, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
         first = first or (plan, miss, fold, shaped)
+        if near is not None and (nearest is None or abs(near[1]) < abs(nearest[1])):
+            nearest = (*near, fold, True)
         if abs(miss) <= ORIENTATION_CLOSED:
             break
-    else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse)
-        plan, miss, fold, shaped = first
+    else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse), or
+        # the shaped plan that nearly closes it
+        plan, miss, fold, shaped = first if nearest is None else nearest
     if not fit_to_limits or not any(lim.torque_limited for lim in controller.motor_limits):
         return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
     fit = fit_plan_to_limits(
@@ -217,24 +220,32 @@ def plan_flight(
 
 
 def _closed(controller: Biped, plan: QuinticPlan, qf, vf, H: float, theta: float, k_orient: int, swing, ground=0.0):
-    """(plan, orientation miss [rad], shaped): ``plan`` with its orientation closed, with the swing
-    shape ``swing`` (:class:`~biped_slip.running.swing.SwingShape`) where that closes too and keeps
-    the feet clear of the ``ground`` [m] it lands on (:func:`~biped_slip.running.swing.swing_is_clear`),
-    else plain."""
+    """(plan, orientation miss [rad], shaped, near): ``plan`` with its orientation closed, with the
+    swing shape ``swing`` (:class:`~biped_slip.running.swing.SwingShape`) where that closes too and
+    keeps the feet clear of the ``ground`` [m] it lands on
+    (:func:`~biped_slip.running.swing.swing_is_clear`), else plain; ``near``: the shaped plan and its
+    miss where it keeps the feet clear and misses by at most :data:`SHAPED_NEARLY_CLOSED` (else None)."""
+    near = None
     if swing is not None:
         from .swing import swing_is_clear
 
         shaped, miss = close_orientation(controller, swing.apply(plan, k_orient), float(qf[2]), H, theta, k_orient)
-        if abs(miss) <= ORIENTATION_CLOSED and swing_is_clear(controller, shaped, qf, vf, ground):
-            return shaped, miss, True
+        if abs(miss) <= SHAPED_NEARLY_CLOSED and swing_is_clear(controller, shaped, qf, vf, ground):
+            if abs(miss) <= ORIENTATION_CLOSED:
+                return shaped, miss, True, None
+            near = (shaped, miss)
     closed, miss = close_orientation(controller, plan, float(qf[2]), H, theta, k_orient)
-    return closed, miss, False
+    return closed, miss, False, near
 
 
 #: [rad] the steps in which a plan's swing fold deepens toward ``fold_limit`` (:func:`plan_flight`).
 FOLD_STEP = 0.2
 #: [rad] an orientation miss at most this is closed.
 ORIENTATION_CLOSED = 1e-9
+#: [rad] where no fold closes the orientation, a shaped plan (the clearance swing) that misses by at
+#: most this is flown rather than the plain plan of the given fold: after a bounce on a blind 6.9 cm
+#: step up (a 0.54 s flight) the deepest fold's shaped plan missed by 2.4 mrad, the plain one fell.
+SHAPED_NEARLY_CLOSED = 0.01
 
 
 def fold_ladder(swing_fold: float, fold_limit: float | None) -> list[float]:
