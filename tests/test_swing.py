@@ -99,6 +99,22 @@ def test_blind_7cm_step_up_with_the_clearance_swing(variant, default_gait):
     assert r.steps[2].ground_height == pytest.approx(0.07, abs=1e-5) and r.steps[1].landing_foot_speed < 6.0
 
 
+def test_a_nearly_closed_shaped_plan_carries_the_bounce(default_gait):
+    """A blind 6.9 cm step up at 1.7 strides (the robustness ladder's 10 % rung): the long leg's
+    stance throws the no-spring robot into a 0.54 s flight whose orientation no fold closes; the
+    shaped plan that misses by 2.4 mrad is flown (the plain one landed at 5.3 m/s and fell), and the
+    run is back on the gait."""
+    from biped_slip.running.planning import SHAPED_NEARLY_CLOSED
+    from biped_slip.terrain.ground import Ground
+
+    ground = Ground((1.7 * default_gait.stride_length,), (0.069,))
+    r = run(bs.build_biped("nospring"), default_gait, steps=23, ground=ground, options=BLIND_STEP_UP)
+    assert r.end == "completed" and back_on_gait(r, default_gait)
+    missed = [s for s in r.steps if abs(s.orientation_miss) > 1e-9]
+    assert len(missed) == 1 and missed[0].swing_shaped and abs(missed[0].orientation_miss) <= SHAPED_NEARLY_CLOSED
+    assert missed[0].flight_time > 0.4
+
+
 @pytest.mark.parametrize("variant", ["parallel", "nospring"])
 @pytest.mark.parametrize("world", ["3.0:-0.21", "3.0:0.05", "push:1.0:40", "push:1.0:-40"])
 def test_the_clearance_swing_keeps_the_other_blind_worlds(variant, world, default_gait):
