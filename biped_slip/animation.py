@@ -47,15 +47,7 @@ def save_gif(
 
         ground = Ground.from_dict(playback.result.extra.get("ground"))  # the run's (flat if none)
         gx, gy = ground.outline(x_lo, x_hi)
-        low = min(0.0, float(gy.min()))
-        usual = 1.6 if biped.has_torso else 1.0
-        # a flight well above the usual (a bounce on a blind step up) keeps the robot in the frame,
-        # a folded knee up to 0.3 m above the CoM and the legend above it (the gait keeps the usual)
-        high = float(com_robot[:, 1].max()) + 0.4
-        top = high if high > usual + 0.1 else usual
-        # the axes are drawn to scale: a ground below 0 or a higher flight makes them taller, and
-        # the figure with them (else the x label falls off the frame)
-        height = (3.9 if biped.has_torso else 3.0) * (top + 0.15 - low) / (usual + 0.15)
+        low, top, height = _frame(biped, com_robot, gy)
         fig = Figure(figsize=(6.4, height), dpi=dpi)
         FigureCanvasAgg(fig)
         ax = fig.subplots()
@@ -118,3 +110,17 @@ def save_gif(
         except OSError as exc:
             raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     return {"frames": n_frames, "fps": fps, "duration": n_frames / fps, "bytes": path.stat().st_size}
+
+
+def _frame(biped, com_robot, ground_y) -> tuple[float, float, float]:
+    """(the ground's lowest height [m], the axes' top [m], the figure's height [in]) of the GIF."""
+    low = min(0.0, float(np.min(ground_y)))
+    usual = 1.6 if biped.has_torso else 1.0
+    # a flight well above the usual (a bounce on a blind step up) keeps the robot in the frame, a
+    # folded knee up to 0.3 m above the CoM and the legend above it (the gait keeps the usual)
+    high = float(com_robot[:, 1].max()) + 0.4
+    top = high if high > usual + 0.1 else usual
+    # the axes are drawn to scale: a ground below 0 or a higher flight makes them taller, and the
+    # figure with them (else the x label falls off the frame)
+    height = (3.9 if biped.has_torso else 3.0) * (top + 0.15 - low) / (usual + 0.15)
+    return low, top, height
