@@ -125,9 +125,10 @@ class RunOptions:
         0.12 rad and lands early).
     swing : str
         the landing leg's swing: "fold" (default: the plan's knee fold, ``swing_fold`` or
-        ``rough_swing_fold``) or "clearance" (:mod:`biped_slip.running.swing`: a shape found once per
-        run on the flat fold that keeps the foot high until it is over its landing point and slow
-        where a higher ground would meet it, for blind steps up).
+        ``rough_swing_fold``) or "clearance" (:mod:`biped_slip.running.swing`: a shape on the flat
+        fold, stored for the default gaits or found on the run's first flight, that keeps the foot
+        high until it is over its landing point and slow where a higher ground would meet it, for
+        blind steps up).
     swing_torque_factor : float
         the clearance swing's predicted flight torques at most this times the plain plan's (>= 1).
     swing_clearance : float or None
@@ -138,8 +139,8 @@ class RunOptions:
         >= 0: a leg that arrives longer than l0 and shortening at l_dot has its SLIP rest length
         decay no faster than abs(l_dot) / this (its time constant at least margin * excess /
         abs(l_dot)), so it stays loaded instead of unloading at once (0, the default: the decay time
-        :data:`~biped_slip.defaults` gives; 1.5 with the clearance swing, whose foot meets a step up
-        with the leg 5 to 13 cm long).
+        :data:`~biped_slip.defaults` gives; 1.5 with the clearance swing, whose foot meets a blind
+        7 cm step up with the leg about 10 cm long).
     late_landing : str
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's

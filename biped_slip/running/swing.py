@@ -151,6 +151,12 @@ def meetings(t, landing, heights=MEET_HEIGHTS):
     return index, np.hypot(*velocity[index].T), landing[-1, 0] - landing[index, 0]
 
 
+def _dips(landing, trailing, floor: float) -> tuple[float, float]:
+    """[m] how deep the landing foot goes below its landing height before touchdown, and the
+    trailing foot below ``floor`` after take-off (negative: they stay above)."""
+    return float(landing[-1, 1] - landing[:-1, 1].min()), float(floor - trailing[1:, 1].min())
+
+
 def _clearance_miss(landing, trailing, clearance: float) -> float:
     """[m] how far the feet break the swing's constraints (0: none): the landing foot below
     ``clearance`` before its last descent through it or below its landing height before touchdown,
@@ -159,9 +165,8 @@ def _clearance_miss(landing, trailing, clearance: float) -> float:
     above = np.flatnonzero(y > clearance)
     early = y[: above[-1]] if above.size else y[:0]
     miss = max(0.0, clearance - float(early.min())) if early.size else 0.0
-    miss += max(0.0, -float(y[:-1].min()))
-    miss += max(0.0, float(trailing[0, 1] - trailing[1:, 1].min()))
-    return miss
+    landing_dip, trailing_dip = _dips(landing, trailing, float(trailing[0, 1]))
+    return miss + max(0.0, landing_dip) + max(0.0, trailing_dip)
 
 
 def swing_is_clear(
@@ -172,9 +177,8 @@ def swing_is_clear(
     plan from mid-flight, after a push: the trailing foot may come down toward the ground), within
     :data:`CLEAR_TOLERANCE`."""
     _, landing, trailing, _ = predict_feet(controller, plan, qf, vf, samples)
-    y = landing[:-1, 1] - landing[-1, 1]
-    floor = min(float(trailing[0, 1]), ground_height)
-    return bool(y.min() > -CLEAR_TOLERANCE and (trailing[1:, 1] - floor).min() > -CLEAR_TOLERANCE)
+    landing_dip, trailing_dip = _dips(landing, trailing, min(float(trailing[0, 1]), ground_height))
+    return landing_dip < CLEAR_TOLERANCE and trailing_dip < CLEAR_TOLERANCE
 
 
 def shape_swing(
@@ -279,13 +283,15 @@ def _store_path():
     return files("biped_slip").joinpath(STORE)
 
 
-def _entry_matches(entry: dict, biped: Biped, qf, vf, torque_factor: float, clearance: float | None) -> bool:
+def _entry_matches(entry: dict, digest: str, torque_factor: float, clearance: float | None, qf=None, vf=None) -> bool:
+    """Whether a stored ``entry`` is the robot's (``digest``) with these options (``clearance`` None:
+    any) and, given (qf, vf), found on that take-off (within :data:`STATE_TOLERANCE`)."""
     return (
-        entry["robot"] == _robot_digest(biped)
+        entry["robot"] == digest
         and entry["torque_factor"] == torque_factor
         and (clearance is None or entry["clearance"] == clearance)
-        and np.allclose(entry["qf"], qf, rtol=0.0, atol=STATE_TOLERANCE)
-        and np.allclose(entry["vf"], vf, rtol=0.0, atol=STATE_TOLERANCE)
+        and (qf is None or np.allclose(entry["qf"], qf, rtol=0.0, atol=STATE_TOLERANCE))
+        and (vf is None or np.allclose(entry["vf"], vf, rtol=0.0, atol=STATE_TOLERANCE))
     )
 
 
@@ -294,8 +300,9 @@ def stored_swing(biped: Biped, qf, vf, torque_factor: float, clearance: float | 
     (``clearance`` None: at any clearance; None: none is stored)."""
     import json
 
+    digest = _robot_digest(biped)
     for entry in json.loads(_store_path().read_text())["shapes"]:
-        if _entry_matches(entry, biped, qf, vf, torque_factor, clearance):
+        if _entry_matches(entry, digest, torque_factor, clearance, qf, vf):
             return swing_from_dict(entry)
     return None
 
@@ -337,8 +344,8 @@ def store_swing(
     clearance: float = DEFAULT_CLEARANCE,
 ) -> dict:
     """Find the swing shape of ``variant``'s default run at ``speed`` [m/s] and ``touchdown_angle``
-    [rad] (its first flight) and store it in ``swing_shapes.json`` (replacing the one stored for
-    the same robot, options and take-off). Returns the entry. A developer's tool: the file is part
+    [rad] (its first flight) and store it in ``swing_shapes.json`` (replacing any stored for the
+    same robot and options). Returns the entry. A developer's tool: the file is part
     of the package."""
     import json
 
@@ -353,11 +360,7 @@ def store_swing(
     path = _store_path()
     data = json.loads(path.read_text())
     digest = _robot_digest(biped)
-
-    def same(entry):
-        return entry["robot"] == digest and entry["torque_factor"] == torque_factor and entry["clearance"] == clearance
-
-    kept = [e for e in data["shapes"] if not same(e)]
+    kept = [e for e in data["shapes"] if not _entry_matches(e, digest, torque_factor, clearance)]
     path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
     found = run(biped, gait, steps=1, options=options).extra["swing"]
     found.pop("stored")

@@ -140,7 +140,6 @@ class TerrainPolicy:
         that came early or late starts a stance the touchdown angle was not chosen for)."""
         x0 = np.asarray(x0, float)
         excess = float(x0[0]) - slip.leg_length
-
         base = slip
         if excess > REST_TOLERANCE:  # a long leg: unloaded at contact, its rest length back to l0
             tau = self.rest_decay_time
