@@ -307,6 +307,26 @@ def stored_swing(biped: Biped, qf, vf, torque_factor: float, clearance: float | 
     return None
 
 
+def gait_swing(biped: Biped, speed: float, touchdown_angle: float, torque_factor: float, clearance: float | None):
+    """The stored swing shape of this robot at the gait of ``speed`` [m/s] and ``touchdown_angle``
+    [rad] with these options (``clearance`` None: at any clearance), found on that gait's first
+    flight; None where none is stored. A run of that gait flies it whatever its own first take-off
+    (the shape is added to every flight's plan, each from its own take-off)."""
+    import json
+
+    digest = _robot_digest(biped)
+    for entry in json.loads(_store_path().read_text())["shapes"]:
+        if _entry_matches(entry, digest, torque_factor, clearance) and _same_gait(entry, speed, touchdown_angle):
+            return swing_from_dict(entry)
+    return None
+
+
+def _same_gait(entry: dict, speed: float, touchdown_angle: float) -> bool:
+    return bool(np.isclose(entry["speed"], speed, rtol=0, atol=1e-9)) and bool(
+        np.isclose(entry["touchdown_angle"], touchdown_angle, rtol=0, atol=1e-9)
+    )
+
+
 def run_swing(controller, plain, qf, vf) -> SwingShape:
     """The swing shape of a run whose first flight is the closed plain plan ``plain`` (a
     :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf): the stored one where this
@@ -360,7 +380,11 @@ def store_swing(
     path = _store_path()
     data = json.loads(path.read_text())
     digest = _robot_digest(biped)
-    kept = [e for e in data["shapes"] if not _entry_matches(e, digest, torque_factor, clearance)]
+    kept = [
+        e
+        for e in data["shapes"]
+        if not (_entry_matches(e, digest, torque_factor, clearance) and _same_gait(e, speed, touchdown_angle))
+    ]
     path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
     found = run(biped, gait, steps=1, options=options).extra["swing"]
     found.pop("stored")
@@ -377,8 +401,10 @@ def store_swing(
     return entry
 
 
-if __name__ == "__main__":  # python -m biped_slip.running.swing VARIANT [CLEARANCE]
+if __name__ == "__main__":  # python -m biped_slip.running.swing VARIANT [CLEARANCE [SPEED ANGLE]]
     import sys
 
     args = sys.argv[1:] or ["parallel"]
-    print(store_swing(args[0], clearance=float(args[1]) if len(args) > 1 else DEFAULT_CLEARANCE)["meet_speeds"])
+    clearance = float(args[1]) if len(args) > 1 else DEFAULT_CLEARANCE
+    gait = {"speed": float(args[2]), "touchdown_angle": float(args[3])} if len(args) > 3 else {}
+    print(store_swing(args[0], clearance=clearance, **gait)["meet_speeds"])
