@@ -161,8 +161,16 @@ ORIENTATION_NODES = 48
 #: off it in any direction), "always" or "never".
 GUIDE_FOOT = "late"
 GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
-#: The landing leg's swings (:attr:`~biped_slip.running.options.RunOptions.swing`).
-SWINGS = ("fold", "clearance")
+#: The landing leg's swings (:attr:`~biped_slip.running.options.RunOptions.swing`): "auto" is the
+#: clearance swing on a rough world where the robot's gait has a stored shape, else the fold.
+SWINGS = ("auto", "fold", "clearance")
+#: The energy regulation's hysteresis bound and the long leg's rest-decay margin that the clearance
+#: swing takes where they are not given (its foot meets a blind 7 cm step up with the leg about 10 cm
+#: long, and the impact costs 160 to 430 J: at 0.3 the parallel robot falls at step 3, and with the
+#: fixed 10 ms decay the long leg unloads at once); the fold swing takes MAX_HYSTERESIS and 0 (the
+#: fixed decay).
+CLEARANCE_MAX_HYSTERESIS = 0.5
+CLEARANCE_REST_DECAY_MARGIN = 1.5
 #: The fraction of the flight where the landing foot is checked against its predicted path, and
 #: from which it may be guided. With a 2 to 5 % lighter hip in the controller's model, 0.8 lands
 #: the foot with 0.3 to 4.7 N s (median per step) against 1.2 to 5.4 N s at 0.6.

@@ -210,6 +210,21 @@ def test_mujoco_blind_21cm_step_down(variant, default_gait):
         assert abs(s.apex_height - apex0) <= 0.01 and abs(s.apex_speed - default_gait.vx) <= 0.02 * default_gait.vx
 
 
+def test_the_sampled_runs_fly_the_fold_swing_by_default(robot_and_gait, default_gait):
+    """The "auto" swing is the fold in the sampled runs, MuJoCo's included (there the clearance swing
+    does not carry a blind step up yet), with the fold's hysteresis bound and rest decay."""
+    from biped_slip.plant.runs import sampled_controller
+
+    biped, rg = robot_and_gait
+    for plant in ("pinocchio", "mujoco"):
+        c = sampled_controller(biped, default_gait, rg, RunOptions(), "paper", plant, rough=True)
+        assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("fold", 0.3, 0.0)
+        assert c.policy.max_hysteresis == 0.3
+    chosen = RunOptions(swing="clearance")
+    c = sampled_controller(biped, default_gait, rg, chosen, "paper", "mujoco", rough=True)
+    assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("clearance", 0.5, 1.5)
+
+
 def test_bad_inputs():
     biped = bs.build_biped("parallel")
     with pytest.raises(ParameterError, match="plant 'bullet'"):

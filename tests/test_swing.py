@@ -16,9 +16,17 @@ from biped_slip.running.options import RunOptions
 from biped_slip.running.swing import MEET_HEIGHTS, SPEED_FROM, SwingShape, meetings
 from biped_slip.terrain import parse_ground, parse_pushes
 
-#: The options of the blind step-up runs: the clearance swing, a hysteresis that may return the
-#: impact's energy within a few steps, and a long-landing leg kept loaded.
-BLIND_STEP_UP = RunOptions(swing="clearance", max_hysteresis=0.5, rest_decay_margin=1.5)
+#: The fold swing, the default on flat ground (and in MuJoCo), flown on a rough world to compare.
+FOLD = RunOptions(swing="fold")
+
+
+def flew_clearance(r) -> bool:
+    """The run took the clearance swing with the energy bound and rest decay that go with it,
+    its shape the stored one."""
+    o = r.inputs["options"]
+    return o["swing"] == "clearance" and o["max_hysteresis"] == 0.5 and o["rest_decay_margin"] == 1.5 and (
+        r.extra["swing"]["stored"]
+    )
 
 
 def test_meetings_on_a_straight_descent():
@@ -89,13 +97,14 @@ def test_a_run_without_a_stored_shape_finds_its_own(default_gait, monkeypatch):
 @pytest.mark.parametrize("variant", ["parallel", "nospring"])
 def test_blind_7cm_step_up_with_the_clearance_swing(variant, default_gait):
     """The issue's blind 7 cm step up (10 % of the leg) at 3.0 m: with the fold swing the foot
-    meets the step's top at 19 m/s or more and the run falls within 4 steps; with the clearance
-    swing it meets it at under 6 m/s, and the run is back on the gait by its last 5 steps."""
+    meets the step's top at 19 m/s or more and the run falls within 4 steps; under the defaults
+    (the clearance swing on a rough world) it meets it at under 6 m/s, and the run is back on the
+    gait by its last 5 steps."""
     ground = parse_ground("3.0:0.07")
-    folded = run(bs.build_biped(variant), default_gait, steps=4, ground=ground)
+    folded = run(bs.build_biped(variant), default_gait, steps=4, ground=ground, options=FOLD)
     assert folded.end != "completed" and folded.steps[1].landing_foot_speed > 15.0
-    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground, options=BLIND_STEP_UP)
-    assert r.end == "completed" and back_on_gait(r, default_gait)
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground)
+    assert flew_clearance(r) and r.end == "completed" and back_on_gait(r, default_gait)
     assert r.steps[2].ground_height == pytest.approx(0.07, abs=1e-5) and r.steps[1].landing_foot_speed < 6.0
 
 
@@ -108,7 +117,7 @@ def test_a_nearly_closed_shaped_plan_carries_the_bounce(default_gait):
     from biped_slip.terrain.ground import Ground
 
     ground = Ground((1.7 * default_gait.stride_length,), (0.069,))
-    r = run(bs.build_biped("nospring"), default_gait, steps=23, ground=ground, options=BLIND_STEP_UP)
+    r = run(bs.build_biped("nospring"), default_gait, steps=23, ground=ground)
     assert r.end == "completed" and back_on_gait(r, default_gait)
     missed = [s for s in r.steps if abs(s.orientation_miss) > 1e-9]
     assert len(missed) == 1 and missed[0].swing_shaped and abs(missed[0].orientation_miss) <= SHAPED_NEARLY_CLOSED
@@ -118,16 +127,16 @@ def test_a_nearly_closed_shaped_plan_carries_the_bounce(default_gait):
 @pytest.mark.parametrize("variant", ["parallel", "nospring"])
 @pytest.mark.parametrize("world", ["3.0:-0.21", "3.0:0.05", "push:1.0:40", "push:1.0:-40"])
 def test_the_clearance_swing_keeps_the_other_blind_worlds(variant, world, default_gait):
-    """The other must-shows under the clearance swing: the 21 cm step down, a 5 cm step up and the
-    +-40 N s pushes (a flight planned anew after a push keeps the shape where its trailing foot
-    stays above the ground, not above the height it was pushed at)."""
+    """The other must-shows under the defaults, the clearance swing: the 21 cm step down, a 5 cm
+    step up and the +-40 N s pushes (a flight planned anew after a push keeps the shape where its
+    trailing foot stays above the ground, not above the height it was pushed at)."""
     ground, pushes = parse_ground("100:0.0"), ()
     if world.startswith("push"):
         pushes = parse_pushes([world[5:]])
     else:
         ground = parse_ground(world)
-    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground, pushes=pushes, options=BLIND_STEP_UP)
-    assert r.end == "completed" and back_on_gait(r, default_gait)
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=ground, pushes=pushes)
+    assert flew_clearance(r) and r.end == "completed" and back_on_gait(r, default_gait)
 
 
 @pytest.mark.parametrize(
@@ -144,7 +153,8 @@ def test_bad_swing_options_name_the_problem(field, value, words):
         RunOptions(**{field: value})
 
 
-def test_cli_blind_7cm_step_up_with_the_clearance_swing(tmp_path, capsys):
+def test_cli_blind_7cm_step_up_under_the_defaults(tmp_path, capsys):
+    """The issue's must-show as it is typed: ``run --steps 20 --ground 3.0:0.07 --json``."""
     code, out, err = run_catching(
         capsys,
         [
@@ -153,12 +163,6 @@ def test_cli_blind_7cm_step_up_with_the_clearance_swing(tmp_path, capsys):
             "20",
             "--ground",
             "3.0:0.07",
-            "--swing",
-            "clearance",
-            "--max-hysteresis",
-            "0.5",
-            "--rest-decay-margin",
-            "1.5",
             "--no-figures",
             "--json",
             "--out",
@@ -171,16 +175,38 @@ def test_cli_blind_7cm_step_up_with_the_clearance_swing(tmp_path, capsys):
     assert all(s["swing_shaped"] for s in data["steps"][:2])
     saved = json.loads((tmp_path / "run.json").read_text())
     assert saved["inputs"]["options"]["swing"] == "clearance" and "meet_speeds" in saved["swing"]
+    assert all(abs(s["apex_height"] - 0.6733) <= 0.01 and abs(s["apex_speed"] - 10) <= 0.2 for s in data["steps"][-5:])
+
+
+@pytest.mark.parametrize(
+    "rough, stored, swing, hysteresis, margin",
+    [
+        (False, True, "fold", 0.3, 0.0),  # flat ground: the fold, its runs as they were
+        (True, True, "clearance", 0.5, 1.5),
+        (True, False, "fold", 0.3, 0.0),  # no stored shape: no minutes-long search by default
+    ],
+)
+def test_the_auto_swing_resolves_per_world(rough, stored, swing, hysteresis, margin):
+    o = RunOptions().for_world(rough=rough, clearance_stored=stored)
+    assert (o.swing, o.max_hysteresis, o.rest_decay_margin) == (swing, hysteresis, margin)
+    assert o.swing_fold == (RunOptions().rough_swing_fold if rough and swing == "fold" else RunOptions().swing_fold)
+    given = RunOptions(max_hysteresis=0.2, rest_decay_margin=0.0).for_world(rough=True, clearance_stored=True)
+    assert (given.swing, given.max_hysteresis, given.rest_decay_margin) == ("clearance", 0.2, 0.0)
+    with pytest.raises(ParameterError, match="fold or clearance"):
+        RunOptions().with_swing("auto")
 
 
 def test_the_stored_shapes_ship_with_the_package():
-    """The default gaits' shapes are package data (a wheel without them would search for minutes)."""
+    """The shapes of the robustness study's gaits (the default 10 m/s one among them) are package
+    data: a wheel without them would fly the fold swing there (or search for minutes)."""
+    from biped_slip.design_studies import most_stable_touchdown_angle
     from biped_slip.running.swing import _store_path
 
     shapes = json.loads(_store_path().read_text())["shapes"]
+    angles = {5.0: most_stable_touchdown_angle(5.0), 7.0: most_stable_touchdown_angle(7.0), 10.0: 0.33}
+    angles[12.0] = most_stable_touchdown_angle(12.0)
     assert {(s["variant"], s["speed"], s["touchdown_angle"]) for s in shapes} == {
-        ("parallel", 10.0, 0.33),
-        ("nospring", 10.0, 0.33),
+        (variant, speed, angle) for variant in ("parallel", "nospring") for speed, angle in angles.items()
     }
     for s in shapes:
         assert np.shape(s["terms"]) == (2, 3) and len(s["bump"]) == 3 and len(s["qf"]) == len(s["vf"]) == 6

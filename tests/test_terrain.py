@@ -19,6 +19,10 @@ from biped_slip.slip import hysteresis_factor, polar_to_cartesian, simulate_slip
 from biped_slip.terrain import FLAT, Ground, Push, parse_ground, parse_pushes, random_ground
 from biped_slip.terrain.policy import TerrainPolicy, specific_energy, stance_energy_change
 
+#: The fold swing's own paths (on a rough world the default is the clearance swing, with the
+#: hysteresis bound 0.5 and a long leg's rest length kept loaded: tests/test_swing.py).
+FOLD = RunOptions(swing="fold")
+
 #: Back on the gait (the issue's): apex within 1 cm, speed within 2 %, over the last 5 steps.
 APEX, SPEED = 0.01, 0.02
 
@@ -241,7 +245,7 @@ def test_blind_5cm_step_down_is_survived(variant, default_gait):
     """Blind, a 5 cm step down (7 % of the leg) under the second flight: the reaching leg lands
     with an impact, the next stance's SLIP (stiffness, hysteresis, hip torque chosen at contact)
     takes the robot back to the gait's apex, H_G and energy; the landings after are at rest."""
-    r = run(bs.build_biped(variant), default_gait, steps=10, ground=parse_ground("3.0:-0.05"))
+    r = run(bs.build_biped(variant), default_gait, steps=10, ground=parse_ground("3.0:-0.05"), options=FOLD)
     assert r.end == "completed" and back_on_gait(r, default_gait)
     impacts = [s.index for s in r.steps if (s.impulse or 0.0) > 1e-6]
     assert impacts == [1]
@@ -255,7 +259,7 @@ def test_blind_21cm_step_down_is_survived(variant, default_gait):
     leaves the swing leg far behind, and the next flight's plan deepens its swing fold until the
     orientation closes (at -0.8 rad it missed by 0.12 rad, landed 21 ms early at 6.5 m/s and fell);
     20 steps, the last 5 back on the gait; every other flight keeps the rough world's fold."""
-    r = run(bs.build_biped(variant), default_gait, steps=20, ground=parse_ground("3.0:-0.21"))
+    r = run(bs.build_biped(variant), default_gait, steps=20, ground=parse_ground("3.0:-0.21"), options=FOLD)
     assert r.end == "completed" and back_on_gait(r, default_gait)
     fold = RunOptions().rough_swing_fold
     deeper = [s.index for s in r.steps if s.swing_fold < fold - 1e-9]
@@ -280,7 +284,7 @@ def test_blind_1cm_step_up_is_survived(parallel, default_gait):
     long; its SLIP starts unloaded at that length with a rest length that shrinks faster than the
     leg, so the leg unloads at once, the robot flies on and lands at rest on the ground it touched;
     the speed the impact cost comes back (energy regulation) and the run is back on the gait."""
-    r = run(parallel, default_gait, steps=14, ground=parse_ground("3.0:0.01"))
+    r = run(parallel, default_gait, steps=14, ground=parse_ground("3.0:0.01"), options=FOLD)
     assert r.end == "completed" and back_on_gait(r, default_gait)
     # a blind contact is found with the foot contact_tolerance (1 um) into the ground
     early = 0.01 - RunOptions().contact_tolerance

@@ -113,8 +113,9 @@ def add_world_args(p, o: RunOptions) -> None:
         source=o,
         field="swing",
         choices=SWINGS,
-        help="the landing leg's swing: fold (the plan's knee fold) or clearance (shaped for blind steps up: "
-        "the foot high until over its landing point, slow where a higher ground meets it; default %(default)s)",
+        help="the landing leg's swing: fold (the plan's knee fold), clearance (shaped for blind steps up: "
+        "the foot high until over its landing point, slow where a higher ground meets it) or auto (default: "
+        "clearance on a rough world of the project's engine where the gait has a stored shape, else fold)",
     )
     option(
         p,
@@ -122,7 +123,8 @@ def add_world_args(p, o: RunOptions) -> None:
         source=o,
         field="max_hysteresis",
         type=float,
-        help="the largest SLIP hysteresis the energy regulation may use, in [0, 1) (default %(default)g)",
+        help="the largest SLIP hysteresis the energy regulation may use, in [0, 1) (default: 0.3 with the fold "
+        "swing, 0.5 with the clearance swing)",
     )
     option(
         p,
@@ -131,7 +133,7 @@ def add_world_args(p, o: RunOptions) -> None:
         field="rest_decay_margin",
         type=float,
         help="a leg that lands long keeps its SLIP loaded: its rest length shrinks at most at its speed / this "
-        "(default %(default)g: at the policy's fixed decay time)",
+        "(0: at the policy's fixed decay time; default: 0 with the fold swing, 1.5 with the clearance swing)",
     )
     terrain = p.add_mutually_exclusive_group()
     terrain.add_argument(

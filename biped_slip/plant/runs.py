@@ -18,9 +18,11 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
     contact, a foot that is a sphere): there "auto" is the terrain policy (deadbeat angle, each
     stance's energy and H_G regulated); on a ground that is not flat or with pushes a late landing
     reaches for the ground (as in the continuous run), and a flight's swing fold deepens where its
-    orientation does not close."""
+    orientation does not close. The "auto" swing is the fold here (in MuJoCo the clearance swing
+    does not carry a blind step up yet)."""
     from ..running.runs import terrain_policy
 
+    options = options.with_swing("fold" if options.swing == "auto" else options.swing)
     deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
     policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
     late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")

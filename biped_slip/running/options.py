@@ -105,8 +105,9 @@ class RunOptions:
         stay what they were).
     energy_gain : float
         the deadbeat policy's share of the energy gap corrected per stance, in [0, 1].
-    max_hysteresis : float
-        the largest SLIP hysteresis the energy regulation uses, in [0, 1).
+    max_hysteresis : float or None
+        the largest SLIP hysteresis the energy regulation uses, in [0, 1) (None, the default: 0.3
+        with the fold swing, 0.5 with the clearance swing, :meth:`with_swing`).
     max_hip_torque : float
         [N m] the largest SLIP hip torque amplitude the deadbeat policy uses to bring H_G back to
         the gait's after an impact changed it (0: no H_G regulation).
@@ -124,23 +125,27 @@ class RunOptions:
         1.4 rad behind, and the flight closes its orientation at -1.4 rad where -0.8 misses by
         0.12 rad and lands early).
     swing : str
-        the landing leg's swing: "fold" (default: the plan's knee fold, ``swing_fold`` or
-        ``rough_swing_fold``) or "clearance" (:mod:`biped_slip.running.swing`: a shape on the flat
+        the landing leg's swing: "fold" (the plan's knee fold, ``swing_fold`` or
+        ``rough_swing_fold``), "clearance" (:mod:`biped_slip.running.swing`: a shape on the flat
         fold, stored for the default gaits or found on the run's first flight, that keeps the foot
         high until it is over its landing point and slow where a higher ground would meet it, for
-        blind steps up).
+        blind steps up) or "auto" (default): "clearance" on a rough world (a ground that is not
+        flat, or pushes) of the project's engine where the robot's gait has a stored shape (the
+        shipped robots at the robustness study's gaits, 5 to 12 m/s), else "fold" (flat ground, so
+        its runs are what they were; MuJoCo and the sampled runs, where the clearance swing does
+        not carry a step up yet).
     swing_torque_factor : float
         the clearance swing's predicted flight torques at most this times the plain plan's (>= 1).
     swing_clearance : float or None
         [m] the clearance swing's landing foot stays this high until its last descent (None, the
         default: the robot's stored shape, 0.10 m parallel and 0.12 m without springs; a robot or gait
         with none stored: 0.10 m).
-    rest_decay_margin : float
+    rest_decay_margin : float or None
         >= 0: a leg that arrives longer than l0 and shortening at l_dot has its SLIP rest length
         decay no faster than abs(l_dot) / this (its time constant at least margin * excess /
-        abs(l_dot)), so it stays loaded instead of unloading at once (0, the default: the decay time
-        :data:`~biped_slip.defaults` gives; 1.5 with the clearance swing, whose foot meets a blind
-        7 cm step up with the leg about 10 cm long).
+        abs(l_dot)), so it stays loaded instead of unloading at once (0: the decay time
+        :data:`~biped_slip.defaults` gives; None, the default: 0 with the fold swing, 1.5 with the
+        clearance swing, whose foot meets a blind 7 cm step up with the leg about 10 cm long).
     late_landing : str
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`: a model error's
@@ -179,17 +184,17 @@ class RunOptions:
     plan_fit_iterations: int = defaults.PLAN_FIT_ITERATIONS
     touchdown_policy: str = "auto"
     energy_gain: float = defaults.ENERGY_GAIN
-    max_hysteresis: float = defaults.MAX_HYSTERESIS
+    max_hysteresis: float | None = None
     max_hip_torque: float = defaults.MAX_HIP_TORQUE
     rough_swing_fold: float = defaults.ROUGH_SWING_FOLD
     fold_limit: float | None = None
     rough_fold_limit: float | None = defaults.ROUGH_FOLD_LIMIT
     late_landing: str = "auto"
     reach_transition: float = defaults.REACH_TRANSITION
-    swing: str = "fold"
+    swing: str = "auto"
     swing_torque_factor: float = 3.0
     swing_clearance: float | None = None
-    rest_decay_margin: float = 0.0
+    rest_decay_margin: float | None = None
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
 
     def __post_init__(self):
@@ -241,8 +246,10 @@ class RunOptions:
             raise ParameterError(f"late_landing = {self.late_landing!r}: one of {', '.join(LATE_LANDINGS)}")
         if not (isinstance(self.energy_gain, (int, float)) and 0 <= self.energy_gain <= 1):
             raise ParameterError(f"energy_gain = {self.energy_gain!r}: a share of the energy gap in [0, 1]")
-        if not (isinstance(self.max_hysteresis, (int, float)) and 0 <= self.max_hysteresis < 1):
-            raise ParameterError(f"max_hysteresis = {self.max_hysteresis!r}: it must be in [0, 1)")
+        if self.max_hysteresis is not None and not (
+            isinstance(self.max_hysteresis, (int, float)) and 0 <= self.max_hysteresis < 1
+        ):
+            raise ParameterError(f"max_hysteresis = {self.max_hysteresis!r}: None or a bound in [0, 1)")
         if not (isinstance(self.max_hip_torque, (int, float)) and 0 <= self.max_hip_torque < math.inf):
             raise ParameterError(f"max_hip_torque = {self.max_hip_torque!r} N m: it must be finite and >= 0")
         if not (isinstance(self.reach_transition, (int, float)) and 0 < self.reach_transition < math.inf):
@@ -250,23 +257,46 @@ class RunOptions:
         from .swing import check_swing
 
         check_swing(self.swing, self.swing_torque_factor, self.swing_clearance)
-        if not (isinstance(self.rest_decay_margin, (int, float)) and 0 <= self.rest_decay_margin < math.inf):
-            raise ParameterError(f"rest_decay_margin = {self.rest_decay_margin!r}: it must be finite and >= 0")
+        margin = self.rest_decay_margin
+        if margin is not None and not (isinstance(margin, (int, float)) and 0 <= margin < math.inf):
+            raise ParameterError(f"rest_decay_margin = {margin!r}: None or a finite margin >= 0")
         if not isinstance(self.simulation, SimulationOptions):
             raise ParameterError(f"simulation = {self.simulation!r}: a SimulationOptions")
 
-    def for_world(self, rough: bool) -> "RunOptions":
+    def for_world(self, rough: bool, clearance_stored: bool = False) -> "RunOptions":
         """The options with "auto" resolved for a world that is ``rough`` (a ground that is not
-        flat, or pushes) or not, and, on a rough one, ``swing_fold`` = ``rough_swing_fold`` (not
-        with the clearance swing, which is shaped on the flat fold) and ``fold_limit`` =
-        ``rough_fold_limit``."""
+        flat, or pushes) or not: the swing (:meth:`with_swing`; "auto" is the clearance swing on a
+        rough world where ``clearance_stored``, the robot's gait has a stored shape, else the fold),
+        the touchdown policy and the late landing, and, on a rough one, ``swing_fold`` =
+        ``rough_swing_fold`` (not with the clearance swing, which is shaped on the flat fold) and
+        ``fold_limit`` = ``rough_fold_limit``."""
         from dataclasses import replace
 
-        policy = self.touchdown_policy if self.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
-        late = self.late_landing if self.late_landing != "auto" else ("reach" if rough else "lower")
-        fold = self.rough_swing_fold if rough and self.swing == "fold" else self.swing_fold
-        limit = self.rough_fold_limit if rough else self.fold_limit
-        return replace(self, touchdown_policy=policy, late_landing=late, swing_fold=fold, fold_limit=limit)
+        swing = self.swing if self.swing != "auto" else ("clearance" if rough and clearance_stored else "fold")
+        o = self.with_swing(swing)
+        policy = o.touchdown_policy if o.touchdown_policy != "auto" else ("deadbeat" if rough else "fixed")
+        late = o.late_landing if o.late_landing != "auto" else ("reach" if rough else "lower")
+        fold = o.rough_swing_fold if rough and swing == "fold" else o.swing_fold
+        limit = o.rough_fold_limit if rough else o.fold_limit
+        return replace(o, touchdown_policy=policy, late_landing=late, swing_fold=fold, fold_limit=limit)
+
+    def with_swing(self, swing: str) -> "RunOptions":
+        """The options flying ``swing`` ("fold" or "clearance"), with the hysteresis bound and the
+        rest-decay margin that swing takes where they are None (:data:`~biped_slip.defaults.MAX_HYSTERESIS`
+        and 0 with the fold, :data:`~biped_slip.defaults.CLEARANCE_MAX_HYSTERESIS` and
+        :data:`~biped_slip.defaults.CLEARANCE_REST_DECAY_MARGIN` with the clearance swing)."""
+        from dataclasses import replace
+
+        if swing not in ("fold", "clearance"):
+            raise ParameterError(f"swing = {swing!r}: a run flies fold or clearance")
+        clearance = swing == "clearance"
+        hysteresis = self.max_hysteresis
+        if hysteresis is None:
+            hysteresis = defaults.CLEARANCE_MAX_HYSTERESIS if clearance else defaults.MAX_HYSTERESIS
+        margin = self.rest_decay_margin
+        if margin is None:
+            margin = defaults.CLEARANCE_REST_DECAY_MARGIN if clearance else 0.0
+        return replace(self, swing=swing, max_hysteresis=hysteresis, rest_decay_margin=margin)
 
     def to_dict(self) -> dict:
         """Every option, nested ones included, as JSON (what :meth:`from_dict` reads back)."""

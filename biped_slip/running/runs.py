@@ -84,7 +84,9 @@ def run(
         qd = robot_gait.rates
     target = robot_gait.posture if exact else controller_touchdown_posture(model, gait, options.posture)
     pushes = check_pushes(pushes)
-    options = options.for_world(rough=not ground.flat or bool(pushes))
+    rough = not ground.flat or bool(pushes)
+    shape = _stored_swing(model, gait, options, rough)
+    options = options.for_world(rough=rough, clearance_stored=shape is not None)
     controller = Controller(
         model,
         gait.params,
@@ -93,10 +95,12 @@ def run(
         model_error=float(model_error),
         law=law,
         target_posture=target,
-        policy=terrain_policy(gait, options, not ground.flat or bool(pushes), robot_gait.angular_momentum),
+        policy=terrain_policy(gait, options, rough, robot_gait.angular_momentum),
         late_landing=options.late_landing,
         known_ground=ground if ground_known else None,
     )
+    if options.swing == "clearance" and shape is not None:
+        controller.memory["swing"] = shape
     state, summaries, samples, tracks, end = StepState(q, qd), [], [], [], "completed"
     for _ in range(steps):
         s = run_step(biped, controller, state, ground=ground, pushes=pushes)
@@ -142,6 +146,16 @@ def _run_extra(world: dict, perturb_apex, model_error, options: RunOptions, cont
     if "swing" in controller.memory:
         extra["swing"] = controller.memory["swing"].to_dict()
     return extra
+
+
+def _stored_swing(model: Biped, gait: PeriodicGait, options: RunOptions, rough: bool):
+    """The stored clearance-swing shape of the controller's ``model`` at ``gait`` where the run may
+    fly it (``options.swing`` "clearance", or "auto" on a ``rough`` world), else None."""
+    if options.swing == "fold" or (options.swing == "auto" and not rough):
+        return None
+    from .swing import gait_swing
+
+    return gait_swing(model, gait.vx, gait.touchdown_angle, options.swing_torque_factor, options.swing_clearance)
 
 
 def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:
