@@ -411,19 +411,30 @@ STUDIES = ("gear-ratio", "speed", "springs", "paper-posture", "robustness")
 
 
 def design_study(
-    name: str, small: bool = False, workers: int | None = defaults.STUDY_WORKERS, motor: ActuatorLimits | None = None
+    name: str,
+    small: bool = False,
+    workers: int | None = defaults.STUDY_WORKERS,
+    motor: ActuatorLimits | None = None,
+    speeds=None,
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
     grid; the robustness study at 10 m/s, one rung (1.5 mm) at one edge position, 5 steps past it).
     ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`), and the
-    robustness study's (default none: no limits)."""
+    robustness study's (default none: no limits). ``speeds`` [m/s]: the speed and robustness
+    studies' speeds instead of their own (the others have none to choose)."""
     given, motor = motor, motor or paper_motor()
+    if speeds is not None:
+        from .terrain.robustness import check_speeds
+
+        if name not in ("speed", "robustness"):
+            raise ParameterError(f"speeds: the {name} study has no speeds to choose (the speed and robustness ones do)")
+        speeds = check_speeds(speeds)
     if name == "gear-ratio":
         return gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=workers, motor=motor)
     if name == "speed":
         return speed_study(
-            speeds=[6.0, 10.0] if small else None,
+            speeds=list(speeds) if speeds is not None else ([6.0, 10.0] if small else None),
             motor=motor,
             workers=workers,
             steps=3 if small else defaults.STEPS,
@@ -437,9 +448,9 @@ def design_study(
 
         if small:
             return robustness_study(
-                speeds=(10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=given
+                speeds=speeds or (10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=given
             )
-        return robustness_study(workers=workers, motor=given)
+        return robustness_study(**({"speeds": speeds} if speeds else {}), workers=workers, motor=given)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 

@@ -58,3 +58,15 @@ def test_the_motor_and_the_rule_are_checked(capsys, tmp_path):
     assert "one value" in capsys.readouterr().err
     a = most_stable_touchdown_angle(10.0)
     assert 0.3 < a < 0.4  # at 10 m/s the most self-stable SLIP gait touches down near 0.33 rad
+
+
+def test_the_robustness_study_takes_its_speeds(capsys, tmp_path):
+    """``--speeds`` chooses the robustness (and speed) study's speeds; a study without speeds, or a
+    speed that is not one, is one line on stderr and exit 2."""
+    assert main(["study", "robustness", "--small", "--speeds", "7", "--out", str(tmp_path), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["speeds"] == [7.0] and {r["speed"] for r in d["largest"]} == {7.0}
+    assert main(["study", "springs", "--speeds", "5", "--out", str(tmp_path)]) == 2
+    assert "springs study has no speeds" in capsys.readouterr().err
+    assert main(["study", "robustness", "--speeds", "0", "--out", str(tmp_path)]) == 2
+    assert "finite and > 0" in capsys.readouterr().err

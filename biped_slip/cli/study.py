@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .. import defaults
 from ..design_studies import STUDIES
-from .common import LIMIT_FLAGS, add_limit_args, option, print_json, writable
+from .common import LIMIT_FLAGS, add_limit_args, numbers, option, print_json, writable
 
 
 def add_parser(sub) -> None:
@@ -20,6 +20,13 @@ def add_parser(sub) -> None:
         f"the paper's {defaults.MOTOR_PEAK_POWER / 1e3:g} kW as the peak of a line from a "
         f"{defaults.MOTOR_STALL_TORQUE:g} N m stall torque, for the robustness study no limits)",
         default_text="the paper's motor",
+    )
+    p.add_argument(
+        "--speeds",
+        type=numbers,
+        default=None,
+        metavar="V1,V2,...",
+        help="the speed and robustness studies' speeds [m/s] (default: their own, 3 to 12 and 5, 7, 10, 12)",
     )
     p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")
     p.add_argument("--json", action="store_true")
@@ -50,7 +57,7 @@ def run(args) -> int:
     from ..json_tools import plain, write_json
 
     motor = study_motor(args)
-    raw = design_study(args.name, small=args.small, workers=args.workers, motor=motor)
+    raw = design_study(args.name, small=args.small, workers=args.workers, motor=motor, speeds=args.speeds)
     name = args.name.replace("-", "_")
     out = writable(args.out)
     figure = plots.save(study_figure(args.name, raw), out / f"study_{name}.png")
