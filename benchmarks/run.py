@@ -320,6 +320,19 @@ def bench_running(quick: bool) -> dict:
             "peak_torque": max(max(s.peak_torque) for s in r.steps),
         }
 
+    # a rough world (a blind 5 cm step down at 3 m, which both swings survive): the default there,
+    # the clearance swing, against the fold swing
+    from biped_slip.terrain import parse_ground
+
+    down = parse_ground("3.0:-0.05")
+    fold = RunOptions(swing="fold")
+    rough = {}
+    for name, o in (("clearance", RunOptions()), ("fold", fold)):
+        r = run(biped, gait, steps=steps, robot_gait=robot_gait, ground=down, options=o)
+        assert r.end == "completed" and r.inputs["options"]["swing"] == name, (name, r.end)
+        rough[name] = stats(
+            timed(lambda o=o: run(biped, gait, steps=steps, robot_gait=robot_gait, ground=down, options=o), repeat)
+        )
     lighter = run(biped, gait, steps=steps, robot_gait=robot_gait, model_error=-0.05)
     assert lighter.end == "completed", lighter.end
     guided = stats(timed(lambda: run(biped, gait, steps=steps, robot_gait=robot_gait, model_error=-0.05), repeat))
@@ -335,6 +348,9 @@ def bench_running(quick: bool) -> dict:
         f"run_{steps}_steps_guide_foot_never_s": unchecked,
         "run_guidance_check_cost_ratio": runs["median"] / unchecked["median"],
         f"run_{steps}_steps_model_error_-0.05_guided_s": guided,
+        f"run_{steps}_steps_rough_clearance_s": rough["clearance"],
+        f"run_{steps}_steps_rough_fold_s": rough["fold"],
+        "run_rough_clearance_over_fold": rough["clearance"]["median"] / rough["fold"]["median"],
         "run_steps": steps,
         "periodic_residual": robot_gait.residual,
     }
@@ -493,6 +509,12 @@ def main(argv=None) -> int:
     print(
         f"| run cost, {results['run_steps']} steps, in units of 10000 flight-model crba + nle + CoM Jacobian "
         f"({1e3 * results['cost_unit_s']:.1f} ms) | {units:.1f} | | | {verdict(key, units)} |"
+    )
+    n = results["run_steps"]
+    print(
+        f"| run, {n} steps over a blind 5 cm step down: the clearance swing (the default there) / the fold | "
+        f"{results['run_rough_clearance_over_fold']:.2f}x | | | clearance "
+        f"{results[f'run_{n}_steps_rough_clearance_s']['median']:.2f} s, fold {results[f'run_{n}_steps_rough_fold_s']['median']:.2f} s |"
     )
     for plant in ("pinocchio", "mujoco"):
         r = results[f"sampled_{plant}_wall_over_simulated"]

@@ -24,8 +24,11 @@ def flew_clearance(r) -> bool:
     """The run took the clearance swing with the energy bound and rest decay that go with it,
     its shape the stored one."""
     o = r.inputs["options"]
-    return o["swing"] == "clearance" and o["max_hysteresis"] == 0.5 and o["rest_decay_margin"] == 1.5 and (
-        r.extra["swing"]["stored"]
+    return (
+        o["swing"] == "clearance"
+        and o["max_hysteresis"] == 0.5
+        and o["rest_decay_margin"] == 1.5
+        and r.extra["swing"]["stored"]
     )
 
 
