@@ -211,8 +211,31 @@ def test_the_stored_shapes_ship_with_the_package():
     assert {(s["variant"], s["speed"], s["touchdown_angle"]) for s in shapes} == {
         (variant, speed, angle) for variant in ("parallel", "nospring") for speed, angle in angles.items()
     }
+    # flown by default where the robustness study found them surviving more than the fold swing
+    assert {(s["variant"], s["speed"]) for s in shapes if s["default"]} == {
+        ("parallel", 10.0),
+        ("nospring", 5.0),
+        ("nospring", 10.0),
+        ("nospring", 12.0),
+    }
     for s in shapes:
         assert np.shape(s["terms"]) == (2, 3) and len(s["bump"]) == 3 and len(s["qf"]) == len(s["vf"]) == 6
+
+
+def test_a_shape_not_flown_by_default_is_flown_when_asked():
+    """At 7 m/s (0.29 rad) the stored shape is not a default one (the fold swing survived more in the
+    robustness study): on a rough world "auto" flies the fold, "clearance" the stored shape, found
+    without a search."""
+    from biped_slip.design_studies import most_stable_touchdown_angle
+    from biped_slip.gait import find_periodic_gait
+
+    gait = find_periodic_gait(7.0, touchdown_angle=most_stable_touchdown_angle(7.0))
+    far = parse_ground("100:0.01")  # a rough world: a step far ahead
+    auto = run(bs.build_biped("parallel"), gait, steps=1, ground=far)
+    asked = run(bs.build_biped("parallel"), gait, steps=1, ground=far, options=RunOptions(swing="clearance"))
+    assert auto.inputs["options"]["touchdown_policy"] == "deadbeat"  # the world is a rough one
+    assert auto.inputs["options"]["swing"] == "fold" and "swing" not in auto.extra
+    assert asked.inputs["options"]["swing"] == "clearance" and asked.extra["swing"]["stored"]
 
 
 def test_the_robot_digest_reads_the_files_not_their_paths(tmp_path, monkeypatch):

@@ -150,12 +150,14 @@ def _run_extra(world: dict, perturb_apex, model_error, options: RunOptions, cont
 
 def _stored_swing(model: Biped, gait: PeriodicGait, options: RunOptions, rough: bool):
     """The stored clearance-swing shape of the controller's ``model`` at ``gait`` where the run may
-    fly it (``options.swing`` "clearance", or "auto" on a ``rough`` world), else None."""
+    fly it (``options.swing`` "clearance"; "auto" on a ``rough`` world, where the shape is stored as
+    a default one), else None."""
     if options.swing == "fold" or (options.swing == "auto" and not rough):
         return None
     from .swing import gait_swing
 
-    return gait_swing(model, gait.vx, gait.touchdown_angle, options.swing_torque_factor, options.swing_clearance)
+    o, auto = options, options.swing == "auto"
+    return gait_swing(model, gait.vx, gait.touchdown_angle, o.swing_torque_factor, o.swing_clearance, by_default=auto)
 
 
 def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:

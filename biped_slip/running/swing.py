@@ -307,17 +307,26 @@ def stored_swing(biped: Biped, qf, vf, torque_factor: float, clearance: float | 
     return None
 
 
-def gait_swing(biped: Biped, speed: float, touchdown_angle: float, torque_factor: float, clearance: float | None):
+def gait_swing(
+    biped: Biped,
+    speed: float,
+    touchdown_angle: float,
+    torque_factor: float,
+    clearance: float | None,
+    by_default: bool = False,
+):
     """The stored swing shape of this robot at the gait of ``speed`` [m/s] and ``touchdown_angle``
     [rad] with these options (``clearance`` None: at any clearance), found on that gait's first
-    flight; None where none is stored. A run of that gait flies it whatever its own first take-off
-    (the shape is added to every flight's plan, each from its own take-off)."""
+    flight; None where none is stored, or, ``by_default``, where the stored one is not flown by
+    default (its entry's ``default`` false: the robustness study found the fold swing surviving as
+    much or more there). A run of that gait flies it whatever its own first take-off (the shape is
+    added to every flight's plan, each from its own take-off)."""
     import json
 
     digest = _robot_digest(biped)
     for entry in json.loads(_store_path().read_text())["shapes"]:
         if _entry_matches(entry, digest, torque_factor, clearance) and _same_gait(entry, speed, touchdown_angle):
-            return swing_from_dict(entry)
+            return swing_from_dict(entry) if entry["default"] or not by_default else None
     return None
 
 
@@ -362,11 +371,13 @@ def store_swing(
     touchdown_angle: float = 0.33,
     torque_factor: float = 3.0,
     clearance: float = DEFAULT_CLEARANCE,
+    default: bool | None = None,
 ) -> dict:
     """Find the swing shape of ``variant``'s default run at ``speed`` [m/s] and ``touchdown_angle``
     [rad] (its first flight) and store it in ``swing_shapes.json`` (replacing any stored for the
-    same robot and options). Returns the entry. A developer's tool: the file is part
-    of the package."""
+    same robot, options and gait); ``default``: the "auto" swing flies it on a rough world (set it
+    where the robustness study shows it surviving more than the fold; None: the replaced entry's,
+    False for a new one). Returns the entry. A developer's tool: the file is part of the package."""
     import json
 
     from ..gait import find_periodic_gait
@@ -380,11 +391,13 @@ def store_swing(
     path = _store_path()
     data = json.loads(path.read_text())
     digest = _robot_digest(biped)
-    kept = [
-        e
+    same = [
+        _entry_matches(e, digest, torque_factor, clearance) and _same_gait(e, speed, touchdown_angle)
         for e in data["shapes"]
-        if not (_entry_matches(e, digest, torque_factor, clearance) and _same_gait(e, speed, touchdown_angle))
     ]
+    kept = [e for e, s in zip(data["shapes"], same) if not s]
+    if default is None:
+        default = any(e["default"] for e, s in zip(data["shapes"], same) if s)
     path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
     found = run(biped, gait, steps=1, options=options).extra["swing"]
     found.pop("stored")
@@ -395,6 +408,7 @@ def store_swing(
         "touchdown_angle": touchdown_angle,
         "torque_factor": torque_factor,
         "clearance": clearance,
+        "default": default,
         **found,
     }
     path.write_text(json.dumps({**data, "shapes": [*kept, entry]}, indent=1) + "\n")

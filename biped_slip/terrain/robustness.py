@@ -76,6 +76,7 @@ def robustness_case(
         "end": r.end,
         "steps": len(r.steps),
         "survived": bool(back),
+        "swing": r.inputs["options"]["swing"],
         "largest_impulse": max((s.impulse or 0.0) for s in r.steps),
     }
 
