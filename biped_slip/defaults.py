@@ -162,7 +162,8 @@ ORIENTATION_NODES = 48
 GUIDE_FOOT = "late"
 GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
 #: The landing leg's swings (:attr:`~biped_slip.running.options.RunOptions.swing`): "auto" is the
-#: clearance swing on a rough world where the robot's gait has a stored shape, else the fold.
+#: clearance swing on a rough world where the robot's gait has a stored shape flown by default,
+#: else the fold.
 SWINGS = ("auto", "fold", "clearance")
 #: The energy regulation's hysteresis bound and the long leg's rest-decay margin that the clearance
 #: swing takes where they are not given (its foot meets a blind 7 cm step up with the leg about 10 cm

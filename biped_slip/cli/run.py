@@ -115,7 +115,7 @@ def add_world_args(p, o: RunOptions) -> None:
         choices=SWINGS,
         help="the landing leg's swing: fold (the plan's knee fold), clearance (shaped for blind steps up: "
         "the foot high until over its landing point, slow where a higher ground meets it) or auto (default: "
-        "clearance on a rough world of the project's engine where the gait has a stored shape, else fold)",
+        "clearance on a rough world of the project's engine where the gait's stored shape is a default one, else fold)",
     )
     option(
         p,

@@ -340,7 +340,7 @@ def robustness_study(d: dict, title=None):
     for ax in axes:
         ax.axhline(100 * max(d["rungs"]), color="0.75", lw=6, alpha=0.4, zorder=0)  # the ladder's top
     if axes[1].get_legend_handles_labels()[0]:  # none where no speed has a gait
-        axes[1].legend(loc="center right", fontsize=8)
+        axes[1].legend(loc="upper right", fontsize=8)  # above the step-up data, which stays under 30 %
     fig.suptitle(
         title
         or f"Robustness: the largest single step survived ({d['steps_after']} steps after it, back on the gait; "

@@ -130,10 +130,11 @@ class RunOptions:
         fold, stored for the default gaits or found on the run's first flight, that keeps the foot
         high until it is over its landing point and slow where a higher ground would meet it, for
         blind steps up) or "auto" (default): "clearance" on a rough world (a ground that is not
-        flat, or pushes) of the project's engine where the robot's gait has a stored shape (the
-        shipped robots at the robustness study's gaits, 5 to 12 m/s), else "fold" (flat ground, so
-        its runs are what they were; MuJoCo and the sampled runs, where the clearance swing does
-        not carry a step up yet).
+        flat, or pushes) of the project's engine where the robot's gait has a stored shape flown by
+        default (where the robustness study found it surviving more than the fold: parallel 10 m/s,
+        no springs 5, 10 and 12 m/s), else "fold" (flat ground, so its runs are what they were;
+        MuJoCo and the sampled runs, where the clearance swing does not carry a step up yet; a
+        robot under motor limits or with a model error, which has no stored shape).
     swing_torque_factor : float
         the clearance swing's predicted flight torques at most this times the plain plan's (>= 1).
     swing_clearance : float or None
