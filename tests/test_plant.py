@@ -212,17 +212,19 @@ def test_mujoco_blind_21cm_step_down(variant, default_gait):
 
 def test_the_sampled_runs_fly_the_fold_swing_by_default(robot_and_gait, default_gait):
     """The "auto" swing is the fold in the sampled runs, MuJoCo's included (there the clearance swing
-    does not carry a blind step up yet), with the fold's hysteresis bound and rest decay."""
+    does not carry a blind step up yet), with the fold's hysteresis bound and rest decay; the
+    clearance swing, asked for, flies the gait's stored shape."""
     from biped_slip.plant.runs import sampled_controller
 
     biped, rg = robot_and_gait
     for plant in ("pinocchio", "mujoco"):
         c = sampled_controller(biped, default_gait, rg, RunOptions(), "paper", plant, rough=True)
         assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("fold", 0.3, 0.0)
-        assert c.policy.max_hysteresis == 0.3
+        assert c.policy.max_hysteresis == 0.3 and "swing" not in c.memory
     chosen = RunOptions(swing="clearance")
     c = sampled_controller(biped, default_gait, rg, chosen, "paper", "mujoco", rough=True)
     assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("clearance", 0.5, 1.5)
+    assert c.memory["swing"].stored  # the gait's stored shape, as the continuous run's: no search
 
 
 def test_bad_inputs():

@@ -21,6 +21,7 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
     orientation does not close. The "auto" swing is the fold here (in MuJoCo the clearance swing
     does not carry a blind step up yet)."""
     from ..running.runs import terrain_policy
+    from ..running.swing import attach_stored_swing
 
     options = options.with_swing("fold" if options.swing == "auto" else options.swing)
     deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
@@ -30,7 +31,7 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
         # the fold itself stays the flat one: the rough world's -0.8 lost the no-spring robot to a 5 cm
         # step down in MuJoCo (its next flight's orientation missed by 3.3 rad), -0.3 keeps it
         options = replace(options, fold_limit=options.rough_fold_limit)
-    return Controller(
+    controller = Controller(
         biped,
         gait.params,
         gait.touchdown_angle,
@@ -40,6 +41,7 @@ def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant:
         target_posture=robot_gait.posture,
         policy=terrain_policy(gait, policy_options, rough, robot_gait.angular_momentum),
     )
+    return attach_stored_swing(controller, gait, rough)  # the shape stored for the gait, as every run's
 
 
 def run_sampled(

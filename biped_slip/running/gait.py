@@ -35,8 +35,14 @@ def _touchdown(gait: PeriodicGait):
 
 
 def running_controller(biped: Biped, gait: PeriodicGait, target_posture, options: RunOptions) -> Controller:
-    """The exact-model running controller on ``gait``, planning its flights toward ``target_posture``."""
-    return Controller(biped, gait.params, gait.touchdown_angle, options, target_posture=np.asarray(target_posture))
+    """The exact-model running controller on ``gait``, planning its flights toward ``target_posture``
+    (with the clearance swing asked for, the shape stored for the gait, as every run path's)."""
+    from .swing import attach_stored_swing
+
+    controller = Controller(
+        biped, gait.params, gait.touchdown_angle, options, target_posture=np.asarray(target_posture)
+    )
+    return attach_stored_swing(controller, gait, rough=False)
 
 
 def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, options: RunOptions = RunOptions()):

@@ -86,9 +86,10 @@ def plan_controller_flight(
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
     posture, options and plan memory); a policy's ``touchdown_angle`` [rad] and ``target_posture``
     replace the controller's, and ``ground_height`` [m] is the ground the plan lands on. With
-    ``options.swing`` "clearance", every plan takes the run's swing shape
-    (:func:`~biped_slip.running.swing.run_swing`: the stored one for the robot's gait, or one found
-    on the run's first flight), kept in the controller's memory."""
+    ``options.swing`` "clearance", every plan takes the run's swing shape, kept in the controller's
+    memory: the one stored for the robot's gait, given at the controller's making
+    (:func:`~biped_slip.running.swing.attach_stored_swing`), or one found on the run's first flight
+    (:func:`~biped_slip.running.swing.run_swing`)."""
     o = controller.options
 
     def plan(swing=None) -> FlightPlan:

@@ -31,6 +31,7 @@ from .planning import controller_touchdown_posture, perturbed_touchdown
 from .result import SLIP_TRACK, TRAJECTORY, Result
 from .state import StepState
 from .step import run_step
+from .swing import stored_swing
 
 
 def run(
@@ -85,7 +86,7 @@ def run(
     target = robot_gait.posture if exact else controller_touchdown_posture(model, gait, options.posture)
     pushes = check_pushes(pushes)
     rough = not ground.flat or bool(pushes)
-    shape = _stored_swing(model, gait, options, rough)
+    shape = stored_swing(model, gait, options, rough)
     options = options.for_world(rough=rough, clearance_stored=shape is not None)
     controller = Controller(
         model,
@@ -146,18 +147,6 @@ def _run_extra(world: dict, perturb_apex, model_error, options: RunOptions, cont
     if "swing" in controller.memory:
         extra["swing"] = controller.memory["swing"].to_dict()
     return extra
-
-
-def _stored_swing(model: Biped, gait: PeriodicGait, options: RunOptions, rough: bool):
-    """The stored clearance-swing shape of the controller's ``model`` at ``gait`` where the run may
-    fly it (``options.swing`` "clearance"; "auto" on a ``rough`` world, where the shape is stored as
-    a default one), else None."""
-    if options.swing == "fold" or (options.swing == "auto" and not rough):
-        return None
-    from .swing import gait_swing
-
-    o, auto = options, options.swing == "auto"
-    return gait_swing(model, gait.vx, gait.touchdown_angle, o.swing_torque_factor, o.swing_clearance, by_default=auto)
 
 
 def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:

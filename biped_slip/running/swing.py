@@ -19,8 +19,8 @@ speed (from :data:`SPEED_FROM` up) plus :data:`DISTANCE_WEIGHT` times the larges
 distance of a meeting point from the landing point, subject to: the predicted flight torques at
 most ``torque_factor`` times the plain plan's, the landing foot above ``clearance`` until its last
 descent and never below its landing height before touchdown, and the trailing foot never below
-the ground it left. The shapes of the default gaits are stored (:func:`run_swing`,
-:func:`store_swing`), so that every machine flies the same one. A flight whose shaped plan would
+the ground it left. The shapes of the robustness study's gaits are stored (:func:`stored_swing`,
+:func:`store_swing`), so that every machine and every run path flies the same one. A flight whose shaped plan would
 put a foot below its ground (one far from the flight the shape was found on: after an impact, or
 planned anew from mid-flight after a push) flies its plain plan (:func:`swing_is_clear`).
 """
@@ -257,10 +257,8 @@ def shape_swing(
     )
 
 
-#: The stored swing shapes (:func:`run_swing`), found by :func:`store_swing`.
+#: The stored swing shapes (:func:`stored_swing`), found by :func:`store_swing`.
 STORE = "swing_shapes.json"
-#: [rad, rad/s, m, m/s] how near a run's first take-off state must be to a stored shape's.
-STATE_TOLERANCE = 1e-6
 
 
 def _robot_digest(biped: Biped) -> str:
@@ -283,28 +281,37 @@ def _store_path():
     return files("biped_slip").joinpath(STORE)
 
 
-def _entry_matches(entry: dict, digest: str, torque_factor: float, clearance: float | None, qf=None, vf=None) -> bool:
+def _entry_matches(entry: dict, digest: str, torque_factor: float, clearance: float | None) -> bool:
     """Whether a stored ``entry`` is the robot's (``digest``) with these options (``clearance`` None:
-    any) and, given (qf, vf), found on that take-off (within :data:`STATE_TOLERANCE`)."""
+    any)."""
     return (
         entry["robot"] == digest
         and entry["torque_factor"] == torque_factor
         and (clearance is None or entry["clearance"] == clearance)
-        and (qf is None or np.allclose(entry["qf"], qf, rtol=0.0, atol=STATE_TOLERANCE))
-        and (vf is None or np.allclose(entry["vf"], vf, rtol=0.0, atol=STATE_TOLERANCE))
     )
 
 
-def stored_swing(biped: Biped, qf, vf, torque_factor: float, clearance: float | None) -> SwingShape | None:
-    """The stored swing shape found on the flight from (qf, vf) of this robot with these options
-    (``clearance`` None: at any clearance; None: none is stored)."""
-    import json
+def stored_swing(model: Biped, gait, options, rough: bool) -> SwingShape | None:
+    """The stored shape a run of the controller's ``model`` at ``gait`` (a
+    :class:`~biped_slip.gait.PeriodicGait`) flies with ``options`` (a
+    :class:`~biped_slip.running.options.RunOptions`) on a world that is ``rough`` or not: with
+    ``swing`` "clearance" any stored for that gait, with "auto" on a rough world a default one, else
+    None (with "clearance" the run then finds its own on its first flight, :func:`run_swing`).
+    Every run path looks its shape up here, so each flies the same one whatever its first take-off."""
+    o = options
+    if o.swing == "fold" or (o.swing == "auto" and not rough):
+        return None
+    return gait_swing(model, gait.vx, gait.touchdown_angle, o.swing_torque_factor, o.swing_clearance, o.swing == "auto")
 
-    digest = _robot_digest(biped)
-    for entry in json.loads(_store_path().read_text())["shapes"]:
-        if _entry_matches(entry, digest, torque_factor, clearance, qf, vf):
-            return swing_from_dict(entry)
-    return None
+
+def attach_stored_swing(controller, gait, rough: bool):
+    """``controller`` (a :class:`~biped_slip.running.controller.Controller` on ``gait``) given the
+    stored shape its options fly (:func:`stored_swing`), so that its first flight does not search for
+    one; returned for chaining."""
+    shape = stored_swing(controller.model, gait, controller.options, rough)
+    if shape is not None:
+        controller.memory["swing"] = shape
+    return controller
 
 
 def gait_swing(
@@ -337,18 +344,13 @@ def _same_gait(entry: dict, speed: float, touchdown_angle: float) -> bool:
 
 
 def run_swing(controller, plain, qf, vf) -> SwingShape:
-    """The swing shape of a run whose first flight is the closed plain plan ``plain`` (a
-    :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf): the stored one where this
-    robot and options have one for this take-off (the default gaits: ``swing_shapes.json``, so
-    that every machine flies the same shape; ``swing_clearance`` None: the one stored at any
-    clearance), else :func:`shape_swing` on it (about two minutes; ``swing_clearance`` None:
-    :data:`DEFAULT_CLEARANCE`)."""
+    """The swing shape found on a run's first flight, the closed plain plan ``plain`` (a
+    :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf), where the run was given no
+    stored one (:func:`stored_swing`): :func:`shape_swing` on it (1.5 to 4 minutes;
+    ``swing_clearance`` None: :data:`DEFAULT_CLEARANCE`)."""
     from .planning import target_in_flight_labels
 
     o, model = controller.options, controller.model
-    stored = stored_swing(model, qf, vf, o.swing_torque_factor, o.swing_clearance)
-    if stored is not None:
-        return stored
     theta = float(target_in_flight_labels(model, controller.slip, plain.target_q, plain.target_qd)[3])
     k_orient = model.shape_index(o.orientation_motor)
     return shape_swing(
