@@ -10,7 +10,9 @@
 * :func:`paper_posture_study` - which touchdown posture reproduces both of the paper's no-spring
   peaks (74 N m with rotor inertia, 27 N m without) at once;
 * ``robustness`` (:func:`~biped_slip.terrain.robustness.robustness_study`) - the largest single step
-  down and up the robot survives, blind and with the ground known.
+  down and up the robot survives, blind and with the ground known;
+* ``random-ground`` (:func:`~biped_slip.terrain.random_study.random_ground_study`) - the largest
+  amplitude of a random ground every seed's 100-step run survives.
 
 Every study runs its cases through :mod:`biped_slip.sweeps` (one row per case, failures as rows).
 """
@@ -407,7 +409,7 @@ def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2)
 
 # ---------------------------------------------------------------------------- the studies by name
 #: The design studies ``biped-slip study NAME`` runs.
-STUDIES = ("gear-ratio", "speed", "springs", "paper-posture", "robustness")
+STUDIES = ("gear-ratio", "speed", "springs", "paper-posture", "robustness", "random-ground")
 
 
 def design_study(
@@ -443,14 +445,10 @@ def design_study(
         return {"studies": [springs_study(o, maxiter=10 if small else 400) for o in ("peak_torque", "positive_work")]}
     if name == "paper-posture":
         return paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1))
-    if name == "robustness":
-        from .terrain.robustness import RUNGS, robustness_study
+    if name in ("robustness", "random-ground"):
+        from .terrain.robustness import terrain_study
 
-        if small:
-            return robustness_study(
-                speeds=speeds or (10.0,), rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=given
-            )
-        return robustness_study(**({"speeds": speeds} if speeds else {}), workers=workers, motor=given)
+        return terrain_study(name, small, workers, given, speeds)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 
@@ -464,6 +462,7 @@ def study_figure(name: str, d: dict):
         "springs": lambda x: plots.springs_study(x["studies"]),
         "paper-posture": plots.paper_posture_study,
         "robustness": plots.robustness_study,
+        "random-ground": plots.random_ground_study,
     }[name](d)
 
 
@@ -486,10 +485,10 @@ def describe_study(name: str, d: dict) -> str:
             f"(unsaturated {r['fastest_unsaturated_speed'] or 'none'})"
             for v, r in d["variants"].items()
         )
-    if name == "robustness":
-        from .terrain.robustness import describe
+    if name in ("robustness", "random-ground"):
+        from .terrain import random_study, robustness
 
-        return describe(d)
+        return (robustness if name == "robustness" else random_study).describe(d)
     if name == "springs":
         return "; ".join(
             f"min {r['objective']}: {[round(k) for k in r['optimal_stiffness']]} N m/rad" for r in d["studies"]

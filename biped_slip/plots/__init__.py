@@ -15,6 +15,7 @@ from .step import com_trajectories, motor_series, stick_diagram, sync_error
 from .studies import (
     gear_ratio_study,
     paper_posture_study,
+    random_ground_study,
     robustness_study,
     series_stiffness,
     series_torques,
@@ -34,6 +35,7 @@ __all__ = [
     "gear_ratio_study",
     "motor_series",
     "paper_posture_study",
+    "random_ground_study",
     "robustness_study",
     "run_com",
     "run_steps",

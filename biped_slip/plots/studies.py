@@ -350,3 +350,43 @@ def robustness_study(d: dict, title=None):
     )
     fig.tight_layout()
     return fig
+
+
+@_styled
+def random_ground_study(d: dict, title=None):
+    """Steps completed over the random ground against its amplitude, one marker per seed (a few
+    per cent apart in amplitude so that none hides another), one panel per robot; the dashed line
+    is the steps each run asked for (a marker on it: that seed's run completed)."""
+    fig = _figure(figsize=(9, 4.2))
+    rows = d["cases"]
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    axes = np.atleast_1d(fig.subplots(1, max(len(variants), 1), sharey=True))
+    seeds = d["seeds"]
+    spread = np.linspace(-0.06, 0.06, len(seeds)) if len(seeds) > 1 else np.zeros(1)
+    for ax, variant in zip(axes, variants):
+        for k, seed in enumerate(seeds):
+            sel = sorted(
+                (r for r in rows if r["variant"] == variant and r["seed"] == seed), key=lambda r: r["amplitude"]
+            )
+            x = [100 * r["amplitude"] * 10 ** spread[k] for r in sel]
+            ax.plot(
+                x, [r["steps_completed"] for r in sel], "o-", ms=4, lw=0.8, color=f"C{k % 10}", label=f"seed {seed}"
+            )
+        ax.axhline(d["steps"], color="0.4", lw=0.9, ls="--")
+        ax.set_xscale("log")
+        ax.set_xticks([100 * a for a in d["amplitudes"]], [f"{100 * a:g}" for a in d["amplitudes"]])
+        ax.minorticks_off()
+        ax.set_xlabel("amplitude H [cm] (heights uniform in [-H, H])")
+        best = next((r["largest"] for r in d["largest"] if r["variant"] == variant), 0.0)
+        ax.set_title(f"{variant}: every seed to +-{100 * best:g} cm", fontsize=10)
+        ax.set_ylim(0, 1.12 * d["steps"])
+    axes[0].set_ylabel(f"steps completed (of {d['steps']})")
+    axes[-1].legend(loc="upper right", fontsize=8, ncol=2)
+    fig.suptitle(
+        title
+        or f"Random ground, blind, {d['speed']:g} m/s, {d['touchdown_angle']:g} rad: a new height every stride"
+        + _motor_text(d.get("motor")),
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig

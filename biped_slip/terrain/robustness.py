@@ -176,6 +176,24 @@ def describe(d: dict) -> str:
     return "; ".join(parts) if parts else "no cases"
 
 
+def terrain_study(name: str, small: bool, workers, motor, speeds) -> dict:
+    """``biped-slip study robustness`` or ``random-ground`` (``name``): ``small`` shrinks it (the
+    robustness study to one rung, 1.5 mm, at one edge position, 5 steps past it; the random-ground
+    study to one amplitude, 5 mm, one seed, the parallel robot, 5 steps); ``motor`` every run's
+    (None: no limits); ``speeds`` the robustness study's (None: its own)."""
+    if name == "random-ground":
+        from .random_study import random_ground_study
+
+        small_args = {"amplitudes": (0.005,), "seeds": (0,), "variants": ("parallel",), "steps": 5} if small else {}
+        return random_ground_study(**small_args, workers=workers, motor=motor)
+    chosen = {"speeds": speeds} if speeds else {}
+    if small:
+        return robustness_study(
+            **{"speeds": (10.0,), **chosen}, rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=motor
+        )
+    return robustness_study(**chosen, workers=workers, motor=motor)
+
+
 def check_speeds(speeds) -> tuple:
     """``speeds`` [m/s] as a tuple of finite positive floats."""
     out = tuple(float(v) for v in speeds)
