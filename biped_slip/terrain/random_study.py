@@ -17,7 +17,7 @@ from .. import defaults
 from ..errors import ParameterError
 
 #: [m] the amplitudes H of the study's ladder.
-AMPLITUDES = (0.0025, 0.005, 0.01, 0.02, 0.05)
+AMPLITUDES = (0.001, 0.0025, 0.005, 0.01, 0.02, 0.05)
 #: The seeds of each amplitude's grounds.
 SEEDS = (0, 1, 2, 3, 4, 5)
 #: The steps each run asks for (the issue's must-show).
