@@ -8,7 +8,7 @@ import pytest
 from biped_slip.cli import main
 
 
-@pytest.mark.parametrize("name", ["gear-ratio", "speed", "springs", "paper-posture", "robustness"])
+@pytest.mark.parametrize("name", ["gear-ratio", "speed", "springs", "paper-posture", "robustness", "random-ground"])
 def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
     assert main(["study", name, "--small", "--out", str(tmp_path), "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -37,6 +37,16 @@ def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
             assert r["optimum"][r["objective"]] <= r["paper"][r["objective"]] + 1e-9
     if name == "paper-posture":
         assert len(d["best_posture"]) == 4 and len(d["best_peaks"]) == 2
+    if name == "random-ground":
+        (row,) = d["cases"]
+        assert row["steps_completed"] == d["steps"] == 5 and row["survived"] and row["end"] == "completed"
+        assert d["largest"] == [
+            {
+                "variant": "parallel",
+                "largest": 0.005,
+                "ladder": [{"amplitude": 0.005, "survived": 1, "seeds": 1, "fewest_steps": 5}],
+            }
+        ]
 
 
 def test_the_gear_ratio_trade_off_has_the_expected_limits():
@@ -70,3 +80,58 @@ def test_the_robustness_study_takes_its_speeds(capsys, tmp_path):
     assert "springs study has no speeds" in capsys.readouterr().err
     assert main(["study", "robustness", "--speeds", "0", "--out", str(tmp_path)]) == 2
     assert "finite and > 0" in capsys.readouterr().err
+
+
+def test_random_ground_largest_amplitude_is_below_the_first_failing_seed():
+    """The largest amplitude is the rung below the first at which any seed fails, even where a
+    higher rung happens to survive every seed; a robot failing the lowest rung gets 0."""
+    from biped_slip.terrain.random_study import largest_amplitude
+
+    def row(variant, a, seed, ok):
+        return {"variant": variant, "amplitude": a, "seed": seed, "survived": ok, "steps_completed": 100 if ok else 7}
+
+    rows = [row("parallel", a, s, ok) for a, s, ok in [(0.01, 0, True), (0.01, 1, True), (0.02, 0, True)]]
+    rows += [row("parallel", 0.02, 1, False), row("parallel", 0.05, 0, True), row("parallel", 0.05, 1, True)]
+    rows += [row("nospring", 0.01, 0, False), row("nospring", 0.01, 1, True)]
+    out = {r["variant"]: r for r in largest_amplitude(rows)}
+    assert out["parallel"]["largest"] == 0.01 and out["nospring"]["largest"] == 0.0
+    assert out["parallel"]["ladder"][1] == {"amplitude": 0.02, "survived": 1, "seeds": 2, "fewest_steps": 7}
+
+
+def test_random_ground_study_runs_the_command_lines_ground(capsys, tmp_path):
+    """A study row's run is the must-show's ``biped-slip run --ground-random H --seed S``: the same
+    ground, the same steps; bad amplitudes are a clear error."""
+    from biped_slip.errors import ParameterError
+    from biped_slip.terrain.random_study import random_ground_run, random_ground_study
+
+    r = random_ground_run("parallel", 0.004, 4, 3, 10.0, 0.33)
+    args = ["run", "--steps", "3", "--ground-random", "0.004", "--seed", "4", "--no-figures", "--json"]
+    main([*args, "--out", str(tmp_path)])
+    d = json.loads(capsys.readouterr().out)
+    assert r.inputs["ground"] == d["ground"] and r.steps_completed == d["steps_completed"]
+    assert [s.apex_height for s in r.steps] == [s["apex_height"] for s in d["steps"]]
+    for bad in [(0.0,), (0.5,), (float("nan"),), ()]:
+        with pytest.raises(ParameterError, match=r"\(0, 0.3\]"):
+            random_ground_study(amplitudes=bad, workers=1)
+    with pytest.raises(ParameterError, match="seeds"):
+        random_ground_study(amplitudes=(0.01,), seeds=(-1,), workers=1)
+
+
+def test_readme_random_ground_table_is_the_committed_study():
+    """The README's random-ground table is the committed study's (counts of seeds and steps, exact
+    integers), and the study's summary is what its own rows give."""
+    from pathlib import Path
+
+    from biped_slip.terrain.random_study import largest_amplitude
+
+    root = Path(__file__).resolve().parents[1]
+    d = json.loads((root / "docs/terrain/random_ground.json").read_text())
+    assert largest_amplitude(d["cases"]) == d["largest"]
+    readme = (root / "README.md").read_text()
+    names = {"parallel": "parallel", "nospring": "no springs"}
+    for r in d["largest"]:
+        ladder = {x["amplitude"]: x for x in r["ladder"]}
+        survived = " / ".join(str(x["survived"]) for x in r["ladder"])
+        fewest = " / ".join(str(ladder[a]["fewest_steps"]) for a in (0.01, 0.02, 0.05))
+        row = f"| {names[r['variant']]} | **+-{100 * r['largest']:g} cm** | {survived} | {fewest} |"
+        assert row in readme, row

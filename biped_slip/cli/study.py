@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
         p,
         "the studies' motor (rotor side, every joint the same; none given: for the gear-ratio and speed studies "
         f"the paper's {defaults.MOTOR_PEAK_POWER / 1e3:g} kW as the peak of a line from a "
-        f"{defaults.MOTOR_STALL_TORQUE:g} N m stall torque, for the robustness study no limits)",
+        f"{defaults.MOTOR_STALL_TORQUE:g} N m stall torque, for the robustness and random-ground studies no limits)",
         default_text="the paper's motor",
     )
     p.add_argument(

@@ -352,11 +352,16 @@ def robustness_study(d: dict, title=None):
     return fig
 
 
+#: [m] the random ground's amplitude at which the terrain issue asks for 100 steps for any seed.
+MUST_SHOW_AMPLITUDE = 0.05
+
+
 @_styled
 def random_ground_study(d: dict, title=None):
     """Steps completed over the random ground against its amplitude, one marker per seed (a few
     per cent apart in amplitude so that none hides another), one panel per robot; the dashed line
-    is the steps each run asked for (a marker on it: that seed's run completed)."""
+    is the steps each run asked for (a marker on it: that seed's run completed), the star what the
+    terrain issue asks: every seed's 100 steps at +-5 cm."""
     fig = _figure(figsize=(9, 4.2))
     rows = d["cases"]
     variants = list(dict.fromkeys(r["variant"] for r in rows))
@@ -373,20 +378,22 @@ def random_ground_study(d: dict, title=None):
                 x, [r["steps_completed"] for r in sel], "o-", ms=4, lw=0.8, color=f"C{k % 10}", label=f"seed {seed}"
             )
         ax.axhline(d["steps"], color="0.4", lw=0.9, ls="--")
+        ax.plot([100 * MUST_SHOW_AMPLITUDE], [d["steps"]], "*", ms=13, color="k", label="the issue's must-show")
         ax.set_xscale("log")
         ax.set_xticks([100 * a for a in d["amplitudes"]], [f"{100 * a:g}" for a in d["amplitudes"]])
         ax.minorticks_off()
         ax.set_xlabel("amplitude H [cm] (heights uniform in [-H, H])")
         best = next((r["largest"] for r in d["largest"] if r["variant"] == variant), 0.0)
-        ax.set_title(f"{variant}: every seed to +-{100 * best:g} cm", fontsize=10)
+        ax.set_title(f"{variant}: every seed survives to \u00b1{100 * best:g} cm", fontsize=10)
         ax.set_ylim(0, 1.12 * d["steps"])
     axes[0].set_ylabel(f"steps completed (of {d['steps']})")
-    axes[-1].legend(loc="upper right", fontsize=8, ncol=2)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", fontsize=8, ncol=len(labels))  # under the panels, on no data
     fig.suptitle(
         title
         or f"Random ground, blind, {d['speed']:g} m/s, {d['touchdown_angle']:g} rad: a new height every stride"
         + _motor_text(d.get("motor")),
         fontsize=10,
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig

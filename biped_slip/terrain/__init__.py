@@ -5,6 +5,10 @@
 * :mod:`~biped_slip.terrain.pushes` - :class:`Push`, a horizontal impulse on the hip at a time
 * :mod:`~biped_slip.terrain.policy` - :class:`TerrainPolicy`: the touchdown angle chosen at each
   take-off (deadbeat on the apex height) and the SLIP's energy regulated in each stance
+* :mod:`~biped_slip.terrain.robustness` - ``biped-slip study robustness``: the largest single step
+  survived
+* :mod:`~biped_slip.terrain.random_study` - ``biped-slip study random-ground``: the largest random
+  ground amplitude every seed's run survives
 
 The names below are imported when first used.
 """
