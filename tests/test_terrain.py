@@ -357,7 +357,8 @@ def test_robustness_study_under_a_motor(tmp_path):
         speeds=(10.0,), variants=("parallel",), rungs=(0.0015,), steps_after=5, workers=1, edges=(1.7,), motor=weak
     )
     assert d["motor"]["peak_torque"] == 5.0 and d["motor"]["stall_torque"] is None
-    assert not d["flat"][0]["survived"] and all(r["largest"] is None for r in d["largest"])
+    assert not d["flat"][0]["survived"] and d["cases"] == []  # no gait: its rungs are not run
+    assert len(d["largest"]) == 4 and all(r["largest"] is None and r["share_of_leg"] is None for r in d["largest"])
     from biped_slip import plots
 
     fig = plots.robustness_study(d)

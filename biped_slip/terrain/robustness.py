@@ -8,7 +8,8 @@ edge falls in the stride decides how the foot meets it: blind at 7 m/s, a 4.8 cm
 1.7 strides out is survived and one 1.9 strides out is not). A rung is survived when every
 edge's run completes and its last 5 steps are back on the gait: the apex within 1 cm of the
 gait's, the speed within 2 %. The largest survived step is the highest rung below the first
-failed one; a speed whose flat run fails is reported as no gait.
+failed one; a speed whose flat run fails is reported as no gait, and its rungs are not run (under
+the paper's motor at 10 m/s they took an hour to fail).
 The anchors: ATRIAS's 15 cm blind height changes, MABEL's 18.5 cm blind step-down (about 20 % of
 its leg), Wu & Geyer's deadbeat spring-mass model, 30 % of the leg length at 5 m/s.
 """
@@ -105,30 +106,32 @@ def robustness_study(
         raise ParameterError(f"steps_after = {steps_after!r}: an integer >= {LAST_STEPS}")
     l0 = defaults.SLIP_LEG_LENGTH
     angles = {v: (defaults.TOUCHDOWN_ANGLE if v == defaults.SPEED else most_stable_touchdown_angle(v)) for v in speeds}
-    cases = [
-        (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e), motor)
-        for variant in variants
-        for v in speeds
-        if angles[v] is not None
-        for known in (False, True)
-        for sign in (-1.0, 1.0)
-        for share in rungs
-        for e in edges
-    ]
     flat = [
         (variant, float(v), angles[v], 0.0, False, steps_after, 1.7, motor)
         for variant in variants
         for v in speeds
         if angles[v]
     ]
-    cases = flat + cases
     with process_pool(workers) as pool:
-        rows = [_case(c) for c in cases] if pool is None else list(pool.map(_case, cases, chunksize=1))
+        run_all = (
+            (lambda cs: [_case(c) for c in cs]) if pool is None else (lambda cs: list(pool.map(_case, cs, chunksize=1)))
+        )
+        flat_rows = run_all(flat)
+        gaits = [(r["variant"], r["speed"]) for r in flat_rows if r["survived"]]  # the rest: no gait, no rungs to run
+        rows = run_all(
+            [
+                (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e), motor)
+                for variant, v in gaits
+                for known in (False, True)
+                for sign in (-1.0, 1.0)
+                for share in rungs
+                for e in edges
+            ]
+        )
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
     out["steps_after"], out["edge_strides"] = steps_after, list(edges)
     out["motor"] = None if motor is None else motor.to_dict()
-    out["flat"] = [{"variant": r["variant"], "speed": r["speed"], "survived": r["survived"]} for r in rows[: len(flat)]]
-    rows = rows[len(flat) :]
+    out["flat"] = [{"variant": r["variant"], "speed": r["speed"], "survived": r["survived"]} for r in flat_rows]
     out["anchors"] = [{"label": a, "share": s} for a, s in ANCHORS]
     out["largest"] = largest_survived(rows, l0, out["flat"])
     out["cases"] = rows
@@ -144,6 +147,9 @@ def largest_survived(rows, leg_length: float, flat=()) -> list:
         key = (r["variant"], r["speed"], r["known"], "down" if r["height"] < 0 else "up")
         groups.setdefault(key, {}).setdefault(abs(r["height"]), []).append(r["survived"])
     no_gait = {(f["variant"], f["speed"]) for f in flat if not f["survived"]}
+    for variant, speed in no_gait:  # their rungs are not run
+        for key in [(variant, speed, known, d) for known in (False, True) for d in ("down", "up")]:
+            groups.setdefault(key, {})
     out = []
     for (variant, speed, known, direction), by_height in sorted(groups.items()):
         best = None if (variant, speed) in no_gait else 0.0
