@@ -421,9 +421,9 @@ def design_study(
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
-    grid; the robustness study at 10 m/s, one rung (1.5 mm) at one edge position, 5 steps past it).
+    grid; the terrain studies as :func:`~biped_slip.terrain.robustness.terrain_study` shrinks them).
     ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`), and the
-    robustness study's (default none: no limits). ``speeds`` [m/s]: the speed and robustness
+    terrain studies' (default none: no limits). ``speeds`` [m/s]: the speed and robustness
     studies' speeds instead of their own (the others have none to choose)."""
     given, motor = motor, motor or paper_motor()
     if speeds is not None:
