@@ -302,7 +302,9 @@ def _motor_text(motor: dict | None) -> str:
 def robustness_study(d: dict, title=None):
     """The largest blind and sighted step down and up each robot survived, in % of the leg length,
     against speed, with the anchors (ATRIAS, MABEL, Wu & Geyer) as dashed lines (the series a few
-    hundredths of a m/s apart, so none hides another)."""
+    hundredths of a m/s apart, so none hides another); a cross at 0 marks a speed with no gait."""
+    from matplotlib import transforms
+
     fig = _figure(figsize=(9, 4.2))
     axes = fig.subplots(1, 2, sharey=True)
     styles = {("parallel", "blind"): ("C0", "o", "-"), ("parallel", "known"): ("C0", "s", ":")}
@@ -326,16 +328,23 @@ def robustness_study(d: dict, title=None):
                     color=color,
                     label=label,
                 )
+        no_gait = sorted({(r["variant"], r["speed"]) for r in d["largest"] if r["share_of_leg"] is None})
+        for k, (variant, speed) in enumerate(no_gait):
+            color = styles[(variant, "blind")][0]
+            label = "no gait (the flat run fails)" if k == 0 else None
+            ax.plot(
+                [speed + offsets[(variant, "blind")]], [0], "x", ms=8, mew=2, color=color, label=label, clip_on=False
+            )
         for a in d["anchors"]:
             ax.axhline(100 * a["share"], color="0.4", lw=0.9, ls="--")
+            at_left = transforms.blended_transform_factory(ax.transAxes, ax.transData)  # x in the axes, y in %
             ax.text(
-                min(d["speeds"]), 100 * a["share"], " " + a["label"], fontsize=7, va="bottom", ha="left", color="0.3"
+                0.01, 100 * a["share"], a["label"], fontsize=7, va="bottom", ha="left", color="0.3", transform=at_left
             )
         ax.set_xlabel("speed [m/s]")
         ax.set_title(f"step {direction}", fontsize=10)
         ax.set_ylim(0, 1.15 * top)
-        if len(d["speeds"]) == 1:
-            ax.set_xlim(d["speeds"][0] - 1, d["speeds"][0] + 1)
+        ax.set_xlim(min(d["speeds"]) - 0.5, max(d["speeds"]) + 0.5)  # every speed, with a gait or not
     axes[0].set_ylabel("largest step survived [% of leg length l0]")
     for ax in axes:
         ax.axhline(100 * max(d["rungs"]), color="0.75", lw=6, alpha=0.4, zorder=0)  # the ladder's top
