@@ -25,7 +25,7 @@ import numpy as np
 
 from . import defaults
 from .errors import ParameterError
-from .parallel import process_pool
+from .parallel import pool_map, process_pool
 from .records import ActuatorLimits
 from .sweeps import CaseSpec, evaluate_case, motor_values
 from .sweeps.cases import LIMIT_FIELDS
@@ -45,7 +45,7 @@ def _run(specs, workers: int | None, chunksize: int = 4):
     if workers in (None, 1) or len(specs) < 8:
         return [evaluate_case(s) for s in specs]
     with process_pool(workers) as pool:
-        return list(pool.map(evaluate_case, specs, chunksize=chunksize))
+        return pool_map(pool, evaluate_case, specs, chunksize)
 
 
 # ---------------------------------------------------------------------------- the motor

@@ -38,3 +38,11 @@ def process_pool(workers: int | None):
         yield pool
     finally:
         pool.shutdown(cancel_futures=True)
+
+
+def pool_map(pool, fn, items, chunksize: int = 1) -> list:
+    """``fn`` over ``items`` in their order: on ``pool`` (a :func:`process_pool`), or in this
+    process where it is None."""
+    if pool is None:
+        return [fn(x) for x in items]
+    return list(pool.map(fn, items, chunksize=chunksize))

@@ -78,7 +78,7 @@ def random_ground_study(
     """Every (robot, amplitude, seed) run's row (``cases``) and, per robot, the largest amplitude
     every seed survives (``largest``: 0 where the first rung fails). ``motor`` as in
     :func:`random_ground_run`, recorded as ``motor``."""
-    from ..parallel import process_pool
+    from ..parallel import pool_map, process_pool
 
     amplitudes = check_amplitudes(amplitudes)
     seeds = tuple(seeds)
@@ -88,7 +88,7 @@ def random_ground_study(
         raise ParameterError(f"steps = {steps!r}: an integer >= 1")
     cases = [(v, a, s, steps, float(speed), float(angle), motor) for v in variants for a in amplitudes for s in seeds]
     with process_pool(workers) as pool:
-        rows = [_case(c) for c in cases] if pool is None else list(pool.map(_case, cases, chunksize=1))
+        rows = pool_map(pool, _case, cases)
     return {
         "speed": float(speed),
         "touchdown_angle": float(angle),

@@ -100,7 +100,7 @@ def robustness_study(
     10 m/s, the paper's); every rung's row is kept (``cases``). ``motor``: every motor's
     :class:`~biped_slip.records.ActuatorLimits` (None: no limits), recorded as ``motor``."""
     from ..design_studies import most_stable_touchdown_angle
-    from ..parallel import process_pool
+    from ..parallel import pool_map, process_pool
 
     if not (isinstance(steps_after, int) and steps_after >= LAST_STEPS):
         raise ParameterError(f"steps_after = {steps_after!r}: an integer >= {LAST_STEPS}")
@@ -113,12 +113,11 @@ def robustness_study(
         if angles[v]
     ]
     with process_pool(workers) as pool:
-        run_all = (
-            (lambda cs: [_case(c) for c in cs]) if pool is None else (lambda cs: list(pool.map(_case, cs, chunksize=1)))
-        )
-        flat_rows = run_all(flat)
+        flat_rows = pool_map(pool, _case, flat)
         gaits = [(r["variant"], r["speed"]) for r in flat_rows if r["survived"]]  # the rest: no gait, no rungs to run
-        rows = run_all(
+        rows = pool_map(
+            pool,
+            _case,
             [
                 (variant, float(v), angles[v], sign * share * l0, known, steps_after, float(e), motor)
                 for variant, v in gaits
@@ -126,7 +125,7 @@ def robustness_study(
                 for sign in (-1.0, 1.0)
                 for share in rungs
                 for e in edges
-            ]
+            ],
         )
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
     out["steps_after"], out["edge_strides"] = steps_after, list(edges)
