@@ -49,8 +49,8 @@ PROBE = r"""
 import json, sys
 import numpy as np
 shift = int(sys.argv[2])
-import biped_slip.study as study_module
-from biped_slip.gait import find_periodic_gait
+import biped_slip.studies.paper as study_module
+from biped_slip.template.gait import find_periodic_gait
 if shift:
     import dataclasses
     def shifted(*a, **k):

@@ -82,11 +82,11 @@ def timed(fn, repeat):
 
 
 def bench_rhs(quick: bool) -> dict:
-    from biped_slip.model import build_biped
+    from biped_slip.robot.model import build_biped
     from biped_slip.sim import SimulationOptions
     from biped_slip.sim.stance import StanceSystem
-    from biped_slip.slip import SlipParams
-    from biped_slip.symbolic import SymbolicBiped
+    from biped_slip.template.slip import SlipParams
+    from biped_slip.verification.symbolic import SymbolicBiped
 
     biped, slip = build_biped("parallel"), SlipParams()
     sym = SymbolicBiped("parallel")
@@ -162,13 +162,13 @@ def bench_qp(quick: bool) -> dict:
     no-spring robot's paper stance: with no bound binding (the QP takes the exact solution), and
     with 60 N m bounds (the QP binds on most of the stance: 80.9 N m unbounded); the minimax
     allocation's cost beside them."""
-    from biped_slip.control import biped_law
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.initial_state import initial_state
-    from biped_slip.model import build_biped
-    from biped_slip.records import ActuatorLimits
+    from biped_slip.control.laws import biped_law
+    from biped_slip.robot.initial_state import initial_state
+    from biped_slip.robot.model import build_biped
+    from biped_slip.robot.records import ActuatorLimits
     from biped_slip.sim import SimulationOptions
     from biped_slip.sim.stance import StanceSystem, simulate_robot_stance
+    from biped_slip.template.gait import find_periodic_gait
 
     gait = find_periodic_gait()
     slip = gait.params
@@ -216,11 +216,11 @@ def bench_qp(quick: bool) -> dict:
 
 
 def bench_phases(quick: bool) -> dict:
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.initial_state import initial_state
-    from biped_slip.model import build_biped
+    from biped_slip.robot.initial_state import initial_state
+    from biped_slip.robot.model import build_biped
     from biped_slip.running import simulate_step
     from biped_slip.sim import simulate_robot_stance
+    from biped_slip.template.gait import find_periodic_gait
 
     repeat = 3 if quick else 7
     biped = build_biped("parallel")
@@ -245,7 +245,7 @@ def bench_phases(quick: bool) -> dict:
 
 
 def bench_map(quick: bool) -> dict:
-    from biped_slip.gait import stability_map
+    from biped_slip.template.gait import stability_map
 
     n = 12 if quick else 50
     repeat = 1 if quick else 3
@@ -284,9 +284,9 @@ def cost_unit(biped, repeat: int = 5) -> float:
 def bench_running(quick: bool) -> dict:
     """The robot's periodic gait search and a 20-step run on it (parallel, 10 m/s, 0.33 rad), the
     run's cost also in units of Pinocchio evaluations (:func:`cost_unit`), measured beside it."""
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.model import build_biped
+    from biped_slip.robot.model import build_biped
     from biped_slip.running import RunOptions, find_robot_gait, run
+    from biped_slip.template.gait import find_periodic_gait
 
     biped, gait = build_biped("parallel"), find_periodic_gait()
     repeat = 1 if quick else 5
@@ -329,7 +329,7 @@ def bench_running(quick: bool) -> dict:
     rough = {}
     for name, o in (("clearance", RunOptions()), ("fold", fold)):
         r = run(biped, gait, steps=steps, robot_gait=robot_gait, ground=down, options=o)
-        assert r.end == "completed" and r.inputs["options"]["swing"] == name, (name, r.end)
+        assert r.end == "completed" and r.inputs["plan"]["swing"] == name, (name, r.end)
         rough[name] = stats(
             timed(lambda o=o: run(biped, gait, steps=steps, robot_gait=robot_gait, ground=down, options=o), repeat)
         )
@@ -359,10 +359,10 @@ def bench_running(quick: bool) -> dict:
 def bench_sampled(quick: bool) -> dict:
     """The controller sampled at 1 kHz (biped_slip.plant): wall time over simulated time for a run
     on the project's engine and on MuJoCo (20 steps each; 3 quick)."""
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.model import build_biped
     from biped_slip.plant import run_sampled
+    from biped_slip.robot.model import build_biped
     from biped_slip.running import find_robot_gait
+    from biped_slip.template.gait import find_periodic_gait
 
     biped, gait = build_biped("parallel"), find_periodic_gait()
     robot_gait = find_robot_gait(biped, gait)
@@ -391,7 +391,8 @@ def _import_engine():
 def bench_sweep(quick: bool) -> dict:
     """1000 single-step cases (gear ratio x speed x variant) on 2 local processes, then the same
     cases on a Dask LocalCluster with 2 workers (fresh files, so nothing is skipped)."""
-    from biped_slip.sweeps import grid, run_sweep
+    from biped_slip.sweeps.cases import grid
+    from biped_slip.sweeps.execute import run_sweep
 
     n_gear, n_speed = (4, 5) if quick else (50, 10)
     cases = grid(

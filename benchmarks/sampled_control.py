@@ -62,10 +62,10 @@ def main(argv=None) -> int:
         figure(json.loads(Path(args.out).read_text()), Path(args.out).with_suffix(".png"))
         return 0
 
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.model import build_biped
     from biped_slip.plant import MujocoOptions, run_sampled
+    from biped_slip.robot.model import build_biped
     from biped_slip.running import find_robot_gait, run
+    from biped_slip.template.gait import find_periodic_gait
 
     gait = find_periodic_gait()
     rows = []

@@ -13,14 +13,14 @@ Planar Biped Robots with SLIP Model in Stance Phase". What a user reaches for is
 
 and it is imported when first used, so ``import biped_slip`` stays light. The modules:
 
-* :mod:`biped_slip.model`, :mod:`biped_slip.description` - URDF/SRDF robots as Pinocchio models
-* :mod:`biped_slip.slip`, :mod:`biped_slip.gait` - the SLIP template, periodic gaits, stability
-* :mod:`biped_slip.com_polar`, :mod:`biped_slip.control` - the control laws (any Pinocchio model)
+* :mod:`biped_slip.robot.model`, :mod:`biped_slip.robot.description` - URDF/SRDF robots as Pinocchio models
+* :mod:`biped_slip.template.slip`, :mod:`biped_slip.template.gait` - the SLIP template, periodic gaits, stability
+* :mod:`biped_slip.robot.com_polar`, :mod:`biped_slip.control` - the control laws (any Pinocchio model)
 * :mod:`biped_slip.sim` - the phase integrators; :mod:`biped_slip.running` - steps, runs, results
-* :mod:`biped_slip.sweeps`, :mod:`biped_slip.design_studies` - sweeps (local or Dask) and studies
-* :mod:`biped_slip.symbolic`, :mod:`biped_slip.crosscheck` - sympy and MuJoCo against Pinocchio
-* :mod:`biped_slip.study`, :mod:`biped_slip.plots` - the paper's study and the figures
-* :mod:`biped_slip.viz` - meshcat playback (optional; not imported here)
+* :mod:`biped_slip.sweeps`, :mod:`biped_slip.studies.design` - sweeps (local or Dask) and studies
+* :mod:`biped_slip.verification.symbolic`, :mod:`biped_slip.verification.crosscheck` - sympy and MuJoCo against Pinocchio
+* :mod:`biped_slip.studies.paper`, :mod:`biped_slip.plots` - the paper's study and the figures
+* :mod:`biped_slip.viz.meshcat` - meshcat playback (optional; not imported here)
 """
 
 from importlib.metadata import PackageNotFoundError
@@ -36,13 +36,13 @@ except PackageNotFoundError:  # pragma: no cover - a source tree that was never 
 
 _EXPORTS = {
     # the robot
-    "Biped": ".model",
-    "build_biped": ".model",
-    "ActuatorLimits": ".records",
+    "Biped": ".robot.model",
+    "build_biped": ".robot.model",
+    "ActuatorLimits": ".robot.records",
     # the template
-    "SlipParams": ".slip",
-    "PeriodicGait": ".gait",
-    "find_periodic_gait": ".gait",
+    "SlipParams": ".template.slip",
+    "PeriodicGait": ".template.gait",
+    "find_periodic_gait": ".template.gait",
     # steps and runs
     "SimulationOptions": ".sim.options",
     "RunOptions": ".running.options",
@@ -52,7 +52,7 @@ _EXPORTS = {
     "load_result": ".running.result",
     "simulate_step": ".running.single",
     "run": ".running.runs",
-    "replay": ".running.runs",
+    "replay": ".plant.replay",
     "RobotGait": ".running.gait",
     "find_robot_gait": ".running.gait",
     # sweeps

@@ -122,7 +122,7 @@ IMPACT_SPEED_TOLERANCE = 1e-6
 #: [m] At the planned touchdown a landing foot this close to the ground has landed.
 CONTACT_TOLERANCE = 1e-6
 #: The motor whose shape coordinate's bump closes the flight's orientation ("auto": the robot's own,
-#: :attr:`biped_slip.model.Biped.orientation_motor`: "hip", or "swing_hip" with a torso).
+#: :attr:`biped_slip.robot.model.Biped.orientation_motor`: "hip", or "swing_hip" with a torso).
 ORIENTATION_MOTOR = "auto"
 #: The landing leg's knee motor, whose bump folds the knee at mid-flight, and its fold [rad]
 #: (negative flexes; the parallel robot at 7 m/s, 0.28 rad scuffs without it).
@@ -158,9 +158,10 @@ ORIENTATION_NODES = 48
 #: When the landing foot is guided along the world path the plan predicts for it, judged at
 #: :data:`GUIDE_FOOT_FROM` of the flight from the measured foot: "late" (when it is more than
 #: :data:`GUIDE_FOOT_TOLERANCE` above that path, so it would land late), "off_path" (more than that
-#: off it in any direction), "always" or "never".
-GUIDE_FOOT = "late"
-GUIDE_FOOT_MODES = ("late", "off_path", "always", "never")
+#: off it in any direction), "always", "never", or "auto" ("late" on the continuous engine,
+#: "always" on a sampled one: :mod:`biped_slip.running.plan`).
+GUIDE_FOOT = "auto"
+GUIDE_FOOT_MODES = ("auto", "late", "off_path", "always", "never")
 #: The landing leg's swings (:attr:`~biped_slip.running.options.RunOptions.swing`): "auto" is the
 #: clearance swing on a rough world where the robot's gait has a stored shape flown by default,
 #: else the fold.

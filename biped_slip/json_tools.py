@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from .errors import OutputError
+from .errors import OutputError, ParameterError
 
 
 def json_default(o):
@@ -74,8 +74,6 @@ def dataclass_from_dict(cls, data, what: str | None = None):
     the valid ones; "inf", "-inf" and "nan" in a float field are those floats."""
     import dataclasses
     import typing
-
-    from .errors import ParameterError
 
     what = what or cls.__name__
     if not isinstance(data, dict):

@@ -35,7 +35,7 @@ NOTEBOOKS = HERE / "notebooks"
 NOTEBOOKS.mkdir(exist_ok=True)
 for nb in sorted((HERE.parent / "notebooks").glob("*.ipynb")):
     shutil.copy(nb, NOTEBOOKS / nb.name)
-nb_execution_mode = "force"
+nb_execution_mode = os.environ.get("BIPED_SLIP_NB_EXECUTION", "force")  # "off": a quick look at the text
 nb_execution_timeout = 600
 nb_execution_raise_on_error = True
 os.environ.setdefault("MPLBACKEND", "Agg")

@@ -14,6 +14,6 @@ def rng():
 
 @pytest.fixture(scope="session")
 def default_gait():
-    from biped_slip.gait import find_periodic_gait
+    from biped_slip.template.gait import find_periodic_gait
 
     return find_periodic_gait(10.0, touchdown_angle=0.33)

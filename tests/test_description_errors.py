@@ -4,10 +4,10 @@ import re
 
 import pytest
 
-from biped_slip.assets import variant_files
-from biped_slip.description import load_description
 from biped_slip.errors import BipedSlipError, DescriptionError, ParameterError, UnknownVariantError
-from biped_slip.model import build_biped
+from biped_slip.robot.assets import variant_files
+from biped_slip.robot.description import load_description
+from biped_slip.robot.model import build_biped
 
 PAR = variant_files("parallel")
 

@@ -50,7 +50,7 @@ def test_study_command_writes_json_and_figure(name, tmp_path, capsys):
 
 
 def test_the_gear_ratio_trade_off_has_the_expected_limits():
-    from biped_slip.design_studies import gear_ratio_study
+    from biped_slip.studies.motors import gear_ratio_study
 
     d = gear_ratio_study(ratios=[5.0, 200.0], variants=("nospring",), workers=1)
     low, high = d["variants"]["nospring"]["peak_torque"]
@@ -60,7 +60,8 @@ def test_the_gear_ratio_trade_off_has_the_expected_limits():
 
 
 def test_the_motor_and_the_rule_are_checked(capsys, tmp_path):
-    from biped_slip.design_studies import most_stable_touchdown_angle, paper_motor
+    from biped_slip.studies.motors import paper_motor
+    from biped_slip.template.gait import most_stable_touchdown_angle
 
     m = paper_motor()
     assert m.stall_torque * m.no_load_speed / 4 == pytest.approx(50e3)  # the paper's 50 kW at the line's peak
@@ -85,7 +86,7 @@ def test_the_robustness_study_takes_its_speeds(capsys, tmp_path):
 def test_random_ground_largest_amplitude_is_below_the_first_failing_seed():
     """The largest amplitude is the rung below the first at which any seed fails, even where a
     higher rung happens to survive every seed; a robot failing the lowest rung gets 0."""
-    from biped_slip.terrain.random_study import largest_amplitude
+    from biped_slip.studies.random_ground import largest_amplitude
 
     def row(variant, a, seed, ok):
         return {"variant": variant, "amplitude": a, "seed": seed, "survived": ok, "steps_completed": 100 if ok else 7}
@@ -102,7 +103,7 @@ def test_random_ground_study_runs_the_command_lines_ground(capsys, tmp_path):
     """A study row's run is the must-show's ``biped-slip run --ground-random H --seed S``: the same
     ground, the same steps; bad amplitudes are a clear error."""
     from biped_slip.errors import ParameterError
-    from biped_slip.terrain.random_study import random_ground_run, random_ground_study
+    from biped_slip.studies.random_ground import random_ground_run, random_ground_study
 
     r = random_ground_run("parallel", 0.004, 4, 3, 10.0, 0.33)
     args = ["run", "--steps", "3", "--ground-random", "0.004", "--seed", "4", "--no-figures", "--json"]
@@ -122,7 +123,7 @@ def test_readme_random_ground_table_is_the_committed_study():
     integers), and the study's summary is what its own rows give."""
     from pathlib import Path
 
-    from biped_slip.terrain.random_study import largest_amplitude
+    from biped_slip.studies.random_ground import largest_amplitude
 
     root = Path(__file__).resolve().parents[1]
     d = json.loads((root / "docs/terrain/random_ground.json").read_text())

@@ -8,11 +8,12 @@ import pinocchio as pin
 import pytest
 from lxml import etree
 
-from biped_slip.assets import variant_files
-from biped_slip.control import ControlLaw, SynchronizationLaw, biped_law
+from biped_slip.control import ControlLaw, SynchronizationLaw
+from biped_slip.control.laws import biped_law
 from biped_slip.errors import DescriptionError
-from biped_slip.model import build_biped
-from biped_slip.slip import SlipParams, stance_accelerations
+from biped_slip.robot.assets import variant_files
+from biped_slip.robot.model import build_biped
+from biped_slip.template.slip import SlipParams, stance_accelerations
 
 
 def _state(b, rng):
@@ -139,7 +140,7 @@ def test_check_runs_on_a_users_description(tmp_path, capsys):
     assert refs == {"sympy", "mujoco"} and all(r["max_relative_error"] <= 1e-9 for r in report["rows"])
     assert {"mass matrix D", "rho", "drift of gamma", "bias forces"} <= {r["quantity"] for r in report["rows"]}
     # the symbolic model really has the user's numbers, not Table I's
-    from biped_slip.symbolic import SymbolicParams
+    from biped_slip.verification.symbolic import SymbolicParams
 
     p = SymbolicParams.from_biped(build_biped(urdf_path=urdf))
     assert (p.l1, p.m1, p.m2, p.mh) == pytest.approx((0.5, 9.0, 6.0, 55.0))
@@ -155,7 +156,7 @@ def test_check_runs_on_a_users_description(tmp_path, capsys):
 
 
 def test_symbolic_reference_refuses_what_it_cannot_model(tmp_path):
-    from biped_slip.symbolic import SymbolicParams
+    from biped_slip.verification.symbolic import SymbolicParams
 
     urdf = modified_description(tmp_path)
     text = urdf.read_text()
@@ -168,7 +169,7 @@ def test_symbolic_reference_refuses_what_it_cannot_model(tmp_path):
 
 @pytest.mark.parametrize("variant", ["parallel", "nospring", "series"])
 def test_mujoco_agrees_with_pinocchio(variant):
-    from biped_slip.crosscheck import compare_mujoco
+    from biped_slip.verification.crosscheck import compare_mujoco
 
     err = compare_mujoco(build_biped(variant), states=50, seed=1)
     assert set(err) == {"mass matrix", "bias forces", "CoM"}
@@ -192,8 +193,8 @@ def test_figures_leave_matplotlib_global_state_alone(default_gait):
     before_backend = matplotlib.get_backend()
     before = dict(matplotlib.rcParams)
     from biped_slip import plots
-    from biped_slip.gait import stability_map
     from biped_slip.running import simulate_step
+    from biped_slip.template.gait import stability_map
 
     r = simulate_step(build_biped("parallel"), default_gait)
     plots.com_trajectories(r)

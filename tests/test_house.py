@@ -97,7 +97,7 @@ def test_the_public_api_is_at_the_top_and_light():
         "assert not heavy, heavy; print(bs.run.__module__, bs.simulate_step.__module__, bs.build_biped.__module__)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    assert out == ["biped_slip.running.runs", "biped_slip.running.single", "biped_slip.model"]
+    assert out == ["biped_slip.running.runs", "biped_slip.running.single", "biped_slip.robot.model"]
     import biped_slip
 
     for name in biped_slip.__all__:
@@ -109,8 +109,8 @@ def test_the_public_api_is_at_the_top_and_light():
 def test_passive_forces_none_is_no_nan(rng):
     from biped_slip.control.pinv import synchronizing_control
     from biped_slip.errors import ParameterError
-    from biped_slip.model import build_biped
-    from biped_slip.slip import SlipParams
+    from biped_slip.robot.model import build_biped
+    from biped_slip.template.slip import SlipParams
 
     b = build_biped("nospring")
     q, v = b.to_pinocchio(np.array([0.8, -1.1, -0.2, -1.3]), rng.normal(size=4))
@@ -125,8 +125,8 @@ def test_motors_and_their_order_come_from_the_transmissions(tmp_path):
     """Reorder the URDF's transmissions and the motors (and u, and B) follow; nothing else is edited."""
     from lxml import etree
 
-    from biped_slip.assets import variant_files
-    from biped_slip.model import build_biped
+    from biped_slip.robot.assets import variant_files
+    from biped_slip.robot.model import build_biped
 
     f = variant_files("parallel")
     root = etree.parse(str(f.urdf_path)).getroot()
@@ -216,8 +216,8 @@ def test_an_unreachable_scheduler_is_one_line(tmp_path):
 
 def test_show_plays_a_saved_step_and_a_saved_run(tmp_path, capsys):
     from biped_slip.cli import main
-    from biped_slip.playback import Playback
     from biped_slip.running import load_result
+    from biped_slip.viz.playback import Playback
 
     assert main(["simulate", "--out", str(tmp_path / "step")]) == 0
     assert main(["run", "--steps", "2", "--no-figures", "--out", str(tmp_path / "run")]) == 0

@@ -11,10 +11,10 @@ import pinocchio as pin
 import pytest
 
 import biped_slip as bs
-from biped_slip.actuators import bounds_at, utilization
-from biped_slip.control import biped_law
+from biped_slip.control.laws import biped_law
 from biped_slip.errors import DescriptionError, ParameterError
-from biped_slip.records import ActuatorLimits
+from biped_slip.robot.actuators import bounds_at, utilization
+from biped_slip.robot.records import ActuatorLimits
 
 U60 = ActuatorLimits(peak_torque=60.0)
 
@@ -77,7 +77,7 @@ def test_the_shipped_placeholders_are_no_limits():
 
 
 def _description_copy(tmp_path, srdf_edit):
-    from biped_slip.assets import variant_files
+    from biped_slip.robot.assets import variant_files
 
     files = variant_files("parallel")
     urdf = tmp_path / "robot.urdf"
@@ -138,9 +138,9 @@ def test_the_limits_are_recorded_and_rebuilt():
 @pytest.fixture(scope="module")
 def paper_stance():
     """The no-spring robot's paper stance (min-norm law): states to evaluate the laws at."""
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.initial_state import initial_state
+    from biped_slip.robot.initial_state import initial_state
     from biped_slip.sim.stance import simulate_robot_stance
+    from biped_slip.template.gait import find_periodic_gait
 
     gait = find_periodic_gait()
     slip = gait.params
@@ -289,13 +289,17 @@ def test_predicted_flight_torques_are_the_simulated_ones():
     """The planner's prediction (quadrature of the orientation, inverse dynamics along the plan)
     against the simulated flight's torques (RK45 with the shape tracking), sample for sample."""
     from biped_slip.control.flight import predict_flight_torques
-    from biped_slip.running.gait import find_robot_gait, running_controller
+    from biped_slip.running.gait import find_robot_gait, gait_plan, running_controller
     from biped_slip.running.state import StepState
     from biped_slip.running.step import run_step
 
     b = bs.build_biped("parallel")
     rg = find_robot_gait(b)
-    step = run_step(b, running_controller(b, rg.gait, rg.posture, bs.RunOptions()), StepState(rg.posture, rg.rates))
+    step = run_step(
+        b,
+        running_controller(b, rg.gait, rg.posture, gait_plan(b, rg.gait, bs.RunOptions())[0]),
+        StepState(rg.posture, rg.rates),
+    )
     st, n = step.stance.solution, b.n
     qf, vf = b.stance_to_flight(st.y[:n, -1], st.y[n : 2 * n, -1], (0.0, 0.0), (0.0, 0.0))
     t, u, _ = predict_flight_torques(b, step.flight.plan.shape, qf, vf, samples=201)
@@ -373,24 +377,24 @@ def test_minimax_planned_never_does_worse_and_stays_exact():
     opts = bs.RunOptions(
         feedback_frequency=0.0, allocation="minimax-planned", null_space_knots=3, null_space_iterations=12
     )
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.initial_state import initial_state
+    from biped_slip.robot.initial_state import initial_state
     from biped_slip.running.controller import Controller
     from biped_slip.running.null_space import plan_shift_profile
+    from biped_slip.running.plan import resolve_plan
     from biped_slip.running.state import StepState
     from biped_slip.running.step import run_step
+    from biped_slip.template.gait import find_periodic_gait
 
     gait = find_periodic_gait()
     slip = gait.params
     b = bs.build_biped("parallel")
     x = np.array([slip.leg_length, *gait.section_state])
     q, qd = initial_state(b, x, slip)
-    c = Controller(
-        b, slip, gait.touchdown_angle, bs.RunOptions(feedback_frequency=0.0, allocation="minimax"), flight="none"
-    )
+    minimax, _ = resolve_plan(bs.RunOptions(feedback_frequency=0.0, allocation="minimax"), b, gait)
+    c = Controller(b, slip, gait.touchdown_angle, minimax, flight="none")
     plan = plan_shift_profile(b, c, StepState(q, qd), x, knots=3, maxiter=12)
     assert plan.peak_planned <= plan.peak_instant and plan.evaluations >= 2
-    planned = Controller(b, slip, gait.touchdown_angle, opts, flight="none")
+    planned = Controller(b, slip, gait.touchdown_angle, resolve_plan(opts, b, gait)[0], flight="none")
     s = run_step(b, planned, StepState(q, qd), slip_start=x).summary
     assert s.stance_end == "takeoff" and s.largest_sync_error < 1e-9
     assert s.null_space_shift is not None and len(s.null_space_shift) == 3 and s.null_space_shift[0] == 0.0

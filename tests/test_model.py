@@ -9,8 +9,8 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from biped_slip.assets import URDF_DIR, VARIANTS
-from biped_slip.model import build_biped
+from biped_slip.robot.assets import URDF_DIR, VARIANTS
+from biped_slip.robot.model import build_biped
 
 L1, L2 = 0.45, 0.5
 
@@ -37,7 +37,7 @@ def test_every_variant_file_exists():
 
 def test_models_found_from_another_folder(tmp_path):
     code = (
-        "from biped_slip.model import build_biped; b = build_biped('series'); "
+        "from biped_slip.robot.model import build_biped; b = build_biped('series'); "
         "print(b.n, b.description.urdf_path.is_file())"
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)

@@ -100,7 +100,7 @@ def test_sampled_run_on_own_engine(robot_and_gait, default_gait, tmp_path):
     # each step counts its own right-hand sides: the first step's are those of a one-step run
     one = run_sampled(biped, default_gait, steps=1, control_rate=1000.0, robot_gait=rg)
     assert 0 < r.steps[0].rhs_evaluations == one.steps[0].rhs_evaluations < sum(s.rhs_evaluations for s in r.steps)
-    again = bs.running.replay(json.loads(json.dumps(r.inputs)))
+    again = bs.replay(json.loads(json.dumps(r.inputs)))
     assert [s.apex_height for s in again.steps] == [s.apex_height for s in r.steps]
 
 
@@ -215,16 +215,20 @@ def test_the_sampled_runs_fly_the_fold_swing_by_default(robot_and_gait, default_
     does not carry a blind step up yet), with the fold's hysteresis bound and rest decay; the
     clearance swing, asked for, flies the gait's stored shape."""
     from biped_slip.plant.runs import sampled_controller
+    from biped_slip.running.plan import resolve_plan
 
     biped, rg = robot_and_gait
     for plant in ("pinocchio", "mujoco"):
-        c = sampled_controller(biped, default_gait, rg, RunOptions(), "paper", plant, rough=True)
-        assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("fold", 0.3, 0.0)
-        assert c.policy.max_hysteresis == 0.3 and "swing" not in c.memory
-    chosen = RunOptions(swing="clearance")
-    c = sampled_controller(biped, default_gait, rg, chosen, "paper", "mujoco", rough=True)
-    assert (c.options.swing, c.options.max_hysteresis, c.options.rest_decay_margin) == ("clearance", 0.5, 1.5)
-    assert c.memory["swing"].stored  # the gait's stored shape, as the continuous run's: no search
+        plan, shape = resolve_plan(RunOptions(), biped, default_gait, engine=plant, rough=True)
+        c = sampled_controller(biped, default_gait, rg, plan, shape, "paper")
+        assert (c.plan.swing, c.plan.max_hysteresis, c.plan.rest_decay_margin) == ("fold", 0.3, 0.0)
+        assert c.policy.max_hysteresis == 0.3 and c.memory.swing is None
+        assert c.plan.swing_fold == RunOptions().swing_fold  # the flat fold, not the rough world's
+        assert c.plan.guide_foot == "always" and c.plan.lower_guided_foot
+    plan, shape = resolve_plan(RunOptions(swing="clearance"), biped, default_gait, engine="mujoco", rough=True)
+    c = sampled_controller(biped, default_gait, rg, plan, shape, "paper")
+    assert (c.plan.swing, c.plan.max_hysteresis, c.plan.rest_decay_margin) == ("clearance", 0.5, 1.5)
+    assert c.memory.swing.stored  # the gait's stored shape, as the continuous run's: no search
 
 
 def test_bad_inputs():

@@ -11,7 +11,8 @@ deviation, relative unless said):
 * ``smooth`` (the gait, the touchdown state, stance and flight times, spring pre-loads,
   eigenvalues): 5.1e-12 -> tolerance 1e-10 relative; ``time`` (event times): 1.9e-12 s -> 1e-10 s;
 * ``sampled`` (extremes and trapezoid integrals over the solver's samples: peak torque and power,
-  positive and negative work, peak deflection and energy, the SLIP's peak force, the comparison's
+  over the step and per phase, the smallest trailing-foot height and swing-foot clearance, positive
+  and negative work, peak deflection and energy, the SLIP's peak force, the comparison's
   derived percentages): 3.8e-7 -> tolerance 4e-6 relative;
 * ``edge`` (taken where the normal force falls steeply to zero): the smallest interior normal
   force moved by 0.065 N (49 N, on a peak normal force of 4690 N) -> 2e-4 of the step's peak normal
@@ -23,7 +24,9 @@ Numbers that are zero in exact arithmetic (a torso pitch held at 0, H_G's change
 stance, ~1e-9) are compared absolutely at 1e-12 (``ZERO_ATOL``); the peak friction ratio is in
 the edge class with the friction coefficient needed (the same quantity). The torso cases were not
 in the rounding-spread measurement; their keys fall in the classes above by what they are.
-The tolerances are about ten times the worst measured spread (``python benchmarks/rounding_spread.py``). What is bit-exact (the same process and
+The per-phase peaks and the sampled minima were classed smooth by omission until a CPU other than
+the committed file's moved them by 3e-10 to 4e-8 relative (as sampled peaks move). The tolerances are
+about ten times the worst measured spread (``python benchmarks/rounding_spread.py``). What is bit-exact (the same process and
 inputs, a Dask cluster against local processes) is tested bit for bit elsewhere.
 """
 
@@ -52,8 +55,14 @@ NOISE = {
 ZERO_ATOL = 1e-12
 SAMPLED = {
     "peak_torque",
+    "peak_torque_stance",
+    "peak_torque_flight",
     "peak_joint_torque",
     "peak_power",
+    "peak_power_stance",
+    "peak_power_flight",
+    "min_trailing_foot_height",
+    "min_swing_clearance",
     "positive_work",
     "negative_work",
     "spring_deflection_peak",
@@ -118,8 +127,8 @@ def _compare(ours, ref, path, bad, kind="smooth", scale=None):
 
 
 def _ours(study):
-    from biped_slip.study import ASSUMPTIONS, PAPER
-    from biped_slip.torso_study import run_torso_cases
+    from biped_slip.studies.paper import ASSUMPTIONS, PAPER
+    from biped_slip.studies.torso import run_torso_cases
 
     return json.loads(
         json.dumps(
@@ -140,7 +149,7 @@ def _ours(study):
 
 
 def test_study_reproduces_results_json():
-    from biped_slip.study import StudyConfig, run_beyond, run_study
+    from biped_slip.studies.paper import StudyConfig, run_beyond, run_study
 
     ref = json.loads(RESULTS.read_text())
     bad = []
@@ -151,8 +160,8 @@ def test_study_reproduces_results_json():
 
 
 def test_stance_is_exact_from_the_reference_touchdown_state():
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.study import CASES, StudyConfig, run_case
+    from biped_slip.studies.paper import CASES, StudyConfig, run_case
+    from biped_slip.template.gait import find_periodic_gait
 
     ref = json.loads(RESULTS.read_text())
     td = ref["gait"]["touchdown"]

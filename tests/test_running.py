@@ -9,10 +9,10 @@ import pytest
 
 from biped_slip.control.flight import flight_orientation
 from biped_slip.control.plans import QuinticPlan
-from biped_slip.model import build_biped
-from biped_slip.model_variations import with_hip_mass_error
+from biped_slip.robot.model import build_biped
+from biped_slip.robot.variations import with_hip_mass_error
 from biped_slip.running import RunOptions, StepState, find_robot_gait, run, run_step
-from biped_slip.running.gait import running_controller
+from biped_slip.running.gait import gait_plan, running_controller
 from biped_slip.sim.touchdown import landing_foot_state, touch_down
 
 
@@ -106,7 +106,11 @@ def test_periodic_gait_closes_the_cycle(parallel):
 
 def test_angular_momentum_is_conserved_in_stance_and_flight(parallel):
     b, g = parallel
-    s = run_step(b, running_controller(b, g.gait, g.posture, RunOptions()), StepState(g.posture, g.rates))
+    s = run_step(
+        b,
+        running_controller(b, g.gait, g.posture, gait_plan(b, g.gait, RunOptions())[0]),
+        StepState(g.posture, g.rates),
+    )
     assert s.summary.angular_momentum_change_in_stance <= 1e-6 * abs(g.angular_momentum)
     # in flight: the CoM on a parabola
     fl = s.samples["phase"] == 1
@@ -121,7 +125,7 @@ def test_angular_momentum_is_conserved_in_stance_and_flight(parallel):
 
 def test_orientation_quadrature_matches_the_simulated_flight(parallel):
     from biped_slip.control.flight import ShapeTracking, flight_angular_momentum
-    from biped_slip.dynamics import angular_momentum_row
+    from biped_slip.robot.dynamics import angular_momentum_row
     from biped_slip.sim import simulate_robot_flight
 
     b, g = parallel
@@ -285,7 +289,7 @@ def test_exact_model_is_not_guided(parallel):
 def test_controller_plans_toward_its_own_com_estimate(parallel):
     """The touchdown posture a wrong-model controller aims at puts its own CoM estimate at
     (l0, alpha_td); the true model's posture would put it millimetres off."""
-    from biped_slip.com_polar import com_polar
+    from biped_slip.robot.com_polar import com_polar
     from biped_slip.running.planning import controller_touchdown_posture
 
     b, g = parallel

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.interpolate import interp1d
 
-from biped_slip.com_polar import com_polar
-from biped_slip.control import biped_law
+from biped_slip.control.laws import biped_law
 from biped_slip.errors import ParameterError
-from biped_slip.model import build_biped
+from biped_slip.robot.com_polar import com_polar
+from biped_slip.robot.model import build_biped
 from biped_slip.running import simulate_step
 from biped_slip.running.single import link_touchdown_state
 from biped_slip.sim import simulate_robot_stance

@@ -6,10 +6,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from biped_slip.control import biped_law
+from biped_slip.control.laws import biped_law
 from biped_slip.errors import SynchronizationImpossible
-from biped_slip.initial_state import InitialStateOptions, initial_state, swing_foot_height
-from biped_slip.model import build_biped
+from biped_slip.robot.initial_state import InitialStateOptions, initial_state, swing_foot_height
+from biped_slip.robot.model import build_biped
 from biped_slip.running import load_result, simulate_step
 from biped_slip.sim import EVENTS, SimulationOptions
 
@@ -21,7 +21,7 @@ def _polar(points, foot):
 
 @pytest.fixture(scope="module")
 def gait():
-    from biped_slip.gait import find_periodic_gait
+    from biped_slip.template.gait import find_periodic_gait
 
     return find_periodic_gait(10.0, 0.33)
 
@@ -66,7 +66,7 @@ def test_initial_state_matches_slip_touchdown(gait):
     for zero_l in (False, True):
         q0, qd0 = initial_state(b, x, gait.params, options=InitialStateOptions(zero_angular_momentum=zero_l))
         q, v = b.to_pinocchio(q0, qd0)
-        from biped_slip.com_polar import com_polar
+        from biped_slip.robot.com_polar import com_polar
 
         p = com_polar(b.model, b.data, q, v)
         np.testing.assert_allclose([p.rho, p.gamma, p.rho_dot, p.gamma_dot], x, atol=1e-10)

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from biped_slip.errors import NoPeriodicGaitError, ParameterError, SlipFallError
-from biped_slip.gait import find_periodic_gait, map_jacobian, stability_map
-from biped_slip.slip import (
+from biped_slip.template.coordinates import polar_to_cartesian
+from biped_slip.template.gait import find_periodic_gait, map_jacobian, stability_map
+from biped_slip.template.slip import (
     IntegrationOptions,
     SlipParams,
     apex_return_map,
     energy_flight,
     energy_stance,
-    polar_to_cartesian,
     simulate_slip_flight,
     simulate_slip_stance,
     simulate_slip_steps,
@@ -158,8 +158,8 @@ def test_small_stability_map_agrees_with_single_gaits():
 
 
 def test_batch_map_agrees_with_solve_ivp_map(default_gait):
-    from biped_slip.slip import poincare_map
-    from biped_slip.slip_batch import batch_poincare_map
+    from biped_slip.template.batch import batch_poincare_map
+    from biped_slip.template.slip import poincare_map
 
     rng = np.random.default_rng(3)
     X = default_gait.section_state + rng.normal(scale=[0.02, 0.2, 0.3], size=(8, 3))
@@ -180,7 +180,7 @@ def test_batch_map_agrees_with_solve_ivp_map(default_gait):
 
 
 def test_batch_gaits_agree_with_single_searches():
-    from biped_slip.slip_batch import batch_periodic_gaits
+    from biped_slip.template.batch import batch_periodic_gaits
 
     cells = [(10.0, 0.33, 1e5), (10.0, 0.25, 1e5), (6.0, 0.3, 1e5), (10.0, 0.3, 60e3), (5.0, 0.45, 1e5)]
     vy, rho, status = batch_periodic_gaits(
@@ -212,14 +212,14 @@ def test_stability_map_on_two_processes_equals_one():
 
 
 def test_one_stability_criterion_for_gaits_maps_and_cli():
-    from biped_slip.gait import classify_stability
+    from biped_slip.template.gait import classify_stability
 
     # |lambda| = 0.9995 is inside the neutral band: "neutral" everywhere (the map used to say stable)
     assert classify_stability(0.9995) == "neutral"
     assert classify_stability(0.5) == "stable" and classify_stability(1.5) == "unstable"
     assert classify_stability(float("nan")) == "unknown"
-    from biped_slip.gait import StabilityMap
-    from biped_slip.slip_batch import CONVERGED, NO_GAIT, NOT_CONVERGED
+    from biped_slip.template.batch import CONVERGED, NO_GAIT, NOT_CONVERGED
+    from biped_slip.template.gait import StabilityMap
 
     smap = StabilityMap(
         "speed",
@@ -236,7 +236,7 @@ def test_one_stability_criterion_for_gaits_maps_and_cli():
 
 
 def test_unconverged_cells_are_their_own_class():
-    from biped_slip.slip_batch import CONVERGED, NOT_CONVERGED, batch_periodic_gaits
+    from biped_slip.template.batch import CONVERGED, NOT_CONVERGED, batch_periodic_gaits
 
     # one Illinois iteration cannot converge: the cells have a bracket but no fixed point yet
     vy, rho, status = batch_periodic_gaits([10.0, 10.0], [0.33, 0.3], P, iterations=1)
@@ -262,7 +262,7 @@ def test_slip_params_accept_any_real_number():
 def test_flight_time_to_a_height_already_passed_is_a_fall():
     """Below the height and falling, both roots are in the past: no flight reaches it (it used to
     return a negative time, which surfaced as a bad plan duration)."""
-    from biped_slip.slip import flight_time_to_height
+    from biped_slip.template.slip import flight_time_to_height
 
     assert flight_time_to_height(0.70, 0.0, 0.65, 9.81) == pytest.approx(math.sqrt(2 * 0.05 / 9.81))
     with pytest.raises(SlipFallError, match="already below"):

@@ -1,5 +1,5 @@
 """The fixed-step SLIP stance (the terrain policy's and the sampled controller's fast path) against the
-RK45 reference (:func:`biped_slip.slip.simulate_slip_stance`, rtol 1e-10)."""
+RK45 reference (:func:`biped_slip.template.slip.simulate_slip_stance`, rtol 1e-10)."""
 
 import math
 from dataclasses import replace
@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from biped_slip.errors import ParameterError, SlipFallError
-from biped_slip.slip import (
+from biped_slip.template.coordinates import polar_to_cartesian
+from biped_slip.template.fixed_step import _accelerations, fixed_step_reference, fixed_step_stance
+from biped_slip.template.slip import (
     SlipParams,
-    polar_to_cartesian,
     simulate_slip_stance,
     slip_stance_reference,
     stance_accelerations,
     touchdown_state,
 )
-from biped_slip.slip_fixed_step import _accelerations, fixed_step_reference, fixed_step_stance
 
 P = SlipParams()
 KINDS = {

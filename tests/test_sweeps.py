@@ -14,7 +14,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from biped_slip.errors import ParameterError
-from biped_slip.sweeps import CaseSpec, evaluate_case, grid, parse_param, run_sweep
+from biped_slip.sweeps.cases import CaseSpec, grid, parse_param
+from biped_slip.sweeps.evaluate import evaluate_case
+from biped_slip.sweeps.execute import run_sweep
 
 
 def test_bad_specs_fail_before_any_case_runs():
@@ -115,7 +117,7 @@ def test_sweep_on_a_users_description(tmp_path):
 
 
 def _dies_on_the_third_gear(spec):
-    from biped_slip.sweeps import evaluate_case
+    from biped_slip.sweeps.evaluate import evaluate_case
 
     if spec.gear_ratio == 30.0:
         os._exit(1)  # the worker process dies
@@ -159,7 +161,7 @@ def test_a_file_from_before_model_error_resumes_with_its_default(tmp_path):
     keys, and are skipped by a resumed sweep."""
     import pandas as pd
 
-    from biped_slip.sweeps import read_rows
+    from biped_slip.sweeps.storage import read_rows
 
     row = evaluate_case(CaseSpec(speed=5.0, touchdown_angle=0.45))  # a fast (failing) case
     old = {k: v for k, v in row.items() if k != "model_error"}

@@ -23,7 +23,7 @@ FOLD = RunOptions(swing="fold")
 def flew_clearance(r) -> bool:
     """The run took the clearance swing with the energy bound and rest decay that go with it,
     its shape the stored one."""
-    o = r.inputs["options"]
+    o = r.inputs["plan"]
     return (
         o["swing"] == "clearance"
         and o["max_hysteresis"] == 0.5
@@ -177,33 +177,37 @@ def test_cli_blind_7cm_step_up_under_the_defaults(tmp_path, capsys):
     assert data["end"] == "completed" and data["steps_completed"] == 20
     assert all(s["swing_shaped"] for s in data["steps"][:2])
     saved = json.loads((tmp_path / "run.json").read_text())
-    assert saved["inputs"]["options"]["swing"] == "clearance" and "meet_speeds" in saved["swing"]
+    assert saved["inputs"]["options"]["swing"] == "auto" and saved["inputs"]["plan"]["swing"] == "clearance"
+    assert "meet_speeds" in saved["swing"]
     assert all(abs(s["apex_height"] - 0.6733) <= 0.01 and abs(s["apex_speed"] - 10) <= 0.2 for s in data["steps"][-5:])
 
 
 @pytest.mark.parametrize(
-    "rough, stored, swing, hysteresis, margin",
+    "variant, rough, swing, hysteresis, margin",
     [
-        (False, True, "fold", 0.3, 0.0),  # flat ground: the fold, its runs as they were
-        (True, True, "clearance", 0.5, 1.5),
-        (True, False, "fold", 0.3, 0.0),  # no stored shape: no minutes-long search by default
+        ("parallel", False, "fold", 0.3, 0.0),  # flat ground: the fold, its runs as they were
+        ("parallel", True, "clearance", 0.5, 1.5),  # the 10 m/s gait's stored shape is a default one
+        ("torso", True, "fold", 0.3, 0.0),  # no stored shape: no minutes-long search by default
     ],
 )
-def test_the_auto_swing_resolves_per_world(rough, stored, swing, hysteresis, margin):
-    o = RunOptions().for_world(rough=rough, clearance_stored=stored)
-    assert (o.swing, o.max_hysteresis, o.rest_decay_margin) == (swing, hysteresis, margin)
-    assert o.swing_fold == (RunOptions().rough_swing_fold if rough and swing == "fold" else RunOptions().swing_fold)
-    given = RunOptions(max_hysteresis=0.2, rest_decay_margin=0.0).for_world(rough=True, clearance_stored=True)
-    assert (given.swing, given.max_hysteresis, given.rest_decay_margin) == ("clearance", 0.2, 0.0)
-    with pytest.raises(ParameterError, match="fold or clearance"):
-        RunOptions().with_swing("auto")
+def test_the_auto_swing_resolves_per_world(variant, rough, swing, hysteresis, margin, default_gait):
+    from biped_slip.running.plan import resolve_plan
+
+    biped = bs.build_biped(variant)
+    plan, shape = resolve_plan(RunOptions(), biped, default_gait, rough=rough)
+    assert (plan.swing, plan.max_hysteresis, plan.rest_decay_margin) == (swing, hysteresis, margin)
+    assert (shape is not None) == (swing == "clearance") and plan.swing_source == ("stored" if shape else "none")
+    assert plan.swing_fold == (RunOptions().rough_swing_fold if rough and swing == "fold" else RunOptions().swing_fold)
+    given = RunOptions(max_hysteresis=0.2, rest_decay_margin=0.0)
+    plan, _ = resolve_plan(given, bs.build_biped("parallel"), default_gait, rough=True)
+    assert (plan.swing, plan.max_hysteresis, plan.rest_decay_margin) == ("clearance", 0.2, 0.0)
 
 
 def test_the_stored_shapes_ship_with_the_package():
     """The shapes of the robustness study's gaits (the default 10 m/s one among them) are package
     data: a wheel without them would fly the fold swing there (or search for minutes)."""
-    from biped_slip.design_studies import most_stable_touchdown_angle
     from biped_slip.running.swing import _store_path
+    from biped_slip.template.gait import most_stable_touchdown_angle
 
     shapes = json.loads(_store_path().read_text())["shapes"]
     angles = {5.0: most_stable_touchdown_angle(5.0), 7.0: most_stable_touchdown_angle(7.0), 10.0: 0.33}
@@ -226,16 +230,15 @@ def test_a_shape_not_flown_by_default_is_flown_when_asked():
     """At 7 m/s (0.29 rad) the stored shape is not a default one (the fold swing survived more in the
     robustness study): on a rough world "auto" flies the fold, "clearance" the stored shape, found
     without a search."""
-    from biped_slip.design_studies import most_stable_touchdown_angle
-    from biped_slip.gait import find_periodic_gait
+    from biped_slip.template.gait import find_periodic_gait, most_stable_touchdown_angle
 
     gait = find_periodic_gait(7.0, touchdown_angle=most_stable_touchdown_angle(7.0))
     far = parse_ground("100:0.01")  # a rough world: a step far ahead
     auto = run(bs.build_biped("parallel"), gait, steps=1, ground=far)
     asked = run(bs.build_biped("parallel"), gait, steps=1, ground=far, options=RunOptions(swing="clearance"))
-    assert auto.inputs["options"]["touchdown_policy"] == "deadbeat"  # the world is a rough one
-    assert auto.inputs["options"]["swing"] == "fold" and "swing" not in auto.extra
-    assert asked.inputs["options"]["swing"] == "clearance" and asked.extra["swing"]["stored"]
+    assert auto.inputs["plan"]["terrain_policy"] == "deadbeat"  # the world is a rough one
+    assert auto.inputs["plan"]["swing"] == "fold" and "swing" not in auto.extra
+    assert asked.inputs["plan"]["swing"] == "clearance" and asked.extra["swing"]["stored"]
 
 
 def test_the_robot_digest_reads_the_files_not_their_paths(tmp_path, monkeypatch):

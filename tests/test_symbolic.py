@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from biped_slip.com_polar import com_polar
-from biped_slip.model import build_biped
-from biped_slip.symbolic import SymbolicBiped, SymbolicParams
+from biped_slip.robot.com_polar import com_polar
+from biped_slip.robot.model import build_biped
+from biped_slip.verification.symbolic import SymbolicBiped, SymbolicParams
 
 N_STATES = 50
 

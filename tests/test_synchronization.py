@@ -4,11 +4,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from biped_slip.com_polar import com_polar
-from biped_slip.control.pinv import b_prime, biped_control, synchronizing_control
+from biped_slip.control.laws import biped_control
+from biped_slip.control.pinv import b_prime, synchronizing_control
 from biped_slip.errors import SynchronizationImpossible
-from biped_slip.model import build_biped
-from biped_slip.slip import SlipParams, stance_accelerations
+from biped_slip.robot.com_polar import com_polar
+from biped_slip.robot.model import build_biped
+from biped_slip.template.slip import SlipParams, stance_accelerations
 
 P = SlipParams()
 
@@ -100,7 +101,7 @@ def test_com_polar_and_law_on_a_third_party_model(rng):
 
 @pytest.mark.parametrize("variant,ir", [("parallel", 1.5e-3), ("nospring", 0.0)])
 def test_pinocchio_law_matches_symbolic_law(variant, ir, rng):
-    from biped_slip.symbolic import SymbolicBiped, SymbolicParams
+    from biped_slip.verification.symbolic import SymbolicBiped, SymbolicParams
 
     b = build_biped(variant, rotor_inertia=ir)
     sym = SymbolicBiped(variant, SymbolicParams(rotor_inertia=ir))
@@ -114,7 +115,7 @@ def test_pinocchio_law_matches_symbolic_law(variant, ir, rng):
 
 
 def test_rank_test_still_fires_after_the_first_call(rng):
-    from biped_slip.control.pinv import biped_law
+    from biped_slip.control.laws import biped_law
 
     b = build_biped("parallel")
     law = biped_law(b, P)

@@ -15,9 +15,11 @@ from biped_slip.errors import ParameterError
 from biped_slip.running import run
 from biped_slip.running.gait import find_robot_gait
 from biped_slip.running.options import RunOptions
-from biped_slip.slip import hysteresis_factor, polar_to_cartesian, simulate_slip_stance, touchdown_state
+from biped_slip.running.plan import resolve_plan
+from biped_slip.template.coordinates import polar_to_cartesian
+from biped_slip.template.policy import TerrainPolicy, specific_energy, stance_energy_change
+from biped_slip.template.slip import hysteresis_factor, simulate_slip_stance, touchdown_state
 from biped_slip.terrain import FLAT, Ground, Push, parse_ground, parse_pushes, random_ground
-from biped_slip.terrain.policy import TerrainPolicy, specific_energy, stance_energy_change
 
 #: The fold swing's own paths (on a rough world the default is the clearance swing, with the
 #: hysteresis bound 0.5 and a long leg's rest length kept loaded: tests/test_swing.py).
@@ -104,7 +106,7 @@ def test_decaying_rest_length_removes_the_work_of_its_change(default_gait):
     rest length), by an independent quadrature; the take-off is at the rest length of its time,
     near l0. A leg 4 cm long, whose rest length shrinks faster (4 m/s) than the leg compresses
     (3.8 m/s), unloads at once: no stance (the robot flies on and plans on the ground it touched)."""
-    from biped_slip.slip import rest_length_at
+    from biped_slip.template.slip import rest_length_at
 
     g = default_gait
     p = replace(g.params, rest_excess=0.02, rest_decay_time=0.01)
@@ -135,7 +137,8 @@ def test_hip_torque_changes_the_robots_angular_momentum_by_its_impulse(default_g
             return replace(slip, hip_torque=300.0, hip_torque_time=0.04)
 
     policy = Fixed.for_gait(default_gait)
-    c = Controller(biped, default_gait.params, 0.33, RunOptions(), target_posture=rg.posture, policy=policy)
+    plan, _ = resolve_plan(RunOptions(), biped, default_gait)
+    c = Controller(biped, default_gait.params, 0.33, plan, target_posture=rg.posture, policy=policy)
     st = simulate_stance(biped, c, StepState(rg.posture, rg.rates))
     n, y0, y1 = biped.n, st.solution.y[:, 0], st.solution.y[:, -1]
     H = [
@@ -349,8 +352,8 @@ def test_robustness_study_under_a_motor(tmp_path):
     """The study under a motor: every run's robot gets its limits, the result records them, and a
     motor far too weak for the gait (5 N m against the 80 N m the stance needs) leaves no gait to
     be robust about (the flat run fails, every largest step is None)."""
-    from biped_slip.records import ActuatorLimits
-    from biped_slip.terrain.robustness import robustness_study
+    from biped_slip.robot.records import ActuatorLimits
+    from biped_slip.studies.robustness import robustness_study
 
     weak = ActuatorLimits(peak_torque=5.0)
     d = robustness_study(
@@ -367,7 +370,7 @@ def test_robustness_study_under_a_motor(tmp_path):
 
 def test_robustness_study_shrunk(tmp_path):
     """The study's machinery on one rung each way: a 1 mm step, blind and known, both ways."""
-    from biped_slip.terrain.robustness import robustness_study
+    from biped_slip.studies.robustness import robustness_study
 
     d = robustness_study(
         speeds=(10.0,), variants=("parallel",), rungs=(0.0015,), steps_after=5, workers=1, edges=(1.7,)

@@ -8,14 +8,14 @@ import pytest
 from scipy.integrate import trapezoid
 
 from biped_slip import build_biped, run, simulate_step
-from biped_slip.control.pinv import biped_control
+from biped_slip.control.laws import biped_control
 from biped_slip.control.torso import TorsoTask
-from biped_slip.crosscheck import check_description, random_states
 from biped_slip.errors import ParameterError
 from biped_slip.running.gait import find_robot_gait
 from biped_slip.sim.options import SimulationOptions
-from biped_slip.slip import SlipParams, stance_accelerations
-from biped_slip.symbolic import SymbolicBiped, SymbolicParams
+from biped_slip.template.slip import SlipParams, stance_accelerations
+from biped_slip.verification.crosscheck import check_description, random_states
+from biped_slip.verification.symbolic import SymbolicBiped, SymbolicParams
 
 P = SlipParams()
 

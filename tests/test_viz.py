@@ -24,9 +24,9 @@ CHROMIUM_FLAGS = [
 
 @pytest.fixture(scope="module")
 def step():
-    from biped_slip.gait import find_periodic_gait
-    from biped_slip.model import build_biped
+    from biped_slip.robot.model import build_biped
     from biped_slip.running import simulate_step
+    from biped_slip.template.gait import find_periodic_gait
 
     biped = build_biped("parallel")
     return biped, simulate_step(biped, find_periodic_gait())
@@ -34,7 +34,7 @@ def step():
 
 @pytest.fixture(scope="module")
 def html(step, tmp_path_factory):
-    from biped_slip.viz import export_html
+    from biped_slip.viz.meshcat import export_html
 
     biped, result = step
     return export_html(result, biped, tmp_path_factory.mktemp("viz") / "step.html")
@@ -42,8 +42,8 @@ def html(step, tmp_path_factory):
 
 def test_viz_is_optional():
     code = (
-        "import sys, biped_slip, biped_slip.cli, biped_slip.sim, biped_slip.study; "
-        "print('biped_slip.viz' in sys.modules, 'meshcat' in sys.modules)"
+        "import sys, biped_slip, biped_slip.cli, biped_slip.sim, biped_slip.studies.paper; "
+        "print('biped_slip.viz.meshcat' in sys.modules, 'meshcat' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
@@ -147,7 +147,7 @@ def _scene_paths(web_url, timeout=10.0):
 
 
 def test_live_viewer_serves_the_robot(step):
-    from biped_slip.viz import start_viewer, stop_viewer
+    from biped_slip.viz.meshcat import start_viewer, stop_viewer
 
     biped, result = step
     vis, url = start_viewer(result, biped, speed_factor=0.5, fps=10)
@@ -167,7 +167,7 @@ def test_live_viewer_serves_the_robot(step):
 
 def test_busy_port_is_a_clear_error(step):
     from biped_slip.errors import VizError
-    from biped_slip.viz import start_viewer
+    from biped_slip.viz.meshcat import start_viewer
 
     biped, result = step
     with socket.socket() as s:

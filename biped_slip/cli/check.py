@@ -33,7 +33,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     """Pinocchio against the sympy derivation (and MuJoCo) on a description; exit 1 above the tolerance."""
-    from ..crosscheck import check_description
+    from ..verification.crosscheck import check_description
 
     report = check_description(
         build_robot(args), states=args.states, seed=args.seed, tolerance=args.tolerance, mujoco=not args.no_mujoco

@@ -85,7 +85,7 @@ def writable(out) -> Path:
 # ---------------------------------------------------------------------------- argument groups
 def add_model_args(p, own_robot: bool = True) -> None:
     """--variant, --urdf/--srdf (a user's description), --rotor-inertia, --gear-ratio."""
-    from ..assets import VARIANTS
+    from ..robot.assets import VARIANTS
 
     option(p, "--variant", source=defaults, field="VARIANT", help=f"one of {', '.join(VARIANTS)} (default %(default)s)")
     if own_robot:
@@ -142,7 +142,7 @@ def control_rate(args):
 
 def add_torso_args(p) -> None:
     """--torso-pitch, --torso-frequency, --torso-damping: the torso task of a robot with a torso."""
-    from ..records import TorsoTask
+    from ..robot.records import TorsoTask
 
     d = TorsoTask()
     p.add_argument(
@@ -169,7 +169,7 @@ def add_torso_args(p) -> None:
 
 def torso_task(args):
     """The TorsoTask the torso arguments ask for (None where none is given)."""
-    from ..records import TorsoTask
+    from ..robot.records import TorsoTask
 
     given = {k: getattr(args, f"torso_{k}", None) for k in ("pitch", "frequency", "damping")}
     given = {k: v for k, v in given.items() if v is not None}
@@ -179,7 +179,7 @@ def torso_task(args):
 def build_robot(args, stiffness=None):
     """The robot the model arguments name (with the limit arguments' motor limits, where the
     command has them)."""
-    from ..model import build_biped
+    from ..robot.model import build_biped
 
     def build(limits=None):
         return build_biped(
@@ -350,8 +350,8 @@ def add_gait_args(p) -> None:
 
 def find_gait(args):
     """The SLIP gait the gait arguments name."""
-    from ..gait import find_periodic_gait
-    from ..slip import SlipParams
+    from ..template.gait import find_periodic_gait
+    from ..template.slip import SlipParams
 
     return find_periodic_gait(
         args.speed, touchdown_angle=args.touchdown_angle, params=SlipParams(stiffness=args.stiffness)

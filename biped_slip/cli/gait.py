@@ -81,8 +81,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..gait import find_periodic_gait
-    from ..slip import SlipParams
+    from ..template.gait import find_periodic_gait
+    from ..template.slip import SlipParams
 
     params = SlipParams(stiffness=args.stiffness)
     if args.apex_height is not None:
@@ -111,10 +111,10 @@ def run_map(args) -> int:
     from tqdm.auto import tqdm
 
     from ..errors import OutputError, ParameterError
-    from ..gait import stability_map
     from ..parallel import process_pool
     from ..plots import save
     from ..plots import stability_map as plot_stability_map
+    from ..template.gait import stability_map
 
     if args.resolution < 2:
         raise ParameterError(f"--resolution {args.resolution}: it must be >= 2")

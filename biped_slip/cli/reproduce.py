@@ -44,7 +44,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..study import reproduce
+    from ..studies.paper import reproduce
 
     reproduce(
         out=args.out,

@@ -189,7 +189,8 @@ def add_world_args(p, o: RunOptions) -> None:
 def run(args) -> int:
     """Run the robot for many steps; write run.npz, run.json and the figures; exit 1 if it fell."""
     from ..errors import ParameterError
-    from ..running import load_result, replay
+    from ..plant.replay import replay
+    from ..running import load_result
     from ..running import run as run_steps
     from ..running.inputs import build_robot as rebuild
 

@@ -46,12 +46,12 @@ def run(args) -> int:
     """Simulate the step (or load a result), then write HTML or a GIF, or serve it live."""
     import time
 
-    from ..viz import export_html, start_viewer, stop_viewer
+    from ..viz.meshcat import export_html, start_viewer, stop_viewer
 
     result, biped = _result(args)
     if args.gif:
-        from ..animation import save_gif
-        from ..playback import Playback
+        from ..viz.gif import save_gif
+        from ..viz.playback import Playback
 
         speed = defaults.GIF_SPEED_FACTOR if args.speed_factor is None else args.speed_factor
         info = save_gif(Playback(result), biped, args.gif, speed, min(args.fps, defaults.GIF_FPS))

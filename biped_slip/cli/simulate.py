@@ -69,8 +69,8 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..errors import ParameterError, SynchronizationImpossible
-    from ..initial_state import InitialStateOptions
-    from ..model_variations import stiffness_overrides
+    from ..robot.initial_state import InitialStateOptions
+    from ..robot.variations import stiffness_overrides
     from ..running import simulate_step
 
     biped = build_robot(args)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .. import defaults
-from ..design_studies import STUDIES
+from ..studies import STUDIES
 from .common import LIMIT_FLAGS, add_limit_args, numbers, option, print_json, writable
 
 
@@ -35,9 +35,9 @@ def add_parser(sub) -> None:
 
 def study_motor(args):
     """The motor the limit arguments describe (one value each: every joint the same), or None
-    (the studies' default, :func:`~biped_slip.design_studies.paper_motor`)."""
+    (the studies' default, :func:`~biped_slip.studies.motors.paper_motor`)."""
     from ..errors import ParameterError
-    from ..records import ActuatorLimits
+    from ..robot.records import ActuatorLimits
 
     given = {}
     for flag, field, _ in LIMIT_FLAGS:
@@ -53,8 +53,8 @@ def study_motor(args):
 def run(args) -> int:
     """One design study: its JSON and its figure into --out."""
     from .. import plots
-    from ..design_studies import describe_study, design_study, study_figure
     from ..json_tools import plain, write_json
+    from ..studies.registry import describe_study, design_study, study_figure
 
     motor = study_motor(args)
     raw = design_study(args.name, small=args.small, workers=args.workers, motor=motor, speeds=args.speeds)

@@ -63,7 +63,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     """A grid of cases into one Parquet file, on local processes or a Dask cluster."""
     from ..errors import ParameterError
-    from ..sweeps import grid, parse_param, run_sweep
+    from ..sweeps.cases import grid, parse_param
+    from ..sweeps.execute import run_sweep
 
     if args.workers is not None and args.scheduler is not None:
         raise ParameterError("give --workers (local processes) or --scheduler (a Dask cluster), not both")

@@ -3,7 +3,7 @@
 A law is any object with the :class:`ControlLaw` shape: called at a state (Pinocchio's q, v of
 the model it controls, and the time), it returns the closed-loop accelerations and keeps, for
 the events and the outputs, the motor torques, the CoM acceleration and a condition number of
-its last evaluation. The simulator never looks inside a law, nor relies on kinematics a law has
+its last evaluation (the names below but :class:`ControlLaw` are imported when first used). The simulator never looks inside a law, nor relies on kinematics a law has
 left in a ``pinocchio.Data``: what an event needs, it computes with its own data or asks for
 through these attributes.
 
@@ -20,7 +20,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .pinv import SynchronizationLaw, SyncTerms, biped_law, synchronizing_control
+from .._lazy import lazy_exports
 
 
 @runtime_checkable
@@ -46,4 +46,11 @@ class ControlLaw(Protocol):
     def condition(self) -> float: ...
 
 
-__all__ = ["ControlLaw", "SynchronizationLaw", "SyncTerms", "biped_law", "synchronizing_control"]
+_EXPORTS = {
+    "SynchronizationLaw": ".pinv",
+    "SyncTerms": ".pinv",
+    "synchronizing_control": ".pinv",
+    "biped_law": ".laws",
+}
+__all__ = ["ControlLaw", *sorted(_EXPORTS)]
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -118,7 +118,7 @@ def shift_interval(u0, n, lo, hi) -> tuple[float, float]:
 
 def allocation_weights(limits, nu: int) -> list:
     """The minimax weights per motor: each motor's largest torque
-    (:attr:`~biped_slip.records.ActuatorLimits.largest_torque`) where every motor has one; ones
+    (:attr:`~biped_slip.robot.records.ActuatorLimits.largest_torque`) where every motor has one; ones
     where none has; mixed, a motor without a bound weighs 1000 times the largest bound (nearly
     free, but the minimum stays unique)."""
     if not limits:

@@ -20,7 +20,6 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..actuators import bounds_at
 from ..defaults import (
     LATE_DESCENT_SPEED,
     MAX_ORIENTATION_BUMP,
@@ -29,14 +28,15 @@ from ..defaults import (
     SHAPE_FREQUENCY,
     TRAILING_KNEE_MOTOR,
 )
-from ..dynamics import (
+from ..errors import ParameterError
+from ..robot.actuators import bounds_at
+from ..robot.dynamics import (
     angular_momentum_row,
     frame_acceleration_terms,
     minv_and_bias,
     orientation_rate,
 )
-from ..errors import ParameterError
-from ..model import Biped
+from ..robot.model import Biped
 from .plans import QuinticPlan
 from .plant import CoMFromLastEvaluation
 
@@ -243,17 +243,17 @@ class _PredictedFlight:
     """The flight ``plan`` predicts on the controller's model from the take-off state (qf, vf):
     the CoM ballistic, H_G constant, the shape the plan's."""
 
-    def __init__(self, controller: Biped, plan: QuinticPlan, qf, vf):
-        self.controller, self.plan = controller, plan
-        self.m = m = controller.flight_model
+    def __init__(self, model: Biped, plan: QuinticPlan, qf, vf):
+        self.model, self.plan = model, plan
+        self.m = m = model.flight_model
         self.d = m.createData()
-        self.s = controller.shape_joints
-        self.H = flight_angular_momentum(controller, qf, vf)
+        self.s = model.shape_joints
+        self.H = flight_angular_momentum(model, qf, vf)
         pin.centerOfMass(m, self.d, qf, vf)
         self.c0, self.vc0 = self.d.com[0][:2].copy(), self.d.vcom[0][:2].copy()
         self.g = -m.gravity.linear[1]
         self.theta0 = float(qf[2])
-        self.foot = controller.frame_id("swing_foot", flight=True)
+        self.foot = model.frame_id("swing_foot", flight=True)
 
     def configuration(self, t: float, theta: float) -> np.ndarray:
         """The flight model's q at ``t`` [s] from take-off, base orientation ``theta`` [rad] (its base
@@ -286,22 +286,22 @@ class _PredictedFlight:
         return self.theta0 + cumulative_simpson(rate, x=fine, initial=0.0)
 
 
-def predict_foot_position(controller: Biped, plan: QuinticPlan, qf, vf, t: float) -> np.ndarray:
+def predict_foot_position(model: Biped, plan: QuinticPlan, qf, vf, t: float) -> np.ndarray:
     """The landing foot's world position [m] that ``plan`` predicts at ``t`` [s] from take-off (see
     :func:`predict_foot_path`; the orientation by Gauss-Legendre quadrature)."""
-    flight = _PredictedFlight(controller, plan, qf, vf)
-    theta = flight_orientation(controller, plan, flight.theta0, flight.H, until=t)
+    flight = _PredictedFlight(model, plan, qf, vf)
+    theta = flight_orientation(model, plan, flight.theta0, flight.H, until=t)
     return flight.foot_at(t, theta)
 
 
-def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: float, samples: int = 240):
-    """The world path of the landing (swing) foot that ``plan`` predicts on the controller's model,
+def predict_foot_path(model: Biped, plan: QuinticPlan, qf, vf, t_from: float, samples: int = 240):
+    """The world path of the landing (swing) foot that ``plan`` predicts on the model's model,
     from the take-off state (qf, vf), for t in [``t_from``, plan.duration] [s] from take-off: the CoM
     ballistic, the orientation from H_G conservation, the shape the plan's. Returns a spline of the
     foot's (x, y) [m] (its derivatives are the velocity and the acceleration)."""
     from scipy.interpolate import make_interp_spline
 
-    flight = _PredictedFlight(controller, plan, qf, vf)
+    flight = _PredictedFlight(model, plan, qf, vf)
     T = plan.duration
     fine = np.linspace(0.0, T, 4 * samples + 1)  # the orientation on a grid four times finer
     theta = make_interp_spline(fine, flight.orientations(fine), k=5)
@@ -310,11 +310,11 @@ def predict_foot_path(controller: Biped, plan: QuinticPlan, qf, vf, t_from: floa
     return make_interp_spline(grid, feet, k=5)
 
 
-def predict_feet(controller: Biped, plan: QuinticPlan, qf, vf, samples: int = 121):
+def predict_feet(model: Biped, plan: QuinticPlan, qf, vf, samples: int = 121):
     """Both feet's world paths over the flight that ``plan`` predicts (see :func:`predict_foot_path`),
     at ``samples`` times from take-off to touchdown: (t [s], the landing foot (samples, 2) [m], the
     trailing foot (samples, 2) [m], the flight model's configurations (samples, nq))."""
-    flight = _PredictedFlight(controller, plan, qf, vf)
+    flight = _PredictedFlight(model, plan, qf, vf)
     fine = np.linspace(0.0, plan.duration, 4 * (samples - 1) + 1)
     theta = flight.orientations(fine)[::4]
     t = fine[::4]
@@ -433,8 +433,8 @@ class FootGuidedTracking(ShapeTracking):
 
 
 # ---------------------------------------------------------------------------- the plan's torques
-def predict_flight_torques(controller: Biped, plan: QuinticPlan, qf, vf, samples: int = 81):
-    """The motor torques [N m] that tracking ``plan`` exactly takes on the controller's model, from
+def predict_flight_torques(model: Biped, plan: QuinticPlan, qf, vf, samples: int = 81):
+    """The motor torques [N m] that tracking ``plan`` exactly takes on the model's model, from
     the take-off state (qf, vf): (t (samples,) [s] from take-off, u (samples, nu), rotor speeds
     (samples, nu) [rad/s]).
 
@@ -446,10 +446,10 @@ def predict_flight_torques(controller: Biped, plan: QuinticPlan, qf, vf, samples
     """
     from scipy.integrate import cumulative_simpson
 
-    m = controller.flight_model
+    m = model.flight_model
     d = m.createData()
-    s = controller.shape_joints
-    H = flight_angular_momentum(controller, qf, vf)
+    s = model.shape_joints
+    H = flight_angular_momentum(model, qf, vf)
     T = plan.duration
     fine = np.linspace(0.0, T, 4 * (samples - 1) + 1)
     q = np.array(qf, float)
@@ -459,9 +459,9 @@ def predict_flight_torques(controller: Biped, plan: QuinticPlan, qf, vf, samples
         q[s] = sig
         rate[i] = orientation_rate(m, d, q, s, sig_dot, H)
     theta = float(qf[2]) + cumulative_simpson(rate, x=fine, initial=0.0)
-    law = ShapeTracking(controller, plan)
+    law = ShapeTracking(model, plan)
     law.limits = ()  # the torques the plan takes, not what the motors would give
-    B = controller.flight_B
+    B = model.flight_B
     t_out = fine[::4]
     u = np.empty((t_out.size, B.shape[1]))
     omega = np.empty_like(u)

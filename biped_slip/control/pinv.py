@@ -31,11 +31,13 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
-from ..actuators import bounds_at
-from ..com_polar import ComPolar, polar_from_cartesian, polar_scalars
 from ..defaults import GRAM_TOLERANCE, RANK_TOLERANCE
 from ..errors import ParameterError, SynchronizationImpossible
-from ..slip import SlipParams, slip_accelerations, stance_accelerations
+from ..robot.actuators import bounds_at
+from ..robot.com_polar import ComPolar, com_polar, polar_from_cartesian
+from ..robot.records import ActuatorLimits
+from ..template.coordinates import polar_scalars
+from ..template.slip import SlipParams, slip_accelerations, stance_accelerations
 from .allocation import (
     MIN_NORM,
     allocation_weights,
@@ -94,7 +96,7 @@ class SynchronizationLaw:
     origin
         (3,) contact point [m] (default the world origin).
     plane
-        (horizontal, vertical) axis indices, as in :func:`biped_slip.com_polar.com_polar`.
+        (horizontal, vertical) axis indices, as in :func:`biped_slip.robot.com_polar.com_polar`.
 
     Notes
     -----
@@ -108,7 +110,7 @@ class SynchronizationLaw:
     accelerations gain w^2 (reference - (rho, gamma)) + 2 zeta w (its rate), ``zeta`` being
     ``feedback_damping``, so model errors and drift do not accumulate.
 
-    ``limits`` (one :class:`~biped_slip.records.ActuatorLimits` per motor) clip u to the motors'
+    ``limits`` (one :class:`~biped_slip.robot.records.ActuatorLimits` per motor) clip u to the motors'
     bounds at their rotor speeds B^T v (:attr:`saturated` says which clipped); ``allocation``
     spends the null space of B' (:mod:`biped_slip.control.allocation`); ``shift_profile(t)`` [N m]
     adds the planned null-space shift of "minimax-planned".
@@ -264,7 +266,7 @@ class SynchronizationLaw:
     # ------------------------------------------------------------------ null space and limits
     def bounds(self, v) -> tuple[list, list]:
         """(lo, hi) [N m] per motor at the state's rotor speeds omega = B^T v (see
-        :func:`~biped_slip.actuators.bounds_at`)."""
+        :func:`~biped_slip.robot.actuators.bounds_at`)."""
         if not self._speed_dependent:
             return self._static_bounds
         return bounds_at(self.limits, (self.B.T @ v).tolist())
@@ -338,9 +340,7 @@ class SynchronizationLaw:
 
 
 def _check_limits(limits, nu: int) -> tuple:
-    """``limits`` as a tuple of nu :class:`~biped_slip.records.ActuatorLimits` (None: no limits)."""
-    from ..records import ActuatorLimits
-
+    """``limits`` as a tuple of nu :class:`~biped_slip.robot.records.ActuatorLimits` (None: no limits)."""
     if limits is None:
         return ()
     limits = tuple(limits)
@@ -395,35 +395,6 @@ def synchronizing_control(
 
 def b_prime(model: pin.Model, data: pin.Data, q, B, origin=None, plane=(0, 1)) -> np.ndarray:
     """B' = J M^-1 B at q (it does not depend on the velocity)."""
-    from ..com_polar import com_polar
-
     polar = com_polar(model, data, q, np.zeros(model.nv), origin, plane)
     M = pin.crba(model, data, q)
     return polar.jacobian @ np.linalg.solve(M, B)
-
-
-def biped_law(biped, slip: SlipParams, qp: bool = False, **kwargs) -> SynchronizationLaw:
-    """The law for a :class:`~biped_slip.model.Biped` in stance (stance foot A at the origin), with
-    the robot's motor limits (``limits=None`` in ``kwargs``: none); ``qp``: the
-    :class:`~biped_slip.control.qp.QPSynchronizationLaw`. ``kwargs`` go to the law (the feedback,
-    the allocation, the QP's friction)."""
-    kwargs.setdefault("limits", biped.motor_limits if biped.limited else None)
-    torso = kwargs.pop("torso_task", None)
-    if biped.torso_row is not None:
-        from .torso import TorsoLawTask
-
-        kwargs["torso"] = TorsoLawTask(biped.torso_row, torso or biped.options.torso_task, biped.n_motors)
-    if qp:
-        from .qp import QPSynchronizationLaw
-
-        return QPSynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip, **kwargs)
-    return SynchronizationLaw(biped.model, biped.data, biped.B, biped.springs.torque, slip, **kwargs)
-
-
-def biped_control(biped, q, v, slip: SlipParams, **kwargs) -> SyncTerms:
-    """:func:`synchronizing_control` for a :class:`~biped_slip.model.Biped` in stance (with its
-    torso task, if it has a torso; no motor limits unless ``limits`` is given)."""
-    kwargs.setdefault("limits", None)
-    law = biped_law(biped, slip, **kwargs)
-    law(np.asarray(q, float), np.asarray(v, float))
-    return law.terms()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..defaults import SHAPE_DAMPING, SHAPE_FREQUENCY
-from ..model import Biped
+from ..robot.model import Biped
 from .flight import FootGuidedTracking
 from .plans import QuinticPlan
 

@@ -29,12 +29,12 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 from scipy.interpolate import make_interp_spline
 
-from ..actuators import actuation_matrix
 from ..defaults import MOTOR_DAMPING, MOTOR_FREQUENCY
-from ..dynamics import actuated_rows_torque, minv_and_bias
 from ..errors import ParameterError
-from ..model import Biped
-from ..slip import SlipParams
+from ..robot.actuators import actuation_matrix
+from ..robot.dynamics import actuated_rows_torque, minv_and_bias
+from ..robot.model import Biped
+from ..template.slip import SlipParams
 from .pinv import SynchronizationLaw
 from .plant import CoMFromLastEvaluation
 

@@ -21,34 +21,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ..errors import ParameterError
-from ..records import TorsoTask
+from ..robot.records import TorsoTask
 from .allocation import null_basis
 
-__all__ = ["TorsoTask", "TorsoLawTask", "TorsoTaskState", "pitch_row", "TORSO_CONDITION_TOLERANCE"]
+__all__ = ["TorsoTask", "TorsoLawTask", "TorsoTaskState", "TORSO_CONDITION_TOLERANCE"]
 
 #: Below this ``norm(b_T N) / norm(b_T)`` the torso task is taken as unreachable in the null space.
 TORSO_CONDITION_TOLERANCE = 1e-6
-
-
-def pitch_row(model: pin.Model, link: str = "torso") -> np.ndarray | None:
-    """(nv,) r with the absolute pitch of ``link`` = r . q (every joint on its chain from the root
-    is a revolute joint about z), or None when the model has no such link."""
-    if not model.existFrame(link):
-        return None
-    joint = model.frames[model.getFrameId(link)].parentJoint
-    row = np.zeros(model.nv)
-    while joint > 0:
-        jm = model.joints[joint]
-        if jm.nv != 1:
-            raise ParameterError(
-                f"the {link} pitch needs revolute joints to the root; {model.names[joint]} has nv = {jm.nv}"
-            )
-        row[jm.idx_v] = 1.0
-        joint = model.parents[joint]
-    return row
 
 
 @dataclass

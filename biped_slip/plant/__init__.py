@@ -9,6 +9,7 @@ plant (the world) that it does not model exactly.
   planar root, foot spheres, a ground plane), its soft frictional contact;
 * :mod:`biped_slip.plant.sampled` - the sampled controller (stance law, flight plan and tracking,
   switched by a contact estimate) and the tick loop that runs it on a plant;
+* :mod:`biped_slip.plant.replay` - a saved run (continuous or sampled) rerun from its file;
 * :mod:`biped_slip.plant.runs` - a sampled run from the robot's gait into a
   :class:`~biped_slip.running.result.Result`.
 """
@@ -21,6 +22,7 @@ _EXPORTS = {
     "MujocoPlant": ".mujoco_world",
     "MujocoOptions": ".mujoco_world",
     "run_sampled": ".runs",
+    "replay": ".replay",
     "PLANTS": ".sampled",
 }
 __all__ = sorted(_EXPORTS)

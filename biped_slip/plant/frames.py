@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics import frame_motion
-from ..model import Biped
+from ..robot.dynamics import frame_motion
+from ..robot.model import Biped
 
 
 @dataclass(frozen=True)

@@ -29,8 +29,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import BipedSlipError, ParameterError
-from ..model import Biped
+from ..robot.model import Biped
 from .frames import LegFrames, Measurement
+from .mjcf import mujoco_urdf_text
 
 
 @dataclass(frozen=True)
@@ -117,8 +118,6 @@ def build_mujoco_robot(biped: Biped, options: MujocoOptions = MujocoOptions(), g
         import mujoco
     except ImportError as exc:  # pragma: no cover - mujoco is an extra
         raise BipedSlipError(f"--plant mujoco needs the mujoco package ({exc}): pip install mujoco") from None
-    from ..crosscheck import mujoco_urdf_text
-
     if biped.is_series:
         raise ParameterError("the MuJoCo plant runs the parallel and no-spring robots (the series one cannot run)")
     d = biped.description

@@ -17,8 +17,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from ..dynamics import frame_motion, ground_force
-from ..model import Biped
+from ..robot.dynamics import frame_motion, ground_force
+from ..robot.model import Biped
 from ..sim.options import SimulationOptions
 from ..sim.touchdown import touch_down
 from .frames import LegFrames, Measurement

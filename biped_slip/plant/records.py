@@ -8,9 +8,10 @@ import math
 
 import numpy as np
 
-from ..com_polar import polar_arrays
+from ..running.result import SLIP_TRACK, TRAJECTORY
 from ..running.summary import StepSummary, limit_quantities, normal_force_quantities, peaks, per_motor, work
 from ..sim.events import Event
+from ..template.coordinates import polar_arrays
 
 
 def _phase_quantities(robot, arr: dict, st, fl) -> tuple:
@@ -137,8 +138,6 @@ def step_summary(run, step, completed: bool) -> StepSummary:
 
 def run_arrays(run) -> dict:
     """The trajectory and the SLIP's track, sampled at the ticks."""
-    from ..running.result import SLIP_TRACK, TRAJECTORY
-
     rows = [r for st in run.steps for r in st.rows]
     n, nu = run.robot.n, run.robot.n_motors
     shapes = {"q": (n,), "qd": (n,), "u": (nu,), "power": (nu,), "rotor_speed": (nu,)}

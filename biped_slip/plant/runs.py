@@ -3,45 +3,42 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, replace
+from dataclasses import asdict
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import Biped
+from ..robot.model import Biped
 from ..running.controller import Controller
+from ..running.gait import find_robot_gait
+from ..running.inputs import gait_inputs, robot_inputs
+from ..running.options import RunOptions
+from ..running.plan import RunPlan, resolve_plan, terrain_policy
+from ..running.result import Result
+from ..template.gait import find_periodic_gait
+from ..terrain.ground import FLAT
+from ..terrain.pushes import check_pushes
+from .mujoco_world import MujocoOptions, MujocoPlant
+from .own import OwnPlant
+from .records import run_arrays, step_summary
 from .sampled import LANDING_SPEED, PLANTS, SampledRun
 
 
-def sampled_controller(biped: Biped, gait, robot_gait, options, law: str, plant: str, rough: bool) -> Controller:
-    """The running controller of a sampled run. The controller does not model MuJoCo's world (soft
-    contact, a foot that is a sphere): there "auto" is the terrain policy (deadbeat angle, each
-    stance's energy and H_G regulated); on a ground that is not flat or with pushes a late landing
-    reaches for the ground (as in the continuous run), and a flight's swing fold deepens where its
-    orientation does not close. The "auto" swing is the fold here (in MuJoCo the clearance swing
-    does not carry a blind step up yet)."""
-    from ..running.runs import terrain_policy
-    from ..running.swing import attach_stored_swing
-
-    options = options.with_swing("fold" if options.swing == "auto" else options.swing)
-    deadbeat = options.touchdown_policy == "deadbeat" or (options.touchdown_policy == "auto" and plant == "mujoco")
-    policy_options = replace(options, touchdown_policy="deadbeat" if deadbeat else "fixed")
-    late = options.late_landing if options.late_landing != "auto" else ("reach" if rough else "lower")
-    if rough:  # the fold deepens where a flight's orientation does not close (RunOptions.fold_limit);
-        # the fold itself stays the flat one: the rough world's -0.8 lost the no-spring robot to a 5 cm
-        # step down in MuJoCo (its next flight's orientation missed by 3.3 rad), -0.3 keeps it
-        options = replace(options, fold_limit=options.rough_fold_limit)
+def sampled_controller(biped: Biped, gait, robot_gait, plan: RunPlan, shape, law: str) -> Controller:
+    """The running controller of a sampled run under ``plan`` (resolved for the sampled engine,
+    :func:`~biped_slip.running.plan.resolve_plan`), flying the stored swing ``shape`` where the plan
+    has one."""
     controller = Controller(
         biped,
         gait.params,
         gait.touchdown_angle,
-        options,
-        late_landing=late,
+        plan,
         law=law,
         target_posture=robot_gait.posture,
-        policy=terrain_policy(gait, policy_options, rough, robot_gait.angular_momentum),
+        policy=terrain_policy(plan, gait, robot_gait.angular_momentum),
     )
-    return attach_stored_swing(controller, gait, rough)  # the shape stored for the gait, as every run's
+    controller.memory.swing = shape
+    return controller
 
 
 def run_sampled(
@@ -70,23 +67,12 @@ def run_sampled(
     MuJoCo plant; the controller is blind to the ground (it plans each landing on the ground it
     stands on) and measures the pushes' effect (a pushed stance starts anew, a pushed flight is
     planned anew)."""
-    from ..gait import find_periodic_gait
-    from ..running.gait import find_robot_gait
-    from ..running.inputs import gait_inputs, robot_inputs
-    from ..running.options import RunOptions
-    from ..running.result import Result
-    from .mujoco_world import MujocoOptions, MujocoPlant
-    from .own import OwnPlant
-
     if plant not in PLANTS:
         raise ParameterError(f"plant {plant!r}: one of {', '.join(PLANTS)}")
     if not (isinstance(steps, (int, np.integer)) and steps >= 1):
         raise ParameterError(f"steps = {steps!r}: an integer >= 1")
     if biped.is_series:
         raise ParameterError("a sampled run needs a robot whose motors act on the links (parallel or nospring)")
-    from ..running.runs import check_pushes
-    from ..terrain.ground import FLAT
-
     ground = FLAT if ground is None else ground
     pushes = check_pushes(pushes)
     if plant != "mujoco" and (not ground.flat or pushes):
@@ -95,18 +81,15 @@ def run_sampled(
     mujoco = mujoco or MujocoOptions()
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
-    controller = sampled_controller(biped, gait, robot_gait, options, law, plant, not ground.flat or bool(pushes))
+    plan, shape = resolve_plan(options, biped, gait, engine=plant, rough=not ground.flat or bool(pushes))
+    controller = sampled_controller(biped, gait, robot_gait, plan, shape, law)
     q, qd = robot_gait.posture, robot_gait.rates
     if plant == "pinocchio":
-        world = OwnPlant(
-            biped, q, qd, options=options.simulation, impact_speed_tolerance=options.impact_speed_tolerance
-        )
+        world = OwnPlant(biped, q, qd, options=plan.simulation, impact_speed_tolerance=plan.impact_speed_tolerance)
     else:
         world = MujocoPlant(biped, q, qd, options=mujoco, ground=ground, pushes=pushes)
     sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed, ground)
     end = sampled.run(int(steps))
-    from .records import run_arrays, step_summary
-
     summaries = [step_summary(sampled, st, st.end == "touchdown") for st in sampled.steps]
     inputs = {
         "kind": "run",
@@ -117,6 +100,7 @@ def run_sampled(
         "model_error": 0.0,
         "law": law,
         "options": options.to_dict(),
+        "plan": plan.to_dict(),
         "control_rate": float(control_rate),
         "plant": plant,
         "hold": hold,

@@ -33,13 +33,16 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import flight_angular_momentum
+from ..control.flight import ShapeTracking, flight_angular_momentum, predict_foot_position
 from ..errors import ParameterError, SlipFallError
-from ..model import Biped
+from ..robot.model import Biped
 from ..running.controller import Controller
+from ..running.landing import aim, guided_law, late_law, should_guide
+from ..running.planning import plan_controller_flight
 from ..running.stance import polar_state
-from ..slip import polar_to_cartesian
-from ..slip_fixed_step import fixed_step_reference, fixed_step_stance
+from ..template.coordinates import polar_to_cartesian
+from ..template.fixed_step import fixed_step_reference, fixed_step_stance
+from ..terrain.ground import FLAT
 
 #: The plants a sampled run can drive.
 PLANTS = ("pinocchio", "mujoco")
@@ -105,8 +108,6 @@ class SampledRun:
         landing_speed: float = LANDING_SPEED,
         ground=None,
     ):
-        from ..terrain.ground import FLAT
-
         #: the world's ground (the records' apex heights are above it; the controller is blind to it)
         self.ground = FLAT if ground is None else ground
         if not (math.isfinite(control_rate) and control_rate > 0):
@@ -278,50 +279,36 @@ class SampledRun:
 
     def _plan_flight(self, meas, step: _Step) -> str:
         """Plan the flight from the measured state (at take-off, or anew after a push)."""
-        from ..running.planning import plan_controller_flight
-
         c, robot = self.controller, self.robot
         m = robot.flight_model
         a = pin.aba(
             m, self._data[id(m)], meas.q, meas.v, robot.flight_springs.torque(meas.q) + robot.flight_B @ self._u
         )
-        try:
-            step.alpha = c.touchdown_angle
-            if c.policy is None:
-                step.plan = plan_controller_flight(c, meas.q, meas.v, a)
-            else:  # the policy's touchdown angle for the measured take-off, over the ground it stands on
-                from ..running.flight import _aim
-
-                step.alpha, posture, height = _aim(c, meas.q, meas.v, float(step.foot_xy[1]))
-                step.plan = plan_controller_flight(c, meas.q, meas.v, a, step.alpha, posture, height)
+        try:  # the policy's touchdown angle for the measured take-off, over the ground it stands on
+            step.alpha, posture, height = aim(c, meas.q, meas.v, float(step.foot_xy[1]))
+            step.plan = plan_controller_flight(c, meas.q, meas.v, a, step.alpha, posture, height)
         except SlipFallError:
             step.end = "no_flight"
             return "failed"
-        from ..control.flight import ShapeTracking
-
-        o = c.options
-        self._flight_law = ShapeTracking(c.model, step.plan.shape, meas.t, o.shape_frequency, o.shape_damping)
+        p = c.plan
+        self._flight_law = ShapeTracking(c.model, step.plan.shape, meas.t, p.shape_frequency, p.shape_damping)
         self._lowering = self._guided = None
+        self._guide_decided = False
         step.flight_start = (np.array(meas.q, float), np.array(meas.v, float))
         step.plan_t0 = meas.t
         return "flight"
 
     def _flight_torques(self, meas, step: _Step) -> np.ndarray:
         c, r = self.controller, self.robot
-        o, plan = c.options, step.plan
+        p, plan = c.plan, step.plan
         tau = meas.t - step.plan_t0
-        if self._guided is None and o.guide_foot != "never" and tau >= o.guide_foot_from * plan.duration:
+        if not self._guide_decided and p.guide_foot != "never" and tau >= p.guide_foot_from * plan.duration:
             self._guided = self._guide(meas, step, tau)
         law = self._guided or self._flight_law
         if tau > plan.duration:  # a late landing (a lower ground than planned on)
             if self._lowering is None:
-                from ..running.flight import _lowering, _reaching
-
                 y = np.concatenate([meas.q, meas.v])
-                if c.late_landing == "reach":  # the leg held at the touchdown angle from the ballistic CoM
-                    self._lowering = _reaching(c, plan, y, meas.t, law, step.alpha)
-                else:  # the foot lowered
-                    self._lowering = _lowering(c, plan.shape, y, meas.t, step.plan_t0)
+                self._lowering = late_law(c, plan, y, meas.t, step.plan_t0, law, step.alpha, self._guided is not None)
             law = self._lowering
         self._foot_speed = float(np.linalg.norm(self.plant.frames.other_foot(meas.q, meas.v)[1]))
         q, v, h = self._ahead(r.flight_model, r.flight_springs, r.flight_B, meas.q, meas.v)
@@ -329,30 +316,24 @@ class SampledRun:
         return np.array(law.u, float)
 
     def _guide(self, meas, step: _Step, tau: float):
-        """The landing foot guided along its predicted world path from this tick on, the path
-        anchored at the measured foot (:class:`~biped_slip.control.flight.FootGuidedTracking`):
-        sampling leaves the foot a fraction of a mm off its plan, and a foot that approaches
-        the ground tangentially turns that into ms of timing and an impact. Unlike the
-        continuous run's "late" criterion, a sampled run guides the foot whenever it is off
-        the path (early as well as late)."""
-        from ..control.flight import FootGuidedTracking, predict_foot_path
-
-        c, o, plan = self.controller, self.controller.options, step.plan
+        """The guided law from this tick on, or None (:func:`~biped_slip.running.landing.should_guide`,
+        decided once per flight, before the planned touchdown): the landing foot follows its
+        predicted world path, anchored at the measured foot
+        (:func:`~biped_slip.running.landing.guided_law`). Sampling leaves the foot a fraction of a
+        mm off its plan, and a foot that approaches the ground tangentially turns that into ms of
+        timing and an impact (the sampled plans' "auto" guidance is "always")."""
+        c, p, plan = self.controller, self.controller.plan, step.plan
         if tau >= plan.duration:
             return None
-        path = predict_foot_path(c.model, plan.shape, step.flight_start[0], step.flight_start[1], tau)
-        guided = FootGuidedTracking(
-            c.model,
-            plan.shape,
-            path,
-            meas.t,
-            step.plan_t0,
-            o.shape_frequency,
-            o.shape_damping,
-            landing_speed=self.landing_speed,
-        )
-        guided.anchor(meas.q, meas.v, self._flight_law(meas.q, meas.v, meas.t))
-        return guided
+        self._guide_decided = True
+        qf, vf = step.flight_start
+        if p.guide_foot in ("late", "off_path"):
+            foot = self.plant.frames.other_foot(meas.q, meas.v)[0]
+            offset = np.asarray(foot, float) - predict_foot_position(c.model, plan.shape, qf, vf, tau)
+            if not should_guide(p.guide_foot, offset, p.guide_foot_tolerance):
+                return None
+        qdd = self._flight_law(meas.q, meas.v, meas.t)
+        return guided_law(c, plan.shape, qf, vf, tau, meas.t, step.plan_t0, meas.q, meas.v, qdd, self.landing_speed)
 
     def _touchdown(self, meas, step: _Step) -> None:
         other_xy, _ = self.plant.frames.other_foot(meas.q, meas.v)

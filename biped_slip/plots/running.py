@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..terrain.ground import Ground
 from .step import motor_labels
 from .style import MOTOR_COLORS, ROBOT_COLOR, SLIP_COLOR, _figure, _styled
 
@@ -38,8 +39,6 @@ def _run_conditions(result) -> str:
 
 def _ground(result):
     """The run's ground (:class:`~biped_slip.terrain.ground.Ground`), or None when flat."""
-    from ..terrain.ground import Ground
-
     data = result.extra.get("ground")
     ground = Ground.from_dict(data) if data else None
     return None if ground is None or ground.flat else ground

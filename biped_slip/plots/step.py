@@ -131,7 +131,7 @@ def motor_series(result, quantity: str = "torque", title=None, ax=None):
 
 @_styled
 def sync_error(results: dict, title=None):
-    """|rho - l| [m] and |gamma - alpha| [rad] over the stance, log scale, for each case."""
+    """abs(rho - l) [m] and abs(gamma - alpha) [rad] over the stance, log scale, for each case."""
     fig = _figure(figsize=(10, 3.8))
     axes = fig.subplots(1, 2, sharex=True)
     floor = 1e-17

@@ -10,7 +10,7 @@ from .style import MOTOR_COLORS, NOT_CONVERGED_COLOR, _figure, _styled
 
 @_styled
 def stability_map(smap, ax=None, title=None):
-    """A :class:`~biped_slip.gait.StabilityMap`: colour = largest non-energy |eigenvalue| (stable
+    """A :class:`~biped_slip.template.gait.StabilityMap`: colour = largest non-energy abs(eigenvalue) (stable
     below 1, black contour at 1), light grey = no periodic gait, violet = a gait seems to exist but
     its search did not converge. Returns the Figure."""
     from matplotlib import colormaps

@@ -10,7 +10,7 @@
   :func:`load_result`
 * :mod:`~biped_slip.running.single` - :func:`simulate_step`, one step from a gait (the paper's study)
 * :mod:`~biped_slip.running.gait` - :func:`find_robot_gait`, the robot's periodic running gait
-* :mod:`~biped_slip.running.runs` - :func:`run` many steps, :func:`replay` a saved run
+* :mod:`~biped_slip.running.runs` - :func:`run` many steps (a saved run is rerun by :func:`biped_slip.plant.replay.replay`)
 
 The names below are imported when first used (``import biped_slip.running`` is light).
 """
@@ -28,7 +28,6 @@ _EXPORTS = {
     "TRAJECTORY": ".result",
     "Result": ".result",
     "load_result": ".result",
-    "replay": ".runs",
     "run": ".runs",
     "simulate_step": ".single",
     "StepState": ".state",

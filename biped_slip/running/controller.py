@@ -1,9 +1,9 @@
 """What a step's controller is: its model of the robot, the template it synchronizes with, its laws.
 
-The simulated robot (the "world") and the controller's model are two :class:`~biped_slip.model.Biped`
+The simulated robot (the "world") and the controller's model are two :class:`~biped_slip.robot.model.Biped`
 objects; whether they are the same robot is a field (``model_error``), never decided by object
 identity. The controller chooses the stance law ("paper": the paper's pseudo-inverse law, with a
-PD toward the SLIP beside the robot when ``options.feedback_frequency`` > 0, its torques clipped to
+PD toward the SLIP beside the robot when ``plan.feedback_frequency`` > 0, its torques clipped to
 the motors' bounds; "qp": that law as a QP within the bounds and the friction cone
 (:mod:`biped_slip.control.qp`); "dynamic-extension": the series robot's motor tracking) and the flight ("planned": the running flight planner;
 "passive": motors off, the paper's single step; "none": stance only).
@@ -16,14 +16,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control import biped_law
+from ..control.laws import biped_law
 from ..control.plant import OnPlant
+from ..control.series import SeriesTracking
 from ..errors import ParameterError
-from ..model import Biped
-from ..slip import SlipParams
+from ..robot.initial_state import InitialStateOptions, solve_touchdown_posture
+from ..robot.model import Biped
+from ..template.policy import TerrainPolicy
+from ..template.slip import SlipParams
 from ..terrain.ground import Ground
-from ..terrain.policy import TerrainPolicy
-from .options import RunOptions
+from .plan import RunPlan
+from .swing import SwingShape
 
 LAWS = ("paper", "qp", "dynamic-extension")
 FLIGHTS = ("planned", "passive", "none")
@@ -42,6 +45,17 @@ class SlipBeside:
         return self.state.tolist()
 
 
+@dataclass(eq=False)
+class FlightMemory:
+    """What the controller carries from one flight to the next: the clearance swing's shape (the
+    stored one, or the one found on the first flight), the last plan's reshaping under motor
+    limits (so a periodic run reshapes once) and the touchdown postures of the last few angles."""
+
+    swing: SwingShape | None = None
+    fit: np.ndarray | None = None
+    postures: dict = field(default_factory=dict)
+
+
 @dataclass(frozen=True, eq=False)
 class Controller:
     """The controller of a step (SI units, paper coordinates).
@@ -54,7 +68,8 @@ class Controller:
         The template.
     touchdown_angle : float
         [rad] the SLIP's touchdown angle.
-    options : RunOptions
+    plan : RunPlan
+        Every choice of the run, resolved (:func:`~biped_slip.running.plan.resolve_plan`).
     model_error : float
         The fraction by which ``model``'s hip mass is off from the simulated robot's (0: exact).
     law : str or ControlLaw
@@ -65,15 +80,12 @@ class Controller:
     target_posture : array or None
         The touchdown posture planned flights land in (paper coordinates).
     motor_plan : the dynamic extension's theta*(t) (:class:`~biped_slip.control.series.MotorPlan`).
-    memory : dict
-        What the controller carries from one flight to the next (the last plan's reshaping under
-        motor limits, so a periodic run reshapes once).
+    memory : FlightMemory
+        What the controller carries from one flight to the next.
     policy : TerrainPolicy or None
-        The terrain policy (:class:`~biped_slip.terrain.policy.TerrainPolicy`): each flight's
+        The terrain policy (:class:`~biped_slip.template.policy.TerrainPolicy`): each flight's
         touchdown angle and each stance's SLIP (rest length, energy regulation); None: the gait's
         angle and SLIP always.
-    late_landing : str
-        "lower" or "reach" (:attr:`~biped_slip.running.options.RunOptions.late_landing`).
     known_ground : Ground or None
         The ground the planner may read (sighted: it plans each landing on the ground under the
         predicted landing point); None (default): blind, it plans on the ground it stands on.
@@ -82,20 +94,19 @@ class Controller:
     model: Biped
     slip: SlipParams
     touchdown_angle: float
-    options: RunOptions
+    plan: RunPlan
     model_error: float = 0.0
     law: object = "paper"
     flight: str = "planned"
     target_posture: np.ndarray | None = None
     motor_plan: object = None
-    memory: dict = field(default_factory=dict)
+    memory: FlightMemory = field(default_factory=FlightMemory)
     policy: TerrainPolicy | None = None
-    late_landing: str = "lower"
     known_ground: Ground | None = None
 
     def __post_init__(self):
-        if self.late_landing not in ("lower", "reach"):
-            raise ParameterError(f"late_landing = {self.late_landing!r}: lower or reach")
+        if not isinstance(self.plan, RunPlan):
+            raise ParameterError(f"plan = {self.plan!r}: a RunPlan (biped_slip.running.plan.resolve_plan)")
         if isinstance(self.law, str) and self.law not in LAWS:
             raise ParameterError(f"law = {self.law!r}: one of {', '.join(LAWS)}, or a ControlLaw")
         if not isinstance(self.law, str) and not callable(self.law):
@@ -109,21 +120,19 @@ class Controller:
         if self.flight == "planned":
             if self.target_posture is None:
                 raise ParameterError("a planned flight needs the touchdown posture it lands in (target_posture=...)")
-            self.model.motor_index(self.options.orientation_motor)  # names the motors if unknown
+            self.model.motor_index(self.plan.orientation_motor)  # names the motors if unknown
 
     def posture_for(self, alpha: float):
         """The touchdown posture (paper coordinates) with the model's CoM at (l0, ``alpha`` [rad])
-        from the landing foot, nearest the SRDF posture ``options.posture`` (the last few kept)."""
+        from the landing foot, nearest the SRDF posture ``plan.posture`` (the last few kept)."""
         if alpha == self.touchdown_angle and self.target_posture is not None:
             return self.target_posture
-        cache = self.memory.setdefault("postures", {})
+        cache = self.memory.postures
         if alpha not in cache:
-            from ..initial_state import InitialStateOptions, solve_touchdown_posture
-
             if len(cache) > 8:
                 cache.clear()
             cache[alpha] = solve_touchdown_posture(
-                self.model, self.slip.leg_length, alpha, InitialStateOptions(posture=self.options.posture)
+                self.model, self.slip.leg_length, alpha, InitialStateOptions(posture=self.plan.posture)
             )
         return cache[alpha]
 
@@ -150,13 +159,11 @@ class Controller:
         """(the stance law applied to ``robot``, the callback that gives it the SLIP's state or None);
         ``shift_profile``: the planned null-space shift of "minimax-planned"; ``slip``: the SLIP the
         stance synchronizes with (default: the controller's)."""
-        o = self.options
+        o = self.plan
         slip = slip or self.slip
         if not isinstance(self.law, str):
             return self.law, None
         if self.law == "dynamic-extension":
-            from ..control.series import SeriesTracking
-
             return SeriesTracking(self.model, self.motor_plan), None
         kwargs: dict = {"allocation": o.allocation, "shift_profile": shift_profile}
         if self.law == "qp":

@@ -1,10 +1,11 @@
 """The flight of a step: passive (motors off, the paper's step) or planned and tracked (running).
 
-A planned flight follows its plan until the planned touchdown (or the swing foot's contact); a
-foot still above the ground then flies on until it touches, lowered at
-:data:`~biped_slip.defaults.LATE_DESCENT_SPEED`. From ``options.guide_foot_from`` of the flight on,
-the landing foot may be guided along its predicted world path (``options.guide_foot``). A flight is
-a list of pieces (:class:`~biped_slip.sim.flight.FlightSolution`), each with its law.
+A planned flight (:class:`PlannedFlight`) follows its plan until the planned touchdown (or the
+swing foot's contact); a foot still above the ground then flies on until it touches, under the late
+law. From ``plan.guide_foot_from`` of the flight on, the landing foot may be guided along its
+predicted world path (``plan.guide_foot``); the landing's decisions are
+:mod:`biped_slip.running.landing`'s. A flight is a list of pieces
+(:class:`~biped_slip.sim.flight.FlightSolution`), each with its law.
 """
 
 from __future__ import annotations
@@ -14,22 +15,17 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import (
-    FootGuidedTracking,
-    ShapeTracking,
-    predict_foot_path,
-    predict_foot_position,
-)
-from ..control.plans import QuinticPlan
-from ..control.reaching import ReachingTracking
+from ..control.flight import ShapeTracking, predict_foot_position
+from ..control.plant import MotorsOff
 from ..errors import SlipFallError
-from ..model import Biped
+from ..robot.model import Biped
 from ..sim.flight import simulate_robot_flight
 from ..sim.touchdown import landing_foot_state
-from ..slip import flight_time_to_height, polar_to_cartesian
+from ..template.coordinates import polar_to_cartesian
 from ..terrain.ground import FLAT, Ground
 from ..terrain.pushes import pushed_velocity
 from .controller import Controller
+from .landing import aim, ballistic, com_state, guided_law, late_law, should_guide, tripped
 from .planning import FlightPlan, plan_controller_flight
 from .stance import StanceOutcome
 from .state import StepState
@@ -63,12 +59,6 @@ class FlightOutcome:
         return y[:nf, -1], y[nf : 2 * nf, -1]
 
 
-def ballistic(state, dt: float, gravity: float) -> np.ndarray:
-    """A CoM state [x, y, vx, vy] carried ``dt`` [s] along its parabola."""
-    x, y, vx, vy = state
-    return np.array([x + vx * dt, y + vy * dt - 0.5 * gravity * dt * dt, vx, vy - gravity * dt])
-
-
 def simulate_flight(
     robot: Biped, controller: Controller, stance: StanceOutcome, state: StepState, ground: Ground = FLAT, pushes=()
 ) -> FlightOutcome:
@@ -87,241 +77,145 @@ def simulate_flight(
     slip_c[:2] += state.foot
     if controller.flight == "passive":
         fl = simulate_robot_flight(
-            robot, qf0, vf0, slip_c, slip, controller.touchdown_angle, controller.options.simulation, t0=t0, record=True
+            robot, qf0, vf0, slip_c, slip, controller.touchdown_angle, controller.plan.simulation, t0=t0, record=True
         )
         out = FlightOutcome([fl], [fl_law(robot)], fl.end, None)
     else:
         a_takeoff = robot.stance_to_flight(qe, stance.final_accelerations)[1]  # the stance's, at take-off
-        out = _fly_with_pushes(robot, controller, state, qf0, vf0, a_takeoff, slip_c, t0, ground, pushes)
-        if out.landed and not ground.flat and _tripped(robot, out.pieces[-1].y[:, -1], ground):
+        out = PlannedFlight(robot, controller, state, ground, pushes).fly(qf0, vf0, a_takeoff, slip_c, t0)
+        if out.landed and not ground.flat and tripped(robot, out.pieces[-1].y[:, -1], ground):
             out.end = "landing_foot_tripped"
     _outputs(robot, controller, out, state, t0, ground)
     return out
 
 
-class _Pushed(Exception):
-    """A flight piece reached a push: the state ``y`` at time ``t`` and the law that flew it."""
-
-    def __init__(self, y, t: float, law):
-        super().__init__()
-        self.y, self.t, self.law = y, t, law
-
-
-def _fly_with_pushes(robot, controller, state, qf, vf, a, slip_c, t0, ground, pushes) -> FlightOutcome:
-    """The planned flight from (qf, vf) at ``t0`` [s, step time], planned anew after each push."""
-    nf = robot.flight_model.nv
-    pieces, laws, felt = [], [], []
-    local = [p for p in pushes if p.time >= state.time + t0]
-    hip = robot.frame_id("hip_mass", flight=True)
-    while True:
-        aim = _aim(controller, qf, vf, state.foot_y)
-        try:
-            plan = plan_controller_flight(controller, qf, vf, a, *aim)
-        except SlipFallError:
-            return FlightOutcome(pieces, laws, "no_flight", None, quantities={"pushes_felt": tuple(felt)})
-        stop = local[0].time - state.time if local else None
-        try:
-            out = _fly_plan(robot, controller, plan, qf, vf, slip_c, t0, ground, aim, stop, pieces, laws)
-        except _Pushed as hit:
-            push = local.pop(0)
-            q, v = hit.y[:nf], hit.y[nf : 2 * nf]
-            a = np.asarray(hit.law(q, v, hit.t), float)  # the accelerations the new plan starts from
-            vf = pushed_velocity(robot.flight_model, q, v, hip, push.impulse)
-            qf, t0 = q, hit.t
-            slip_c = com_state(robot, qf, vf)  # the SLIP beside flies on from the measured CoM
-            felt.append(push.impulse)
-            continue
-        out.quantities["touchdown_angle"] = aim[0]
-        out.quantities["pushes_felt"] = tuple(felt)
-        return out
-
-
-def com_state(biped: Biped, qf, vf) -> np.ndarray:
-    """[x, y, vx, vy] [m, m/s] of ``biped``'s CoM in the world from its flight state (qf, vf)."""
-    m = biped.flight_model
-    d = m.createData()
-    pin.centerOfMass(m, d, qf, vf)
-    return np.r_[d.com[0][:2], d.vcom[0][:2]]
-
-
-def _aim(controller: Controller, qf, vf, height: float):
-    """(touchdown angle [rad], its posture, the ground height [m] the landing is planned on): the
-    controller's, or its terrain policy's choice for the CoM state at take-off above the ground the
-    landing is planned on: the one it stands on (``height`` [m], blind), or, with ``controller.known_ground``, the
-    ground under the predicted landing point (a few fixed-point passes: the landing point moves
-    with the ground's height)."""
-    policy = controller.policy
-    if policy is None:
-        return controller.touchdown_angle, controller.target_posture, 0.0
-    com = com_state(controller.model, qf, vf)
-    slip = controller.slip
-    alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
-    known = controller.known_ground
-    for _ in range(SIGHTED_PASSES if known is not None else 0):
-        try:
-            T = flight_time_to_height(com[1] - height, com[3], slip.leg_length * np.cos(alpha), slip.gravity)
-        except SlipFallError:
-            break
-        landing = known.height(float(com[0] + com[2] * T + slip.leg_length * np.sin(alpha)))
-        if landing == height:
-            break
-        height = landing
-        alpha = policy.touchdown_angle(slip, com - np.array([0.0, height, 0.0, 0.0]))
-    return alpha, controller.posture_for(alpha), height
-
-
-#: Fixed-point passes of a sighted controller's landing height (each a deadbeat search).
-SIGHTED_PASSES = 4
-
-
 def fl_law(robot: Biped):
     """The passive flight's law (motors off), as :func:`simulate_robot_flight` builds it."""
-    from ..control.plant import MotorsOff
-
     return MotorsOff(robot.flight_model, robot.flight_springs.torque, robot.n_motors)
 
 
-def _lowering(controller: Controller, shape: QuinticPlan, y, t: float, t0: float):
-    """The law that lowers a landing foot still above the ground at the planned touchdown (time
-    ``t``, flight state ``y``): it holds the foot's position and lowers it at
-    :data:`~biped_slip.defaults.LATE_DESCENT_SPEED` (a shape plan would hold it in the air while
-    the body falls)."""
-    from scipy.interpolate import make_interp_spline
+@dataclass
+class _Pushed:
+    """Where a push ended a flight piece: the flight state ``y``, the time ``t`` [s] and the law."""
 
-    model, o = controller.model, controller.options
-    nf = model.flight_model.nv
-    foot = landing_foot_state(model, y[:nf], y[nf : 2 * nf])[0]
-    tau = t - t0
-    hold = make_interp_spline(np.linspace(tau - 1e-2, tau, 4), np.tile(foot, (4, 1)), k=3)
-    return FootGuidedTracking(model, shape, hold, t, t0, o.shape_frequency, o.shape_damping)
+    y: np.ndarray
+    t: float
+    law: object
 
 
-def _fly_plan(
-    robot: Biped,
-    controller: Controller,
-    plan: FlightPlan,
-    qf,
-    vf,
-    slip_c,
-    t0: float,
-    ground: Ground,
-    aim,
-    stop: float | None = None,
-    pieces: list | None = None,
-    laws: list | None = None,
-) -> FlightOutcome:
-    """The planned flight, in pieces (appended to ``pieces`` and ``laws``): until ``guide_foot_from``
-    of it, guided or not from there to the planned touchdown, then, while the foot is still up,
-    lowered or reaching (``late_landing``). A flight that reaches ``stop`` [s] (a push) raises
-    :class:`_Pushed` there."""
-    o, model = controller.options, controller.model
-    sim, nf = o.simulation, robot.flight_model.nv
-    tracking = ShapeTracking(model, plan.shape, t0, o.shape_frequency, o.shape_damping)
-    shape = controller.on_robot(robot, tracking)
-    # the run reads the SLIP from the pieces' states: none is flown on alone
-    common = dict(
-        trailing_foot_terminal=True,
-        touchdown_margin=o.contact_tolerance,
-        record=True,
-        complete_slip=False,
-        ground=ground,
-        slip_ground=aim[2],
-    )
-    t_plan = t0 + plan.duration
-    guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
-    pieces = [] if pieces is None else pieces
-    laws = [] if laws is None else laws
+class PlannedFlight:
+    """One planned flight of ``robot`` under ``controller`` from a step's take-off, over ``ground``,
+    in pieces (each a :class:`~biped_slip.sim.flight.FlightSolution`, kept with its law in
+    :attr:`pieces` and :attr:`laws`): until ``plan.guide_foot_from`` of the plan, guided or not from
+    there to the planned touchdown, then, while the foot is still up, the late law
+    (:func:`~biped_slip.running.landing.late_law`). A push (``pushes``, run times) ends the piece it
+    falls in, and the rest of the flight is planned anew from the pushed state."""
 
-    def fly(y, t, law, t_end=None, **kw):
+    def __init__(self, robot: Biped, controller: Controller, state: StepState, ground: Ground, pushes=()):
+        self.robot, self.controller, self.state, self.ground = robot, controller, state, ground
+        self.pushes = tuple(pushes)
+        self.pieces: list = []
+        self.laws: list = []
+        self.felt: list = []
+        self.nf = robot.flight_model.nv
+
+    def fly(self, qf, vf, a, slip_c, t0: float) -> FlightOutcome:
+        """The flight from the flight model's (qf, vf) at ``t0`` [s, step time], its accelerations
+        ``a`` there (the plan's start) and the SLIP beside at ``slip_c`` [x, y, vx, vy]."""
+        robot, controller, state = self.robot, self.controller, self.state
+        pending = [p for p in self.pushes if p.time >= state.time + t0]
+        hip = robot.frame_id("hip_mass", flight=True)
+        while True:
+            target = aim(controller, qf, vf, state.foot_y)
+            try:
+                plan = plan_controller_flight(controller, qf, vf, a, *target)
+            except SlipFallError:
+                return FlightOutcome(
+                    self.pieces, self.laws, "no_flight", None, quantities={"pushes_felt": tuple(self.felt)}
+                )
+            stop = pending[0].time - state.time if pending else None
+            out = self._fly_plan(plan, qf, vf, slip_c, t0, target, stop)
+            if isinstance(out, FlightOutcome):
+                out.quantities["touchdown_angle"] = target[0]
+                out.quantities["pushes_felt"] = tuple(self.felt)
+                return out
+            push = pending.pop(0)
+            q, v = out.y[: self.nf], out.y[self.nf : 2 * self.nf]
+            a = np.asarray(out.law(q, v, out.t), float)  # the accelerations the new plan starts from
+            vf = pushed_velocity(robot.flight_model, q, v, hip, push.impulse)
+            qf, t0 = q, out.t
+            slip_c = com_state(robot, qf, vf)  # the SLIP beside flies on from the measured CoM
+            self.felt.append(push.impulse)
+
+    def _piece(self, y, t: float, law, target, t_end=None, stop=None, margin=None):
+        """Fly one piece from (y, t) under ``law`` until ``t_end`` [s] or an event, or until the
+        push at ``stop`` [s] where it falls inside; returns (state, time, end, whether the push
+        ended it)."""
+        p, nf = self.controller.plan, self.nf
         pushed = stop is not None and t <= stop and (t_end is None or stop < t_end)
-        if pushed:
-            t_end = stop
         fl = simulate_robot_flight(
-            robot,
+            self.robot,
             y[:nf],
             y[nf : 2 * nf],
             y[2 * nf :],
-            controller.slip,
-            aim[0],
-            sim,
+            self.controller.slip,
+            target[0],
+            p.simulation,
             t,
             law,
-            t_end=t_end,
-            **kw,
+            t_end=stop if pushed else t_end,
+            trailing_foot_terminal=True,
+            touchdown_margin=p.contact_tolerance if margin is None else margin,
+            record=True,
+            complete_slip=False,  # the run reads the SLIP from the pieces' states: none flies on alone
+            ground=self.ground,
+            slip_ground=target[2],
         )
-        pieces.append(fl)
-        laws.append(law)
-        if pushed and fl.end == "planned_touchdown":
-            raise _Pushed(fl.y[:, -1], float(fl.t[-1]), law)
-        return fl.y[:, -1], float(fl.t[-1]), fl.end
+        self.pieces.append(fl)
+        self.laws.append(law)
+        return fl.y[:, -1], float(fl.t[-1]), fl.end, pushed and fl.end == "planned_touchdown"
 
-    y, t = np.concatenate([qf, vf, slip_c]), t0
-    law = shape
-    if o.guide_foot == "never":
-        y, t, end = fly(y, t, law, t_plan, **common)
-    else:
-        start = o.guide_foot_from * plan.duration
-        y, t, end = fly(y, t, law, t0 + start, **common)
-        if end != "planned_touchdown":
-            return FlightOutcome(pieces, laws, end, plan, quantities=guidance)
+    def _fly_plan(self, plan: FlightPlan, qf, vf, slip_c, t0: float, target, stop):
+        """The outcome of the planned flight, or :class:`_Pushed` where the push at ``stop`` [s]
+        ended it first."""
+        robot, controller = self.robot, self.controller
+        p, model, nf = controller.plan, controller.model, self.nf
+        tracking = ShapeTracking(model, plan.shape, t0, p.shape_frequency, p.shape_damping)
+        law = controller.on_robot(robot, tracking)
+        t_plan = t0 + plan.duration
+        guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
+        y, t = np.concatenate([qf, vf, slip_c]), t0
+        check = None if p.guide_foot == "never" else p.guide_foot_from * plan.duration
+        for t_end in (t_plan,) if check is None else (t0 + check, t_plan):
+            y, t, end, pushed = self._piece(y, t, law, target, t_end, stop)
+            if pushed:
+                return _Pushed(y, t, law)
+            if end != "planned_touchdown":
+                return FlightOutcome(self.pieces, self.laws, end, plan, quantities=guidance)
+            if t_end != t_plan:  # from here the landing foot may follow its predicted world path
+                foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
+                offset = foot - predict_foot_position(model, plan.shape, qf, vf, check)
+                guide = should_guide(p.guide_foot, offset, p.guide_foot_tolerance)
+                guidance.update(
+                    foot_path_offset=tuple(offset.tolist()),
+                    foot_path_deviation=float(np.linalg.norm(offset)),
+                    foot_guided=bool(guide),
+                )
+                if guide:
+                    q, v = y[:nf], y[nf : 2 * nf]
+                    guided = guided_law(controller, plan.shape, qf, vf, check, t, t0, q, v, tracking(q, v, t))
+                    law = controller.on_robot(robot, guided)
         foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
-        offset = foot - predict_foot_position(model, plan.shape, qf, vf, start)
-        deviation = float(np.linalg.norm(offset))
-        guidance["foot_path_offset"] = tuple(offset.tolist())
-        guide = {
-            "always": True,
-            "off_path": deviation > o.guide_foot_tolerance,
-            "late": offset[1] > o.guide_foot_tolerance,
-        }[o.guide_foot]
-        guidance.update(foot_path_deviation=deviation, foot_guided=bool(guide))
-        if guide:
-            path = predict_foot_path(model, plan.shape, qf, vf, start)
-            guided = FootGuidedTracking(model, plan.shape, path, t0 + start, t0, o.shape_frequency, o.shape_damping)
-            q, v = y[:nf], y[nf : 2 * nf]
-            guided.anchor(q, v, tracking(q, v, t))  # from the foot's state and commanded acceleration
-            law = controller.on_robot(robot, guided)
-        y, t, end = fly(y, t, law, t_plan, **common)
-    if end == "planned_touchdown":
-        foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
-        if foot[1] - ground.height(foot[0]) > o.contact_tolerance:  # late: lower the foot until it touches
-            if controller.late_landing == "reach":
-                law = controller.on_robot(robot, _reaching(controller, plan, y, t, law, aim[0]))
-            elif not guidance["foot_guided"]:
-                law = controller.on_robot(robot, _lowering(controller, plan.shape, y, t, t0))
-            y, t, more = fly(y, t, law, **dict(common, touchdown_margin=0.0))  # now any contact lands it
-            end = "landing_foot_late" if more == "robot_touchdown" else more
-        else:
-            end = "robot_touchdown"
-    return FlightOutcome(pieces, laws, end, plan, quantities=guidance)
-
-
-def _reaching(controller: Controller, plan: FlightPlan, y, t: float, law, alpha: float):
-    """The law that holds the landing leg at the angle ``alpha`` [rad] while the ground is not there
-    yet (``late_landing`` "reach"): the landing foot goes from its state at the planned touchdown
-    (time ``t``, flight state ``y``, the last law's acceleration) to l0 (sin alpha, -cos alpha)
-    from the ballistic CoM in ``reach_transition`` seconds and stays there
-    (:class:`~biped_slip.control.reaching.ReachingTracking`); the trailing knee comes to rest on its
-    touchdown angle."""
-    model, o, slip = controller.model, controller.options, controller.slip
-    nf, s = model.flight_model.nv, model.shape_joints
-    q, v = y[:nf], y[nf : 2 * nf]
-    a = np.asarray(law(q, v, t), float)
-    end = plan.shape(plan.duration)[0]
-    hold = QuinticPlan.between(o.reach_transition, (q[s], v[s], a[s]), (end, 0.0 * end, 0.0 * end))
-    com = com_state(model, q, v)
-    reach = slip.leg_length * np.array([np.sin(alpha), -np.cos(alpha)])
-    reaching = ReachingTracking(model, hold, com, reach, t, slip.gravity, o.shape_frequency, o.shape_damping)
-    reaching.anchor(q, v, a)
-    return reaching
-
-
-def _tripped(robot: Biped, y, ground: Ground) -> bool:
-    """Whether the landing foot's contact is on a step's face: the ground just ahead of or behind
-    the foot is more than 1 mm above it (the contact event found a height jump, not a floor)."""
-    nf = robot.flight_model.nv
-    foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
-    top = max(ground.height(foot[0] - 1e-6), ground.height(foot[0] + 1e-6))
-    return bool(foot[1] < top - 1e-3)
+        if foot[1] - self.ground.height(foot[0]) <= p.contact_tolerance:
+            return FlightOutcome(self.pieces, self.laws, "robot_touchdown", plan, quantities=guidance)
+        # late: the late law flies on until any contact lands the foot
+        late = late_law(controller, plan, y, t, t0, law, target[0], guidance["foot_guided"])
+        law = late if late is law else controller.on_robot(robot, late)
+        y, t, more, pushed = self._piece(y, t, law, target, stop=stop, margin=0.0)
+        if pushed:
+            return _Pushed(y, t, law)
+        end = "landing_foot_late" if more == "robot_touchdown" else more
+        return FlightOutcome(self.pieces, self.laws, end, plan, quantities=guidance)
 
 
 def _outputs(

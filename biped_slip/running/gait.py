@@ -12,18 +12,20 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from ..control import biped_law
 from ..control.flight import flight_orientation
+from ..control.laws import biped_law
 from ..defaults import ROBOT_GAIT_TOLERANCE
 from ..errors import SlipFallError
-from ..gait import PeriodicGait, central_jacobian, find_periodic_gait
-from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
-from ..model import Biped
+from ..robot.initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
+from ..robot.model import Biped
+from ..robot.variations import without_limits
 from ..sim.stance import simulate_robot_stance
-from ..slip import polar_to_cartesian
+from ..template.coordinates import polar_to_cartesian
+from ..template.gait import PeriodicGait, central_jacobian, find_periodic_gait
 from .controller import Controller
 from .options import RunOptions
-from .planning import flight_shape, plan_flight
+from .plan import RunPlan, resolve_plan
+from .planning import PlanSettings, flight_shape, plan_flight
 from .state import StepState
 from .step import StepOutcome, run_step
 
@@ -34,23 +36,31 @@ def _touchdown(gait: PeriodicGait):
     return x, polar_to_cartesian(*x)[2:]
 
 
-def running_controller(biped: Biped, gait: PeriodicGait, target_posture, options: RunOptions) -> Controller:
-    """The exact-model running controller on ``gait``, planning its flights toward ``target_posture``
-    (with the clearance swing asked for, the shape stored for the gait, as every run path's)."""
-    from .swing import attach_stored_swing
+def gait_plan(biped: Biped, gait: PeriodicGait, options: RunOptions, tolerance: float | None = None):
+    """(the flat world's plan of ``options`` on the continuous engine, its stored swing shape); with
+    ``tolerance``, the periodic gait's: the pure shape plan (no foot guidance, whose path is the
+    same) integrated at rtol = atol = ``tolerance``."""
+    plan, shape = resolve_plan(options, biped, gait, engine="continuous", rough=False)
+    if tolerance is not None:
+        simulation = replace(plan.simulation, rtol=tolerance, atol=tolerance)
+        plan = replace(plan, guide_foot="never", simulation=simulation)
+    return plan, shape
 
-    controller = Controller(
-        biped, gait.params, gait.touchdown_angle, options, target_posture=np.asarray(target_posture)
-    )
-    return attach_stored_swing(controller, gait, rough=False)
+
+def running_controller(biped: Biped, gait: PeriodicGait, target_posture, plan: RunPlan, shape=None) -> Controller:
+    """The exact-model running controller on ``gait`` under ``plan``, planning its flights toward
+    ``target_posture`` (flying the stored swing shape ``shape``, where the plan has one)."""
+    controller = Controller(biped, gait.params, gait.touchdown_angle, plan, target_posture=np.asarray(target_posture))
+    controller.memory.swing = shape
+    return controller
 
 
-def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, options: RunOptions = RunOptions()):
+def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, plan: RunPlan):
     """The orientation miss [rad] at the next touchdown of the pure quintic plan (no bump), from
     the touchdown state (posture, least-kinetic-energy rates with H_G = ``H``): what H must zero."""
     x, v = _touchdown(gait)
     qd = touchdown_velocity(biped, posture, v, angular_momentum=H)
-    stance = simulate_robot_stance(biped, posture, qd, x, gait.params, options.simulation)
+    stance = simulate_robot_stance(biped, posture, qd, x, gait.params, plan.simulation)
     if stance.end != "takeoff":
         raise SlipFallError(f"the stance from H_G = {H:.4g} kg m^2/s ends by {stance.end}")
     n = biped.n
@@ -58,22 +68,12 @@ def orientation_miss(biped: Biped, gait: PeriodicGait, posture, H: float, option
     law = biped_law(biped, gait.params)
     a = biped.stance_to_flight(qe, law(qe, ve))[1]
     qf, vf = biped.stance_to_flight(qe, ve)
-    plan = plan_flight(
-        biped,
-        qf,
-        vf,
-        gait.params,
-        gait.touchdown_angle,
-        posture,
-        a,
-        options.orientation_motor,
-        options.swing_fold,
-        fit_to_limits=False,
-    )
-    bump = np.array(plan.shape.bump)
-    bump[biped.shape_index(options.orientation_motor)] = 0.0  # the pure plan: only the fold, if any
-    theta1 = flight_shape(biped, *(biped.T @ biped.relabel(z) for z in (plan.target_q, plan.target_qd)))[3]
-    return flight_orientation(biped, plan.shape.with_bump(bump), float(qf[2]), plan.angular_momentum) - theta1
+    settings = PlanSettings(plan.orientation_motor, plan.swing_fold, fit_to_limits=False)
+    flight = plan_flight(biped, qf, vf, gait.params, gait.touchdown_angle, posture, a, settings)
+    bump = np.array(flight.shape.bump)
+    bump[biped.shape_index(plan.orientation_motor)] = 0.0  # the pure plan: only the fold, if any
+    theta1 = flight_shape(biped, *(biped.T @ biped.relabel(z) for z in (flight.target_q, flight.target_qd)))[3]
+    return flight_orientation(biped, flight.shape.with_bump(bump), float(qf[2]), flight.angular_momentum) - theta1
 
 
 @dataclass
@@ -132,16 +132,12 @@ def find_robot_gait(
     """
     from scipy.optimize import brentq
 
-    from ..model_variations import without_limits
-
     biped = without_limits(biped)
     gait = gait or find_periodic_gait()
     # the gait is the pure shape plan's fixed point (the foot guidance follows the same path)
-    options = replace(
-        options, guide_foot="never", simulation=replace(options.simulation, rtol=tolerance, atol=tolerance)
-    )
+    plan, shape = gait_plan(biped, gait, options, tolerance)
     x, v = _touchdown(gait)
-    posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=options.posture))
+    posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=plan.posture))
     H0 = float(
         pin.computeCentroidalMomentum(
             biped.model, biped.data, *biped.to_pinocchio(posture, touchdown_velocity(biped, posture, v))
@@ -149,7 +145,7 @@ def find_robot_gait(
     )
 
     def miss(H):
-        return orientation_miss(biped, gait, posture, H, options)
+        return orientation_miss(biped, gait, posture, H, plan)
 
     # bracket the root from the least-kinetic-energy H_G outwards
     lo, hi, f_lo = H0, None, miss(H0)
@@ -172,20 +168,23 @@ def find_robot_gait(
     H = brentq(miss, lo, hi, xtol=1e-12, rtol=1e-14)
     rates = touchdown_velocity(biped, posture, v, angular_momentum=H)
     out = RobotGait(gait, posture, rates, float(H))
-    step = run_step(biped, running_controller(biped, gait, posture, options), StepState(posture, rates))
+    step = run_step(biped, running_controller(biped, gait, posture, plan, shape), StepState(posture, rates))
     if step.touchdown is not None:
         out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - posture, step.touchdown.qd - rates])))
     out.step = step.summary.to_dict()
     if with_stability:
-        out.eigenvalues = step_map_eigenvalues(biped, out, options)
+        out.eigenvalues = step_map_eigenvalues(biped, out, plan, shape)
     return out
 
 
-def step_map(biped: Biped, robot_gait: RobotGait, state, options: RunOptions = RunOptions()) -> np.ndarray:
+def step_map(biped: Biped, robot_gait: RobotGait, state, plan: RunPlan | None = None, shape=None) -> np.ndarray:
     """The robot's step-to-step map: touchdown state [q, qd] (paper coordinates) -> the next
-    touchdown state (relabelled), with the running controller (retargeting to the gait's posture)."""
+    touchdown state (relabelled), with the running controller of ``plan`` (default: the default
+    options' flat plan; ``shape`` its swing shape) retargeting to the gait's posture."""
     n = biped.n
-    controller = running_controller(biped, robot_gait.gait, robot_gait.posture, options)
+    if plan is None:
+        plan, shape = gait_plan(biped, robot_gait.gait, RunOptions())
+    controller = running_controller(biped, robot_gait.gait, robot_gait.posture, plan, shape)
     s: StepOutcome = run_step(biped, controller, StepState(state[:n], state[n:]))
     if s.touchdown is None:
         raise SlipFallError(f"the step from the perturbed state ended by {s.summary.end}")
@@ -193,10 +192,11 @@ def step_map(biped: Biped, robot_gait: RobotGait, state, options: RunOptions = R
 
 
 def step_map_eigenvalues(
-    biped: Biped, robot_gait: RobotGait, options: RunOptions = RunOptions(), step: float = 1e-6
+    biped: Biped, robot_gait: RobotGait, plan: RunPlan | None = None, shape=None, step: float = 1e-6
 ) -> np.ndarray:
-    """Eigenvalues of the step map's Jacobian at the gait (central differences, 2 n steps)."""
+    """Eigenvalues of the step map's Jacobian at the gait (central differences, 2 n steps) under
+    ``plan`` (default: as :func:`step_map`)."""
     J = central_jacobian(
-        lambda x: step_map(biped, robot_gait, x, options), np.r_[robot_gait.posture, robot_gait.rates], step
+        lambda x: step_map(biped, robot_gait, x, plan, shape), np.r_[robot_gait.posture, robot_gait.rates], step
     )
     return np.linalg.eigvals(J)

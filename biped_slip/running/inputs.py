@@ -6,16 +6,16 @@ a user's description by the paths of its URDF and SRDF.
 
 from __future__ import annotations
 
-from ..assets import VARIANTS
 from ..errors import ParameterError
-from ..gait import PeriodicGait, find_periodic_gait
-from ..model import Biped, build_biped
-from ..records import ActuatorLimits, TorsoTask
-from ..slip import SlipParams
+from ..robot.assets import VARIANTS
+from ..robot.model import Biped, build_biped
+from ..robot.records import ActuatorLimits, TorsoTask
+from ..template.gait import PeriodicGait, find_periodic_gait
+from ..template.slip import SlipParams
 
 
 def robot_inputs(biped: Biped) -> dict:
-    """The arguments of :func:`~biped_slip.model.build_biped` that rebuild ``biped``."""
+    """The arguments of :func:`~biped_slip.robot.model.build_biped` that rebuild ``biped``."""
     shipped = biped.description.urdf_path in {f.urdf_path for f in VARIANTS.values()}
     o = biped.options
     return {
@@ -49,7 +49,7 @@ def build_robot(inputs: dict) -> Biped:
 
 
 def gait_inputs(gait: PeriodicGait) -> dict:
-    """The arguments of :func:`~biped_slip.gait.find_periodic_gait` that find ``gait`` again."""
+    """The arguments of :func:`~biped_slip.template.gait.find_periodic_gait` that find ``gait`` again."""
     p = gait.params
     return {
         "speed": gait.speed,

@@ -19,9 +19,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..control.allocation import allocation_weights
-from ..model import Biped
+from ..robot.model import Biped
 from ..sim.stance import simulate_robot_stance
-from ..slip import simulate_slip_stance
+from ..template.slip import simulate_slip_stance
 from .controller import Controller
 from .state import StepState
 
@@ -67,11 +67,11 @@ def plan_shift_profile(
     from scipy.optimize import minimize
 
     slip = controller.slip
-    T = simulate_slip_stance(slip, np.asarray(slip_start, float), controller.options.simulation).duration
+    T = simulate_slip_stance(slip, np.asarray(slip_start, float), controller.plan.simulation).duration
     if not (math.isfinite(T) and T > 0):
         T = 0.05
     times = np.linspace(0.0, T, max(int(knots), 2))
-    opts = replace(controller.options.simulation, max_step=T / samples)
+    opts = replace(controller.plan.simulation, max_step=T / samples)
     w = np.array(allocation_weights(controller.model.motor_limits, robot.n_motors))
     count = [0]
 

@@ -17,15 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..control import biped_law
+from .. import defaults
 from ..control.flight import close_orientation, flight_angular_momentum, predict_flight_torques
+from ..control.laws import biped_law
 from ..control.plans import QuinticPlan
 from ..defaults import FOLD_MOTOR, RUN_POSTURE
 from ..errors import ParameterError
-from ..gait import PeriodicGait
-from ..initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
-from ..model import Biped
-from ..slip import SlipParams, flight_time_to_height, touchdown_state
+from ..robot.actuators import utilization
+from ..robot.initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity
+from ..robot.model import Biped
+from ..template.gait import PeriodicGait
+from ..template.slip import SlipParams, flight_time_to_height, touchdown_state
+from .swing import SwingShape, shape_swing, swing_is_clear
 
 
 @dataclass(frozen=True)
@@ -64,13 +67,13 @@ def touchdown_accelerations(biped: Biped, slip: SlipParams, q, qd) -> np.ndarray
     return law(*biped.to_pinocchio(q, qd)).copy()
 
 
-def target_in_flight_labels(controller: Biped, slip: SlipParams, q_t, qd_t):
+def target_in_flight_labels(model: Biped, slip: SlipParams, q_t, qd_t):
     """The touchdown target (posture, rates, the stance law's accelerations there) as the shape and
     base orientation of the flight that ends in it (the landing leg is the flight model's swing leg)."""
-    a_t = touchdown_accelerations(controller, slip, q_t, qd_t)
-    q_old, qd_old = controller.relabel(q_t), controller.relabel(qd_t)
-    a_old = controller.T @ controller.relabel(controller.T_inv @ a_t)
-    return flight_shape(controller, controller.T @ q_old, controller.T @ qd_old, a_old)
+    a_t = touchdown_accelerations(model, slip, q_t, qd_t)
+    q_old, qd_old = model.relabel(q_t), model.relabel(qd_t)
+    a_old = model.T @ model.relabel(model.T_inv @ a_t)
+    return flight_shape(model, model.T @ q_old, model.T @ qd_old, a_old)
 
 
 def plan_controller_flight(
@@ -84,13 +87,13 @@ def plan_controller_flight(
 ) -> FlightPlan:
     """:func:`plan_flight` with everything else from ``controller`` (a
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
-    posture, options and plan memory); a policy's ``touchdown_angle`` [rad] and ``target_posture``
-    replace the controller's, and ``ground_height`` [m] is the ground the plan lands on. With
-    ``options.swing`` "clearance", every plan takes the run's swing shape, kept in the controller's
-    memory: the one stored for the robot's gait, given at the controller's making
-    (:func:`~biped_slip.running.swing.attach_stored_swing`), or one found on the run's first flight
-    (:func:`~biped_slip.running.swing.run_swing`)."""
-    o = controller.options
+    posture, plan and memory); a policy's ``touchdown_angle`` [rad] and ``target_posture`` replace
+    the controller's, and ``ground_height`` [m] is the ground the plan lands on. With
+    ``plan.swing`` "clearance", every plan takes the run's swing shape, kept in the controller's
+    memory: the one stored for the robot's gait (given at the controller's making, where the plan
+    was resolved), or one found on the run's first flight (:func:`run_swing`)."""
+    o = controller.plan
+    settings = PlanSettings.of(o)
 
     def plan(swing=None) -> FlightPlan:
         return plan_flight(
@@ -101,61 +104,80 @@ def plan_controller_flight(
             controller.touchdown_angle if touchdown_angle is None else touchdown_angle,
             controller.target_posture if target_posture is None else target_posture,
             accelerations_at_takeoff,
-            o.orientation_motor,
-            o.swing_fold,
+            settings,
             memory=controller.memory,
-            fold_limit=o.fold_limit,
-            limit_margin=o.limit_margin,
-            fit_iterations=o.plan_fit_iterations,
             ground_height=ground_height,
             swing=swing,
         )
 
     if o.swing != "clearance":
         return plan()
-    if "swing" not in controller.memory:
-        from .swing import run_swing
+    if controller.memory.swing is None:
+        controller.memory.swing = run_swing(controller, plan(), qf, vf)
+    return plan(controller.memory.swing)
 
-        controller.memory["swing"] = run_swing(controller, plan(), qf, vf)
-    return plan(controller.memory["swing"])
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """How a flight is planned (SI units, angles in rad).
+
+    orientation_motor : the motor whose shape coordinate's bump closes the orientation ("auto":
+    the robot's). swing_fold [rad] : a bump on the landing leg's knee
+    (:data:`~biped_slip.defaults.FOLD_MOTOR`; negative: more flexion at mid-flight), so its foot
+    clears the ground when the flight is low. fold_limit [rad] : the deepest fold tried where the
+    orientation bump alone does not close the orientation (None: the fold as given). limit_margin :
+    under motor limits, a plan whose predicted torques take more than this share of a bound is
+    reshaped, in at most ``fit_iterations`` Nelder-Mead iterations; ``fit_to_limits`` False keeps
+    the plain plan."""
+
+    orientation_motor: str = "auto"
+    swing_fold: float = 0.0
+    fold_limit: float | None = None
+    limit_margin: float = defaults.LIMIT_MARGIN
+    fit_iterations: int = defaults.PLAN_FIT_ITERATIONS
+    fit_to_limits: bool = True
+
+    @classmethod
+    def of(cls, plan, fit_to_limits: bool = True) -> "PlanSettings":
+        """The settings of a :class:`~biped_slip.running.plan.RunPlan`."""
+        return cls(
+            plan.orientation_motor,
+            plan.swing_fold,
+            plan.fold_limit,
+            plan.limit_margin,
+            plan.plan_fit_iterations,
+            fit_to_limits,
+        )
 
 
 def plan_flight(
-    controller: Biped,
+    model: Biped,
     qf,
     vf,
     slip: SlipParams,
     touchdown_angle: float,
     target_posture,
     accelerations_at_takeoff,
-    orientation_motor: str = "auto",
-    swing_fold: float = 0.0,
-    memory: dict | None = None,
-    limit_margin: float = 0.98,
-    fit_to_limits: bool = True,
-    fit_iterations: int = 150,
+    settings: PlanSettings = PlanSettings(),
+    memory=None,
     ground_height: float = 0.0,
-    fold_limit: float | None = None,
     swing=None,
 ) -> FlightPlan:
-    """Plan the flight from the flight model's take-off state (qf, vf), on the controller's model.
+    """Plan the flight from the flight model's take-off state (qf, vf), on the controller's ``model``.
 
     accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the plan's
-    start acceleration. orientation_motor : the motor whose shape coordinate's bump closes the
-    orientation. swing_fold [rad] : a bump on the landing leg's knee
-    (:data:`~biped_slip.defaults.FOLD_MOTOR`; negative: more flexion at mid-flight), so its foot
-    clears the ground when the flight is low. fold_limit [rad] : where the orientation bump alone
-    cannot close the orientation (:func:`~biped_slip.control.flight.close_orientation` leaves a
-    miss), the fold deepens in steps of :data:`FOLD_STEP` down to this, the first that closes it
-    kept (where none does, the fold as given: a deeper fold that only missed less lost a known 2 cm
-    step up at 7 m/s): a folded leg turns the body differently, and a swing leg left far behind by an
-    impact stance needs it (None: the fold as given).
+    start acceleration. settings : :class:`PlanSettings`. Where the orientation bump alone cannot
+    close the orientation (:func:`~biped_slip.control.flight.close_orientation` leaves a miss), the
+    swing fold deepens in steps of :data:`FOLD_STEP` down to ``settings.fold_limit``, the first
+    that closes it kept (where none does, the fold as given): a folded leg turns the body
+    differently, and a swing leg left far behind by an impact stance needs it.
 
-    Under motor limits, a plan whose predicted torques take more than ``limit_margin`` of a bound
-    is reshaped (:func:`fit_plan_to_limits`; ``memory`` carries the last reshaping to the next
-    flight); ``fit_to_limits`` False keeps the plain plan (the periodic gait's search: its fixed
-    point is the plain plan's, and a reshaping keeps the end states). ``ground_height`` [m]: the
-    ground the landing is planned on (a blind controller: the one it stands on). ``swing``: a
+    Under motor limits, a plan whose predicted torques take more than ``settings.limit_margin`` of
+    a bound is reshaped (:func:`fit_plan_to_limits`; ``memory``, a
+    :class:`~biped_slip.running.controller.FlightMemory`, carries the last reshaping to the next
+    flight); ``settings.fit_to_limits`` False keeps the plain plan (the periodic gait's search: its
+    fixed point is the plain plan's, and a reshaping keeps the end states). ``ground_height`` [m]:
+    the ground the landing is planned on (a blind controller: the one it stands on). ``swing``: a
     :class:`~biped_slip.running.swing.SwingShape` each fold's plan takes where it still closes the
     orientation and keeps the feet clear (None: the plain plan).
 
@@ -163,25 +185,25 @@ def plan_flight(
     ------
     SlipFallError : the CoM's flight never comes down through the touchdown height.
     """
-    m = controller.flight_model
+    m = model.flight_model
     d = m.createData()
     pin.centerOfMass(m, d, qf, vf)
     c, vc = d.com[0][:2].copy(), d.vcom[0][:2].copy()
     g, l0 = slip.gravity, slip.leg_length
     T = flight_time_to_height(c[1] - ground_height, vc[1], l0 * math.cos(touchdown_angle), g)
     v_land = np.array([vc[0], vc[1] - g * T])
-    H = flight_angular_momentum(controller, qf, vf)
+    H = flight_angular_momentum(model, qf, vf)
     q_t = np.asarray(target_posture, float)
-    qd_t = touchdown_velocity(controller, q_t, v_land, angular_momentum=H)
-    s1, v1, a1, theta1 = target_in_flight_labels(controller, slip, q_t, qd_t)
-    s = controller.shape_joints
+    qd_t = touchdown_velocity(model, q_t, v_land, angular_momentum=H)
+    s1, v1, a1, theta1 = target_in_flight_labels(model, slip, q_t, qd_t)
+    s = model.shape_joints
     first, nearest = None, None
-    k_orient = controller.shape_index(orientation_motor)
-    for fold in fold_ladder(swing_fold, fold_limit):
+    k_orient = model.shape_index(settings.orientation_motor)
+    for fold in fold_ladder(settings.swing_fold, settings.fold_limit):
         bump = np.zeros(s.size)
-        bump[controller.shape_index(FOLD_MOTOR)] = fold
+        bump[model.shape_index(FOLD_MOTOR)] = fold
         plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
-        plan, miss, shaped, near = _closed(controller, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
+        plan, miss, shaped, near = _closed(model, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
         first = first or (plan, miss, fold, shaped)
         if near is not None and (nearest is None or abs(near[1]) < abs(nearest[1])):
             nearest = (*near, fold, True)
@@ -190,20 +212,20 @@ def plan_flight(
     else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse), or
         # the shaped plan that nearly closes it
         plan, miss, fold, shaped = first if nearest is None else nearest
-    if not fit_to_limits or not any(lim.torque_limited for lim in controller.motor_limits):
+    if not settings.fit_to_limits or not any(lim.torque_limited for lim in model.motor_limits):
         return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
     fit = fit_plan_to_limits(
-        controller,
+        model,
         plan,
         miss,
         qf,
         vf,
         float(theta1),
         H,
-        orientation_motor,
+        settings.orientation_motor,
         memory=memory,
-        target=limit_margin,
-        maxiter=fit_iterations,
+        target=settings.limit_margin,
+        maxiter=settings.fit_iterations,
     )
     return FlightPlan(
         T,
@@ -220,7 +242,7 @@ def plan_flight(
     )
 
 
-def _closed(controller: Biped, plan: QuinticPlan, qf, vf, H: float, theta: float, k_orient: int, swing, ground=0.0):
+def _closed(model: Biped, plan: QuinticPlan, qf, vf, H: float, theta: float, k_orient: int, swing, ground=0.0):
     """(plan, orientation miss [rad], shaped, near): ``plan`` with its orientation closed, with the
     swing shape ``swing`` (:class:`~biped_slip.running.swing.SwingShape`) where that closes too and
     keeps the feet clear of the ``ground`` [m] it lands on
@@ -228,14 +250,12 @@ def _closed(controller: Biped, plan: QuinticPlan, qf, vf, H: float, theta: float
     miss where it keeps the feet clear and misses by at most :data:`SHAPED_NEARLY_CLOSED` (else None)."""
     near = None
     if swing is not None:
-        from .swing import swing_is_clear
-
-        shaped, miss = close_orientation(controller, swing.apply(plan, k_orient), float(qf[2]), H, theta, k_orient)
-        if abs(miss) <= SHAPED_NEARLY_CLOSED and swing_is_clear(controller, shaped, qf, vf, ground):
+        shaped, miss = close_orientation(model, swing.apply(plan, k_orient), float(qf[2]), H, theta, k_orient)
+        if abs(miss) <= SHAPED_NEARLY_CLOSED and swing_is_clear(model, shaped, qf, vf, ground):
             if abs(miss) <= ORIENTATION_CLOSED:
                 return shaped, miss, True, None
             near = (shaped, miss)
-    closed, miss = close_orientation(controller, plan, float(qf[2]), H, theta, k_orient)
+    closed, miss = close_orientation(model, plan, float(qf[2]), H, theta, k_orient)
     return closed, miss, False, near
 
 
@@ -278,7 +298,7 @@ FIT_TERMS = 2
 
 
 def fit_plan_to_limits(
-    controller: Biped,
+    model: Biped,
     plan: QuinticPlan,
     miss: float,
     qf,
@@ -286,11 +306,11 @@ def fit_plan_to_limits(
     theta_target: float,
     H: float,
     orientation_motor: str = "auto",
-    memory: dict | None = None,
+    memory=None,
     target: float = 0.98,
     maxiter: int = 150,
 ) -> PlanFit:
-    """Reshape ``plan`` so that its torques stay within the controller's motor limits.
+    """Reshape ``plan`` so that its torques stay within the model's motor limits.
 
     The end states (take-off and touchdown: angles, rates, accelerations) are fixed, so the
     torques are continuous across both; what may change is how the shape moves between them: the
@@ -298,22 +318,21 @@ def fit_plan_to_limits(
     coordinate (:class:`~biped_slip.control.plans.QuinticPlan`'s ``terms``); the orientation
     motor's bump closes the orientation for each candidate. Nelder-Mead minimizes the largest
     share of a bound the predicted torques take
-    (:func:`~biped_slip.control.flight.predict_flight_torques`, :func:`~biped_slip.actuators.utilization`)
+    (:func:`~biped_slip.control.flight.predict_flight_torques`, :func:`~biped_slip.robot.actuators.utilization`)
     and stops once it is at most ``target`` (or what the fixed end states already take, if more),
     or after ``maxiter`` iterations.
 
-    ``memory`` (a dict the caller keeps across flights) starts the search from the last flight's
+    ``memory`` (a :class:`~biped_slip.running.controller.FlightMemory` the caller keeps across
+    flights; None: none) starts the search from the last flight's
     reshaping: a periodic run then fits in one evaluation. Where no reshaping gets below 1 (an end
     state already beyond a bound), the best found is returned: the flight law then saturates.
     """
     from scipy.optimize import minimize
 
-    from ..actuators import utilization
-
-    limits = controller.motor_limits
-    s = controller.shape_joints
+    limits = model.motor_limits
+    s = model.shape_joints
     m = s.size
-    k_orient = controller.shape_index(orientation_motor)
+    k_orient = model.shape_index(orientation_motor)
     free = [i for i in range(m) if i != k_orient]
     n_terms = FIT_TERMS
 
@@ -322,12 +341,10 @@ def fit_plan_to_limits(
         bump[free] += p[: len(free)]
         terms = np.zeros((n_terms, m))
         terms[:, :] = p[len(free) :].reshape(n_terms, m)
-        return close_orientation(
-            controller, plan.with_bump(bump).with_terms(terms), float(qf[2]), H, theta_target, k_orient
-        )
+        return close_orientation(model, plan.with_bump(bump).with_terms(terms), float(qf[2]), H, theta_target, k_orient)
 
     def shares(candidate) -> np.ndarray:
-        _, u, omega = predict_flight_torques(controller, candidate, qf, vf)
+        _, u, omega = predict_flight_torques(model, candidate, qf, vf)
         return np.max(utilization(limits, u, omega), axis=1)
 
     def share(candidate) -> float:
@@ -356,7 +373,7 @@ def fit_plan_to_limits(
         return value
 
     n_p = len(free) + n_terms * m
-    start = memory.get("fit") if memory else None
+    start = memory.fit if memory is not None else None
     x0 = start if start is not None and len(start) == n_p else np.zeros(n_p)
     try:
         cost(x0)
@@ -366,7 +383,7 @@ def fit_plan_to_limits(
     if best["p"] is None:  # nothing beat the plan as it was
         return PlanFit(plan, miss, base, False, best["n"])
     if memory is not None:
-        memory["fit"] = best["p"]
+        memory.fit = best["p"]
     value = share(best["plan"])
     return PlanFit(best["plan"], float(best["miss"]), value, True, best["n"])
 
@@ -375,13 +392,13 @@ def _simplex(x0, step: float) -> np.ndarray:
     return np.vstack([x0] + [x0 + step * e for e in np.eye(x0.size)])
 
 
-def controller_touchdown_posture(controller: Biped, gait: PeriodicGait, posture: str = RUN_POSTURE):
-    """The touchdown posture (paper coordinates) a controller plans toward: the one that puts *its
+def controller_touchdown_posture(model: Biped, gait: PeriodicGait, posture: str = RUN_POSTURE):
+    """The touchdown posture (paper coordinates) a model plans toward: the one that puts *its
     model's* CoM at (l0, alpha_td) from the landing foot, nearest the SRDF posture ``posture``. On
-    the exact model it is the robot gait's posture; a controller with a 5 % heavier hip aiming at
+    the exact model it is the robot gait's posture; a model with a 5 % heavier hip aiming at
     the true model's posture would plan its foot 2.8 mm below the ground."""
     return solve_touchdown_posture(
-        controller, gait.params.leg_length, gait.touchdown_angle, InitialStateOptions(posture=posture)
+        model, gait.params.leg_length, gait.touchdown_angle, InitialStateOptions(posture=posture)
     )
 
 
@@ -398,3 +415,24 @@ def perturbed_touchdown(gait: PeriodicGait, apex_rise: float) -> np.ndarray:
             f"{h_td:.3f} m with some forward speed left"
         )
     return touchdown_state(p, gait.touchdown_angle, math.sqrt(2 * kinetic), -math.sqrt(2 * p.gravity * (h_apex - h_td)))
+
+
+def run_swing(controller, plain, qf, vf) -> SwingShape:
+    """The swing shape found on a run's first flight, the closed plain plan ``plain`` (a
+    :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf), where the run was given no
+    stored one: :func:`~biped_slip.running.swing.shape_swing` on it at ``plan.swing_clearance``
+    (minutes)."""
+    o, model = controller.plan, controller.model
+    theta = float(target_in_flight_labels(model, controller.slip, plain.target_q, plain.target_qd)[3])
+    k_orient = model.shape_index(o.orientation_motor)
+    return shape_swing(
+        model,
+        plain.shape,
+        qf,
+        vf,
+        theta,
+        plain.angular_momentum,
+        k_orient,
+        o.swing_torque_factor,
+        o.swing_clearance,
+    )

@@ -1,7 +1,7 @@
 """One result type for a step and for a run (a run is a sequence of steps), one file format, one loader.
 
 A :class:`Result` holds the robot it ran (its summary), the inputs that rerun it (``inputs``: the
-robot, the gait, the controller's options; :func:`~biped_slip.running.runs.replay`), one
+robot, the gait, the controller's options; :func:`~biped_slip.plant.replay.replay`), one
 :class:`~biped_slip.running.summary.StepSummary` per simulated step, why it ended, and the trajectory
 at the solver's samples (:data:`TRAJECTORY`, world frame) with the SLIP's own track
 (:data:`SLIP_TRACK`).
@@ -37,6 +37,8 @@ import numpy as np
 
 from ..errors import OutputError
 from ..json_tools import plain, write_json
+from ..robot.actuators import utilization
+from ..robot.records import ActuatorLimits
 from .step import SAMPLE_KEYS, SLIP_KEYS
 from .summary import StepSummary
 
@@ -55,9 +57,9 @@ class Result:
     Attributes
     ----------
     kind : "step" (one step from a gait's touchdown) or "run" (many steps).
-    robot : the robot's summary (:meth:`~biped_slip.model.Biped.summary`).
+    robot : the robot's summary (:meth:`~biped_slip.robot.model.Biped.summary`).
     inputs : everything that reruns it (robot, gait, steps, perturbations, options).
-    gait : the SLIP gait (:meth:`~biped_slip.gait.PeriodicGait.to_dict`).
+    gait : the SLIP gait (:meth:`~biped_slip.template.gait.PeriodicGait.to_dict`).
     steps : one :class:`StepSummary` per simulated step; the last one may have failed.
     steps_requested : how many steps were asked for.
     end : "completed" when every step completed, else the event that ended the last one.
@@ -104,11 +106,8 @@ class Result:
 
     def utilization(self, limits=None) -> np.ndarray:
         """(N, nu) how much of its bound each sampled torque takes (1: at the bound;
-        :func:`~biped_slip.actuators.utilization`), against ``limits`` (one ActuatorLimits per
+        :func:`~biped_slip.robot.actuators.utilization`), against ``limits`` (one ActuatorLimits per
         motor; default: the robot's own)."""
-        from ..actuators import utilization
-        from ..records import ActuatorLimits
-
         if limits is None:
             limits = [ActuatorLimits.from_dict(m.get("limits")) for m in self.robot["motors"]]
         return utilization(limits, self.arrays["u"], self.arrays["rotor_speed"])

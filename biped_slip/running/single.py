@@ -15,17 +15,19 @@ import numpy as np
 import pinocchio as pin
 
 from .. import defaults
-from ..com_polar import com_polar
-from ..dynamics import least_kinetic_energy_rates
+from ..control.series import link_model, plan_motor_angles
 from ..errors import ParameterError, UnreachableError
-from ..gait import PeriodicGait, find_periodic_gait
-from ..initial_state import InitialStateOptions, initial_state, solve_touchdown_posture
-from ..model import Biped
+from ..robot.com_polar import com_polar
+from ..robot.dynamics import least_kinetic_energy_rates
+from ..robot.initial_state import InitialStateOptions, initial_state, solve_touchdown_posture
+from ..robot.model import Biped
 from ..sim.options import SimulationOptions
-from ..slip import polar_to_cartesian
+from ..template.coordinates import polar_to_cartesian
+from ..template.gait import PeriodicGait, find_periodic_gait
 from .controller import LAWS, Controller
 from .inputs import gait_inputs, robot_inputs
 from .options import RunOptions
+from .plan import resolve_plan
 from .result import Result
 from .state import StepState
 from .step import run_step
@@ -48,7 +50,7 @@ def simulate_step(
 
     Parameters
     ----------
-    gait : the periodic SLIP gait (default: :func:`~biped_slip.gait.find_periodic_gait` at 10 m/s,
+    gait : the periodic SLIP gait (default: :func:`~biped_slip.template.gait.find_periodic_gait` at 10 m/s,
         0.33 rad).
     q0 : explicit touchdown posture (paper coordinates) instead of the IK; the SLIP then starts
         from the robot's own CoM state (paper's law only).
@@ -109,7 +111,8 @@ def simulate_step(
             p = com_polar(biped.model, biped.model.createData(), *biped.to_pinocchio(q, qd))
             slip_td = np.array([p.rho, p.gamma, p.rho_dot, p.gamma_dot])
     flight = "passive" if with_flight else "none"
-    controller = Controller(biped, slip, gait.touchdown_angle, run_options, law=law, flight=flight, motor_plan=plan)
+    run_plan, _ = resolve_plan(run_options, biped, gait)
+    controller = Controller(biped, slip, gait.touchdown_angle, run_plan, law=law, flight=flight, motor_plan=plan)
     outcome = run_step(biped, controller, StepState(q, qd), slip_start=slip_td)
     arrays = {**outcome.samples, **outcome.slip_track}
     inputs = {
@@ -134,8 +137,6 @@ def link_touchdown_state(biped: Biped, gait: PeriodicGait, initial: InitialState
     """(q_link, v_link) in the series robot's link model's coordinates: the IK posture and the
     least-kinetic-energy link rates with the SLIP's CoM velocity, without rotor inertia (what the
     series robot's links are; the motors sit beyond the springs)."""
-    from ..control.series import link_model
-
     links, _ = link_model(biped)
     slip = gait.params
     x = np.array([slip.leg_length, *gait.section_state])
@@ -160,8 +161,6 @@ def _series_touchdown(biped: Biped, gait: PeriodicGait, initial: InitialStateOpt
     the motors on theta*(0), theta*'(0) (plus ``motor_offset``), so the springs carry, at touchdown,
     the pre-load tau_s*(0) that the paper's law asks of the no-spring robot's motors. Returns
     (q, qd, the SLIP's start state from the robot's CoM, the motor plan)."""
-    from ..control.series import link_model, plan_motor_angles
-
     links, _ = link_model(biped)  # raises the clear error for a robot without series springs
     if np.any(biped.springs.k <= 0):
         raise ParameterError(

@@ -13,15 +13,17 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..com_polar import com_polar, polar_arrays
 from ..control import ControlLaw
 from ..control.allocation import MINIMAX_PLANNED
-from ..dynamics import frame_position, ground_force
-from ..model import Biped
+from ..robot.com_polar import com_polar
+from ..robot.dynamics import frame_position, ground_force
+from ..robot.model import Biped
 from ..sim.stance import StanceSolution, simulate_robot_stance
-from ..slip import polar_to_cartesian, rest_length_at, slip_stance_reference
+from ..template.coordinates import polar_arrays, polar_to_cartesian
+from ..template.slip import rest_length_at, slip_stance_reference
 from ..terrain.ground import FLAT, Ground
 from .controller import Controller
+from .null_space import plan_shift_profile
 from .state import StepState
 from .summary import limit_quantities, normal_force_quantities, peaks, per_motor, work
 
@@ -73,15 +75,13 @@ def simulate_stance(
         H = pin.computeCentroidalMomentum(model, model.createData(), qp, vp).angular[2]
         slip = controller.policy.stance_slip(slip, slip_start, float(H))
     plan = None
-    if controller.options.allocation == MINIMAX_PLANNED and controller.law in ("paper", "qp"):
-        from .null_space import plan_shift_profile
-
-        o = controller.options
+    if controller.plan.allocation == MINIMAX_PLANNED and controller.law in ("paper", "qp"):
+        o = controller.plan
         plan = plan_shift_profile(
             robot, controller, state, slip_start, knots=o.null_space_knots, maxiter=o.null_space_iterations
         )
     law, on_slip_state = controller.stance_law(robot, shift_profile=None if plan is None else plan.profile, slip=slip)
-    opts = controller.options.simulation
+    opts = controller.plan.simulation
     stance = simulate_robot_stance(
         robot,
         state.q,

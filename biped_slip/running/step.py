@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..model import Biped
+from ..robot.model import Biped
 from ..sim.touchdown import Touchdown, touch_down
 from ..terrain.ground import FLAT, Ground
 from ..terrain.pushes import pushed_velocity
@@ -79,7 +79,7 @@ def run_step(
         flight = simulate_flight(robot, controller, stance, state, ground, pushes)
     touchdown = None
     if flight is not None and flight.landed:
-        touchdown = touch_down(robot, *flight.final_state, controller.options.impact_speed_tolerance)
+        touchdown = touch_down(robot, *flight.final_state, controller.plan.impact_speed_tolerance)
     summary = _summary(robot, controller, state, stance, flight, touchdown)
     samples = _concatenate(stance.samples, flight.samples if flight is not None else {}, SAMPLE_KEYS)
     slip_track = _concatenate(stance.slip_track, flight.slip_track if flight is not None else {}, SLIP_KEYS)

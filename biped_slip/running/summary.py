@@ -14,7 +14,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..control.qp import at_bounds
 from ..json_tools import plain
+from ..robot.actuators import bounds_at
 from ..sim.events import Event
 
 #: Per-motor quantities: tuples, one value per motor.
@@ -296,9 +298,6 @@ def limit_quantities(limits, t: np.ndarray, u: np.ndarray, omega: np.ndarray, ph
     """Per motor, the time [s] at a torque bound (``saturated_time_<phase>``) and, over the
     samples ``t`` (N,) with torques ``u`` and rotor speeds ``omega`` (N, nu), the time above the
     speed bound (``over_speed_time_<phase>``): trapezoids of the indicators."""
-    from ..actuators import bounds_at
-    from ..control.qp import at_bounds
-
     nu = u.shape[1] if u.ndim == 2 else 0
     if not limits or t.size < 2 or not any(lim.limited for lim in limits):
         zero = (0.0,) * nu

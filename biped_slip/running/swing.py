@@ -19,8 +19,8 @@ speed (from :data:`SPEED_FROM` up) plus :data:`DISTANCE_WEIGHT` times the larges
 distance of a meeting point from the landing point, subject to: the predicted flight torques at
 most ``torque_factor`` times the plain plan's, the landing foot above ``clearance`` until its last
 descent and never below its landing height before touchdown, and the trailing foot never below
-the ground it left. The shapes of the robustness study's gaits are stored (:func:`stored_swing`,
-:func:`store_swing`), so that every machine and every run path flies the same one. A flight whose shaped plan would
+the ground it left. The shapes of the robustness study's gaits are stored (:func:`gait_swing`,
+:func:`~biped_slip.studies.swing_store.store_swing`), so that every machine and every run path flies the same one. A flight whose shaped plan would
 put a foot below its ground (one far from the flight the shape was found on: after an impact, or
 planned anew from mid-flight after a push) flies its plain plan (:func:`swing_is_clear`).
 """
@@ -33,9 +33,7 @@ import numpy as np
 
 from ..control.flight import close_orientation, predict_feet, predict_flight_torques
 from ..control.plans import QuinticPlan
-from ..defaults import SWINGS
-from ..errors import ParameterError
-from ..model import Biped
+from ..robot.model import Biped
 
 #: [m] the heights above the landing point at which a higher ground would meet the foot: the
 #: meeting points' distance from the landing point is scored at all, their speed from
@@ -70,7 +68,7 @@ class SwingShape:
     point (shaped); peak_torque, plain_peak_torque : [N m] the largest predicted motor torque of
     the flight, shaped and plain; evaluations : the flights predicted in the search; qf, vf : the
     take-off state (flight model) it was found on; stored : read from ``swing_shapes.json`` (False:
-    found by this run)."""
+    found by this run); clearance : [m] the clearance it was found at (None: not recorded)."""
 
     bump: np.ndarray
     terms: np.ndarray
@@ -83,6 +81,7 @@ class SwingShape:
     qf: tuple = ()
     vf: tuple = ()
     stored: bool = False
+    clearance: float | None = None
 
     def apply(self, plan: QuinticPlan, orientation_coordinate: int) -> QuinticPlan:
         """``plan`` with this swing (the orientation coordinate's bump left as it was)."""
@@ -105,6 +104,7 @@ class SwingShape:
             "plain_peak_torque": self.plain_peak_torque,
             "evaluations": self.evaluations,
             "stored": self.stored,
+            "clearance": self.clearance,
         }
 
 
@@ -122,19 +122,8 @@ def swing_from_dict(data: dict) -> SwingShape:
         tuple(data["qf"]),
         tuple(data["vf"]),
         stored=True,
+        clearance=data.get("clearance"),
     )
-
-
-def check_swing(swing: str, torque_factor: float, clearance: float | None) -> None:
-    """A clear error for swing options out of range."""
-    if swing not in SWINGS:
-        raise ParameterError(f"swing = {swing!r}: one of {', '.join(SWINGS)}")
-    if not (isinstance(torque_factor, (int, float)) and 1 <= torque_factor < np.inf):
-        raise ParameterError(
-            f"swing_torque_factor = {torque_factor!r}: a finite factor >= 1 of the plain swing's torque"
-        )
-    if clearance is not None and not (isinstance(clearance, (int, float)) and 0 < clearance < 0.5):
-        raise ParameterError(f"swing_clearance = {clearance!r} m: None or a height in (0, 0.5)")
 
 
 def meetings(t, landing, heights=MEET_HEIGHTS):
@@ -170,19 +159,19 @@ def _clearance_miss(landing, trailing, clearance: float) -> float:
 
 
 def swing_is_clear(
-    controller: Biped, plan: QuinticPlan, qf, vf, ground_height: float = -np.inf, samples: int = SAMPLES
+    model: Biped, plan: QuinticPlan, qf, vf, ground_height: float = -np.inf, samples: int = SAMPLES
 ) -> bool:
     """Whether ``plan`` keeps the landing foot above its landing height until touchdown and the
     trailing foot above the height it starts at or ``ground_height`` [m], whichever is lower (a
     plan from mid-flight, after a push: the trailing foot may come down toward the ground), within
     :data:`CLEAR_TOLERANCE`."""
-    _, landing, trailing, _ = predict_feet(controller, plan, qf, vf, samples)
+    _, landing, trailing, _ = predict_feet(model, plan, qf, vf, samples)
     landing_dip, trailing_dip = _dips(landing, trailing, min(float(trailing[0, 1]), ground_height))
     return landing_dip < CLEAR_TOLERANCE and trailing_dip < CLEAR_TOLERANCE
 
 
 def shape_swing(
-    controller: Biped,
+    model: Biped,
     plan: QuinticPlan,
     qf,
     vf,
@@ -191,12 +180,13 @@ def shape_swing(
     orientation_coordinate: int,
     torque_factor: float = 3.0,
     clearance: float = DEFAULT_CLEARANCE,
-    maxiter: int = MAX_ITERATIONS,
+    maxiter: int | None = None,
 ) -> SwingShape:
     """The swing shape for the flight of the closed plain ``plan`` from the take-off state (qf, vf)
-    on the controller's model (``theta_target`` [rad] the touchdown orientation, ``angular_momentum``
+    on the model's model (``theta_target`` [rad] the touchdown orientation, ``angular_momentum``
     [kg m^2/s] its H_G, ``orientation_coordinate`` the shape coordinate whose bump closes it). See
-    the module's docstring for the objective and the constraints."""
+    the module's docstring for the objective and the constraints; ``maxiter``: the Nelder-Mead
+    iterations at most (None: :data:`MAX_ITERATIONS`)."""
     from scipy.optimize import minimize
 
     m = plan.bump.size
@@ -210,14 +200,12 @@ def shape_swing(
     def shaped(p):
         swing = SwingShape(*unpack(p), (), (), (), 0.0, 0.0, 0)
         candidate = swing.apply(plan, orientation_coordinate)
-        return close_orientation(
-            controller, candidate, float(qf[2]), angular_momentum, theta_target, orientation_coordinate
-        )
+        return close_orientation(model, candidate, float(qf[2]), angular_momentum, theta_target, orientation_coordinate)
 
     def score(candidate):
-        t, landing, trailing, _ = predict_feet(controller, candidate, qf, vf, SAMPLES)
+        t, landing, trailing, _ = predict_feet(model, candidate, qf, vf, SAMPLES)
         _, speeds, distances = meetings(t, landing)
-        torque = float(np.max(np.abs(predict_flight_torques(controller, candidate, qf, vf)[1])))
+        torque = float(np.max(np.abs(predict_flight_torques(model, candidate, qf, vf)[1])))
         return speeds, distances, torque, _clearance_miss(landing, trailing, clearance)
 
     plain_speeds, _, plain_torque, _ = score(plan)
@@ -241,6 +229,7 @@ def shape_swing(
         return value
 
     simplex = np.vstack([x0] + [x0 + 0.3 * e for e in np.eye(x0.size)])
+    maxiter = MAX_ITERATIONS if maxiter is None else maxiter
     minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "initial_simplex": simplex})
     bump, terms = unpack(best["p"])
     return SwingShape(
@@ -257,7 +246,7 @@ def shape_swing(
     )
 
 
-#: The stored swing shapes (:func:`stored_swing`), found by :func:`store_swing`.
+#: The stored swing shapes (:func:`gait_swing`), found by :func:`~biped_slip.studies.swing_store.store_swing`.
 STORE = "swing_shapes.json"
 
 
@@ -291,29 +280,6 @@ def _entry_matches(entry: dict, digest: str, torque_factor: float, clearance: fl
     )
 
 
-def stored_swing(model: Biped, gait, options, rough: bool) -> SwingShape | None:
-    """The stored shape a run of the controller's ``model`` at ``gait`` (a
-    :class:`~biped_slip.gait.PeriodicGait`) flies with ``options`` (a
-    :class:`~biped_slip.running.options.RunOptions`) on a world that is ``rough`` or not: with
-    ``swing`` "clearance" any stored for that gait, with "auto" on a rough world a default one, else
-    None (with "clearance" the run then finds its own on its first flight, :func:`run_swing`).
-    Every run path looks its shape up here, so each flies the same one whatever its first take-off."""
-    o = options
-    if o.swing == "fold" or (o.swing == "auto" and not rough):
-        return None
-    return gait_swing(model, gait.vx, gait.touchdown_angle, o.swing_torque_factor, o.swing_clearance, o.swing == "auto")
-
-
-def attach_stored_swing(controller, gait, rough: bool):
-    """``controller`` (a :class:`~biped_slip.running.controller.Controller` on ``gait``) given the
-    stored shape its options fly (:func:`stored_swing`), so that its first flight does not search for
-    one; returned for chaining."""
-    shape = stored_swing(controller.model, gait, controller.options, rough)
-    if shape is not None:
-        controller.memory["swing"] = shape
-    return controller
-
-
 def gait_swing(
     biped: Biped,
     speed: float,
@@ -341,86 +307,3 @@ def _same_gait(entry: dict, speed: float, touchdown_angle: float) -> bool:
     return bool(np.isclose(entry["speed"], speed, rtol=0, atol=1e-9)) and bool(
         np.isclose(entry["touchdown_angle"], touchdown_angle, rtol=0, atol=1e-9)
     )
-
-
-def run_swing(controller, plain, qf, vf) -> SwingShape:
-    """The swing shape found on a run's first flight, the closed plain plan ``plain`` (a
-    :class:`~biped_slip.running.planning.FlightPlan`) from (qf, vf), where the run was given no
-    stored one (:func:`stored_swing`): :func:`shape_swing` on it (1.5 to 4 minutes;
-    ``swing_clearance`` None: :data:`DEFAULT_CLEARANCE`)."""
-    from .planning import target_in_flight_labels
-
-    o, model = controller.options, controller.model
-    theta = float(target_in_flight_labels(model, controller.slip, plain.target_q, plain.target_qd)[3])
-    k_orient = model.shape_index(o.orientation_motor)
-    return shape_swing(
-        model,
-        plain.shape,
-        qf,
-        vf,
-        theta,
-        plain.angular_momentum,
-        k_orient,
-        o.swing_torque_factor,
-        DEFAULT_CLEARANCE if o.swing_clearance is None else o.swing_clearance,
-        maxiter=MAX_ITERATIONS,
-    )
-
-
-def store_swing(
-    variant: str = "parallel",
-    speed: float = 10.0,
-    touchdown_angle: float = 0.33,
-    torque_factor: float = 3.0,
-    clearance: float = DEFAULT_CLEARANCE,
-    default: bool | None = None,
-) -> dict:
-    """Find the swing shape of ``variant``'s default run at ``speed`` [m/s] and ``touchdown_angle``
-    [rad] (its first flight) and store it in ``swing_shapes.json`` (replacing any stored for the
-    same robot, options and gait); ``default``: the "auto" swing flies it on a rough world (set it
-    where the robustness study shows it surviving more than the fold; None: the replaced entry's,
-    False for a new one). Returns the entry. A developer's tool: the file is part of the package."""
-    import json
-
-    from ..gait import find_periodic_gait
-    from ..model import build_biped
-    from .options import RunOptions
-    from .runs import run
-
-    biped = build_biped(variant)
-    gait = find_periodic_gait(speed, touchdown_angle=touchdown_angle)
-    options = RunOptions(swing="clearance", swing_torque_factor=torque_factor, swing_clearance=clearance)
-    path = _store_path()
-    data = json.loads(path.read_text())
-    digest = _robot_digest(biped)
-    same = [
-        _entry_matches(e, digest, torque_factor, clearance) and _same_gait(e, speed, touchdown_angle)
-        for e in data["shapes"]
-    ]
-    kept = [e for e, s in zip(data["shapes"], same) if not s]
-    if default is None:
-        default = any(e["default"] for e, s in zip(data["shapes"], same) if s)
-    path.write_text(json.dumps({**data, "shapes": kept}, indent=1) + "\n")  # so the run finds it anew
-    found = run(biped, gait, steps=1, options=options).extra["swing"]
-    found.pop("stored")
-    entry = {
-        "robot": digest,
-        "variant": variant,
-        "speed": speed,
-        "touchdown_angle": touchdown_angle,
-        "torque_factor": torque_factor,
-        "clearance": clearance,
-        "default": default,
-        **found,
-    }
-    path.write_text(json.dumps({**data, "shapes": [*kept, entry]}, indent=1) + "\n")
-    return entry
-
-
-if __name__ == "__main__":  # python -m biped_slip.running.swing VARIANT [CLEARANCE [SPEED ANGLE]]
-    import sys
-
-    args = sys.argv[1:] or ["parallel"]
-    clearance = float(args[1]) if len(args) > 1 else DEFAULT_CLEARANCE
-    gait = {"speed": float(args[2]), "touchdown_angle": float(args[3])} if len(args) > 3 else {}
-    print(store_swing(args[0], clearance=clearance, **gait)["meet_speeds"])

@@ -43,7 +43,7 @@ class EventSpec:
 
     terminal : the phase ends there.  direction : -1 (falling through zero), +1 or 0 (both).
     check_at_start : a negative value at the phase's start ends the phase at t = 0 (terminal
-        events only; off where a negative start value means something else).
+    events only; off where a negative start value means something else).
     """
 
     name: str

@@ -18,9 +18,9 @@ from scipy.integrate import solve_ivp
 
 from ..control import ControlLaw
 from ..control.plant import MotorsOff
-from ..dynamics import frame_position
-from ..model import Biped
-from ..slip import SlipParams, simulate_slip_flight
+from ..robot.dynamics import frame_position
+from ..robot.model import Biped
+from ..template.slip import SlipParams, simulate_slip_flight
 from ..terrain.ground import FLAT, Ground
 from .events import Event, EventSpec, first_time, occurrences
 from .options import SimulationOptions
@@ -121,7 +121,7 @@ def simulate_robot_flight(
     slip_ground: float = 0.0,
 ) -> FlightSolution:
     """Integrate the flight from the flight model's (q, v) (Pinocchio coordinates, see
-    :meth:`~biped_slip.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
+    :meth:`~biped_slip.robot.model.Biped.stance_to_flight`) and the SLIP CoM [x, y, vx, vy]; times
     from ``t0`` [s]. ``law`` drives the motors (default: off).
 
     t_end : stop there [s] (the planned touchdown; ``end`` is then "planned_touchdown") unless the

@@ -15,12 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..com_polar import com_polar
-from ..control import ControlLaw, biped_law
-from ..dynamics import frame_position, ground_force
+from ..control import ControlLaw
+from ..control.laws import biped_law
 from ..errors import ParameterError
-from ..model import Biped
-from ..slip import (
+from ..robot.com_polar import com_polar
+from ..robot.dynamics import frame_position, ground_force
+from ..robot.model import Biped
+from ..template.slip import (
     SlipParams,
     rest_length_at,
     simulate_slip_stance,

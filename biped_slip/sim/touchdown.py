@@ -4,7 +4,7 @@
   model with the foot's planar Jacobian, restitution 0); the impulse and the kinetic energy lost
   are reported. A foot that arrives at rest (speed at most ``impact_speed_tolerance``) gets none.
 * Leg swap: the old swing foot D is the new stance foot A; the paper coordinates are relabelled
-  (:meth:`~biped_slip.model.Biped.relabel`: (q1, q2, q3, q4) -> (q3, q4, q1, q2), the swing thigh's
+  (:meth:`~biped_slip.robot.model.Biped.relabel`: (q1, q2, q3, q4) -> (q3, q4, q1, q2), the swing thigh's
   angle is the new stance thigh's, ...), and the same for the rates. Each knee spring belongs to
   the role (stance knee K_st, swing knee K_sw, as the paper has it), so the physical knees swap
   stiffness here: the elastic energy that this adds or removes is reported.
@@ -18,8 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..defaults import IMPACT_SPEED_TOLERANCE
-from ..dynamics import frame_motion
-from ..model import Biped
+from ..robot.dynamics import frame_motion
+from ..robot.model import Biped
 
 
 @dataclass(frozen=True)

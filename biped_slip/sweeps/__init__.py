@@ -22,28 +22,26 @@ file computes only the cases that are missing. A sweep holds its file for its wh
 * :mod:`~biped_slip.sweeps.storage` - the Parquet file and its lock
 * :mod:`~biped_slip.sweeps.execute` - :func:`run_sweep` on local processes or a Dask cluster
 
-Needs the ``sweeps`` extra (pandas, pyarrow, filelock; dask[distributed] for clusters).
+The names below are imported when first used.
 """
 
-from ..errors import SweepError
-from .cases import CONTROLLERS, PARAMETERS, CaseSpec, grid, parse_param
-from .evaluate import COLUMNS, PER_MOTOR, evaluate_case, motor_values
-from .execute import SweepReport, run_sweep
-from .storage import read_rows, write_rows
+from .._lazy import lazy_exports
 
-__all__ = [
-    "COLUMNS",
-    "CONTROLLERS",
-    "PARAMETERS",
-    "PER_MOTOR",
-    "CaseSpec",
-    "SweepError",
-    "SweepReport",
-    "evaluate_case",
-    "grid",
-    "motor_values",
-    "parse_param",
-    "read_rows",
-    "run_sweep",
-    "write_rows",
-]
+_EXPORTS = {
+    "SweepError": "..errors",
+    "CONTROLLERS": ".cases",
+    "PARAMETERS": ".cases",
+    "CaseSpec": ".cases",
+    "grid": ".cases",
+    "parse_param": ".cases",
+    "COLUMNS": ".evaluate",
+    "PER_MOTOR": ".evaluate",
+    "evaluate_case": ".evaluate",
+    "motor_values": ".evaluate",
+    "SweepReport": ".execute",
+    "run_sweep": ".execute",
+    "read_rows": ".storage",
+    "write_rows": ".storage",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

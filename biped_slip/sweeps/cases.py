@@ -11,6 +11,8 @@ from dataclasses import asdict, dataclass
 
 from .. import defaults
 from ..errors import ParameterError
+from ..robot.assets import VARIANTS
+from ..robot.records import ActuatorLimits
 
 #: The parameters a sweep can vary (CaseSpec fields), with their units.
 PARAMETERS = {
@@ -55,7 +57,7 @@ class CaseSpec:
     model_error : float
         (runs only) the controller's hip mass is off by this fraction from the robot's.
     torque_limit, speed_limit, power_limit, stall_torque, no_load_speed : float
-        every motor's limits, rotor side (:class:`~biped_slip.records.ActuatorLimits`; inf: none).
+        every motor's limits, rotor side (:class:`~biped_slip.robot.records.ActuatorLimits`; inf: none).
     law : str
         the stance law, "paper" (clipped to the limits) or "qp".
     enforce_limits : bool
@@ -85,8 +87,6 @@ class CaseSpec:
     urdf: str = ""  # a user's kneed-biped URDF (its SRDF beside it) instead of the variant's files
 
     def __post_init__(self):
-        from ..assets import VARIANTS
-
         if self.urdf:
             from pathlib import Path as _Path
 
@@ -124,9 +124,7 @@ class CaseSpec:
 
     @property
     def limits(self):
-        """Every motor's :class:`~biped_slip.records.ActuatorLimits`."""
-        from ..records import ActuatorLimits
-
+        """Every motor's :class:`~biped_slip.robot.records.ActuatorLimits`."""
         return ActuatorLimits(**{name: float(getattr(self, f)) for f, name in LIMIT_FIELDS.items()})
 
     def key(self) -> str:

@@ -16,6 +16,9 @@ import numpy as np
 
 from .. import defaults
 from ..errors import BipedSlipError, ParameterError
+from ..robot.model import build_biped
+from ..running import find_robot_gait, run, simulate_step
+from ..template.gait import find_periodic_gait
 from .cases import CaseSpec
 
 #: The conventional springs of a kneed biped that a sweep's stiffness fields set (series_stiffness:
@@ -67,8 +70,6 @@ def spring_overrides(biped, fields: dict) -> dict:
 
 @functools.lru_cache(maxsize=16)
 def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series, urdf="", limits=None):
-    from ..model import build_biped
-
     base = build_biped(variant, urdf_path=urdf or None)
     fields = dict(zip((*SPRING_FIELDS, "series_stiffness"), (hip, knee_st, knee_sw, series)))
     stiffness = spring_overrides(base, fields)
@@ -84,8 +85,6 @@ def _model(variant, gear_ratio, rotor_inertia, hip, knee_st, knee_sw, series, ur
 
 @functools.lru_cache(maxsize=64)
 def _gait(speed, touchdown_angle):
-    from ..gait import find_periodic_gait
-
     return find_periodic_gait(speed, touchdown_angle=touchdown_angle, with_stability=False)
 
 
@@ -93,8 +92,6 @@ def _gait(speed, touchdown_angle):
 def _robot_gait(model_key: tuple, gait_key: tuple):
     """The robot's periodic gait of a model and a SLIP gait (the same whatever the model error or
     the number of steps, so a sweep over those searches it once per worker)."""
-    from ..running import find_robot_gait
-
     return find_robot_gait(_model(*model_key), _gait(*gait_key))
 
 
@@ -116,8 +113,6 @@ def _summarize(spec: CaseSpec, biped) -> dict:
     gait = _gait(spec.speed, spec.touchdown_angle)
     weight = biped.total_mass * defaults.GRAVITY
     if spec.controller == "run":
-        from ..running import run
-
         r = run(
             biped,
             gait,
@@ -145,8 +140,6 @@ def _summarize(spec: CaseSpec, biped) -> dict:
             "peak_utilization": float(np.max(share)) if spec.limits.torque_limited else math.nan,
             "peak_rotor_speed": np.max(np.abs(r.arrays["rotor_speed"]), axis=0),
         }
-    from ..running import simulate_step
-
     law = "dynamic-extension" if spec.controller == "dynamic-extension" else spec.law
     result = simulate_step(biped, gait, law=law, with_flight=False)
     s = result.steps[0]

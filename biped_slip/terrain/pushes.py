@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ParameterError
+from ..robot.dynamics import frame_motion
+from .ground import colon_pairs
 
 
 @dataclass(frozen=True)
@@ -30,8 +32,6 @@ class Push:
 def parse_pushes(specs) -> tuple[Push, ...]:
     """Pushes from ``T:IMPULSE`` strings ([s]:[N s]; each may list several, comma-separated),
     sorted by time."""
-    from .ground import colon_pairs
-
     meaning = "--push is T:IMPULSE, a time [s] and a horizontal impulse [N s] on the hip"
     pushes = [Push(t, p) for spec in specs or () for t, p in colon_pairs(spec, meaning)]
     return tuple(sorted(pushes, key=lambda p: p.time))
@@ -44,8 +44,6 @@ def pushed_velocity(model, q, v, frame_id: int, impulse: float):
     import numpy as np
     import pinocchio as pin
 
-    from ..dynamics import frame_motion
-
     d = model.createData()
     _, _, J = frame_motion(model, d, frame_id, q)
     M = pin.crba(model, d, q)
@@ -56,3 +54,11 @@ def pushed_velocity(model, q, v, frame_id: int, impulse: float):
 def pushes_between(pushes, start: float, end: float) -> list:
     """The pushes with start <= time < end [s]."""
     return [p for p in pushes if start <= p.time < end]
+
+
+def check_pushes(pushes) -> tuple:
+    """``pushes`` as a tuple of :class:`Push`, sorted by time."""
+    pushes = tuple(pushes or ())
+    if not all(isinstance(p, Push) for p in pushes):
+        raise ParameterError(f"pushes = {pushes!r}: biped_slip.terrain.Push records")
+    return tuple(sorted(pushes, key=lambda p: p.time))
