@@ -139,10 +139,10 @@ LIMIT_MARGIN = 0.98
 #: blind 5 cm step down at 10 m/s the next flight needs 1.65)
 MAX_ORIENTATION_BUMP = 3.0
 PLAN_FIT_ITERATIONS = 150
-#: The trailing leg's knee motor, which keeps its plan while the landing foot is guided.
-TRAILING_KNEE_MOTOR = "stance_knee"
 #: [m/s] How fast a landing foot still above the ground after the planned touchdown is lowered.
 LATE_DESCENT_SPEED = 0.1
+#: [m/s] the largest change of the robot's speed a push may make (impulse / mass)
+MAX_PUSH_SPEED = 20.0
 #: the seed of a random ground (``run --ground-random``)
 GROUND_SEED = 0
 #: the terrain policy's share of the energy gap corrected per stance (1: all of it, within the bound)
@@ -187,6 +187,8 @@ ROBOT_GAIT_TOLERANCE = 1e-11
 # ---------------------------------------------------------------------------- the SLIP's stability map
 #: Cells per axis, touchdown angles [rad], speeds [m/s] and leg stiffnesses [N/m] of ``gait-map``.
 MAP_RESOLUTION = 30
+#: The most cells per axis a map takes (its cells are held in memory and each is a fixed-point search).
+MAP_MAX_RESOLUTION = 400
 MAP_ANGLE_RANGE = (0.15, 0.45)
 MAP_SPEED_RANGE = (3.0, 12.0)
 MAP_STIFFNESS_RANGE = (20e3, 150e3)
@@ -197,6 +199,8 @@ MESHCAT_SPEED_FACTOR = 0.1
 GIF_SPEED_FACTOR = 0.5
 MESHCAT_FPS = 30.0
 GIF_FPS = 25.0
+#: The highest frame rate [1/s] playback takes (a browser draws at most about this many).
+MAX_FPS = 120.0
 
 # ---------------------------------------------------------------------------- studies and checks
 #: The paper's motor: 50 kW and 36.3 kg are all the paper gives. The studies' motor is a DC motor
@@ -263,5 +267,7 @@ GAIT_OPTIONS = IntegrationOptions(rtol=GAIT_RTOL, atol=GAIT_ATOL, max_step=math.
 #: [Hz] the control rate of ``run --plant mujoco`` when none is given (ATRIAS and Cassie run their
 #: controllers at 1 to 2 kHz).
 CONTROL_RATE = 1000.0
+#: [Hz] the highest control rate a sampled run takes (ticks of 50 us; MuJoCo's default step is 100 us).
+MAX_CONTROL_RATE = 20e3
 #: The plant a run drives: "pinocchio" (the project's engine) or "mujoco".
 PLANT = "pinocchio"

@@ -40,9 +40,12 @@ def process_pool(workers: int | None):
         pool.shutdown(cancel_futures=True)
 
 
-def pool_map(pool, fn, items, chunksize: int = 1) -> list:
+def pool_map(pool, fn, items, chunksize: int = 1, tick=None) -> list:
     """``fn`` over ``items`` in their order: on ``pool`` (a :func:`process_pool`), or in this
-    process where it is None."""
-    if pool is None:
-        return [fn(x) for x in items]
-    return list(pool.map(fn, items, chunksize=chunksize))
+    process where it is None; ``tick()`` (if given) as each result arrives."""
+    results = []
+    for r in (fn(x) for x in items) if pool is None else pool.map(fn, items, chunksize=chunksize):
+        results.append(r)
+        if tick is not None:
+            tick()
+    return results

@@ -19,10 +19,10 @@ class _Silent:
     def update(self, n: int = 1) -> None:
         pass
 
-    def set_postfix_str(self, text: str) -> None:
+    def set_description_str(self, text: str) -> None:
         pass
 
-    def set_description_str(self, text: str) -> None:
+    def write(self, text: str) -> None:
         pass
 
 
@@ -42,3 +42,32 @@ def progress_bar(total: int | None, what: str, progress: bool = False, unit: str
 
     with tqdm(total=total, desc=what, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True) as bar:
         yield bar
+
+
+class Reporter:
+    """What a long job tells its user: a line per finished part (:meth:`say`: on stderr, above the
+    bar where one is drawn) and its progress (:meth:`tick`). ``quiet``: neither."""
+
+    def __init__(self, bar=None, quiet: bool = False):
+        self.bar = _Silent() if bar is None else bar
+        self.quiet = quiet
+
+    def say(self, line: str) -> None:
+        if self.quiet:
+            return
+        if isinstance(self.bar, _Silent):
+            print(line, file=sys.stderr, flush=True)
+        else:
+            self.bar.write(line)
+
+    def tick(self, n: int = 1, stage: str | None = None) -> None:
+        if stage is not None:
+            self.bar.set_description_str(stage)
+        self.bar.update(n)
+
+
+@contextmanager
+def reporting(total: int, what: str, quiet: bool = False, unit: str = "part"):
+    """A :class:`Reporter` with a bar of ``total`` units (drawn where :func:`shown`)."""
+    with progress_bar(total, what, not quiet, unit) as bar:
+        yield Reporter(bar, quiet)

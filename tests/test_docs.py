@@ -10,6 +10,9 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
+#: one build of the site for the module's tests: they share one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("docs")
+
 ROOT = Path(__file__).resolve().parents[1]
 FLAGS = [
     "--headless",

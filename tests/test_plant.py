@@ -257,7 +257,10 @@ def test_cli_sampled_run(capsys, tmp_path):
     assert max(step["sync_error"].values()) <= SAMPLED_SYNC
     for args, pattern in (
         (["run", "--plant", "nonsense"], "invalid choice: 'nonsense'"),
-        (["run", "--control-rate", "0", "--no-figures", "--out", str(tmp_path)], "control rate 0.0 Hz"),
+        (
+            ["run", "--control-rate", "0", "--no-figures", "--out", str(tmp_path)],
+            "--control-rate 0 Hz: a rate in (0, 20000]",
+        ),
         (["run", "--control-rate", "1000", "--perturb-apex", "0.01", "--out", str(tmp_path)], "--perturb-apex"),
     ):
         code, _, err = run_catching(capsys, args)

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from biped_slip.cli import main
-from biped_slip.studies.paper import OUR_FILES
+from biped_slip.studies.reproduce import OUR_FILES
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 

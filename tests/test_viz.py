@@ -186,7 +186,7 @@ def test_show_cli(tmp_path, capsys):
     capsys.readouterr()
     assert main(["show", "--html", str(tmp_path / "t.html"), "--speed-factor", "0"]) == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "speed_factor" in err
+    assert len(err.strip().splitlines()) == 1 and "--speed-factor 0: a playback speed in (0, 100]" in err
 
 
 def test_gif_of_a_step_and_a_run(tmp_path, capsys):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -20,12 +21,45 @@ EXIT_ERROR = 2
 EXIT_NOT_SYNCHRONIZABLE = 3
 
 
+#: A value that starts like a negative number ("-1", "-0.5", "-1.0:0.1", "-5,10"), which argparse
+#: would otherwise take for an option.
+_NEGATIVE = re.compile(r"^-(\d|\.\d)")
+
+
 class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line and exit code 2."""
+    """An ArgumentParser whose errors are one line and exit code 2, and whose options take values
+    that start with a minus sign as they are (``--ground -1.0:0.1``, ``--speeds -5,10``: argparse
+    alone needs ``--ground=-1.0:0.1``)."""
 
     def error(self, message):  # one line, not argparse's usage block
         sys.stderr.write(f"biped-slip: error: {message}\n")
         raise SystemExit(EXIT_ERROR)
+
+    def parse_known_args(self, args=None, namespace=None):
+        args = list(sys.argv[1:] if args is None else args)
+        joined, i = [], 0
+        while i < len(args):
+            token = args[i]
+            action = self._option_string_actions.get(token)
+            takes_value = action is not None and action.nargs is None and not isinstance(action, _FLAG_ACTIONS)
+            if takes_value and i + 1 < len(args) and _NEGATIVE.match(args[i + 1]):
+                joined.append(f"{token}={args[i + 1]}")
+                i += 2
+                continue
+            joined.append(token)
+            i += 1
+        return super().parse_known_args(joined, namespace)
+
+
+#: Actions that take no value.
+_FLAG_ACTIONS = (
+    argparse._StoreTrueAction,
+    argparse._StoreFalseAction,
+    argparse._StoreConstAction,
+    argparse._CountAction,
+    argparse._HelpAction,
+    argparse._VersionAction,
+)
 
 
 def option(p, *flags, source, field: str, **kwargs):
@@ -87,7 +121,11 @@ def add_model_args(p, own_robot: bool = True) -> None:
     """--variant, --urdf/--srdf (a user's description), --rotor-inertia, --gear-ratio."""
     from ..robot.assets import VARIANTS
 
-    option(p, "--variant", source=defaults, field="VARIANT", help=f"one of {', '.join(VARIANTS)} (default %(default)s)")
+    p.add_argument(
+        "--variant",
+        default=None,
+        help=f"one of {', '.join(VARIANTS)} (default {defaults.VARIANT}; not with --urdf, which names your own)",
+    )
     if own_robot:
         p.add_argument(
             "--urdf", default=None, metavar="FILE", help="your own biped's URDF instead of a shipped variant"
@@ -134,10 +172,19 @@ def add_plant_args(p) -> None:
 
 
 def control_rate(args):
-    """[Hz] the control rate the plant arguments ask for (None: continuous)."""
-    if args.control_rate is None and args.plant == "mujoco":
-        return defaults.CONTROL_RATE
-    return args.control_rate
+    """[Hz] the control rate the plant arguments ask for (None: continuous), checked against
+    (0, :data:`~biped_slip.defaults.MAX_CONTROL_RATE`]."""
+    from ..errors import ParameterError
+
+    rate = args.control_rate
+    if rate is None:
+        return defaults.CONTROL_RATE if args.plant == "mujoco" else None
+    if not (math.isfinite(rate) and 0 < rate <= defaults.MAX_CONTROL_RATE):
+        raise ParameterError(
+            f"--control-rate {rate:g} Hz: a rate in (0, {defaults.MAX_CONTROL_RATE:g}] Hz "
+            f"(ticks of at least {1e6 / defaults.MAX_CONTROL_RATE:g} us)"
+        )
+    return rate
 
 
 def add_torso_args(p) -> None:
@@ -179,11 +226,20 @@ def torso_task(args):
 def build_robot(args, stiffness=None):
     """The robot the model arguments name (with the limit arguments' motor limits, where the
     command has them)."""
+    from ..errors import ParameterError
     from ..robot.model import build_biped
+
+    urdf = getattr(args, "urdf", None)
+    if urdf is not None and args.variant is not None:
+        raise ParameterError(
+            f"--variant {args.variant} and --urdf {urdf} name two robots: give the one to build "
+            "(--urdf: your own description, --variant: a shipped one)"
+        )
+    variant = args.variant or defaults.VARIANT
 
     def build(limits=None):
         return build_biped(
-            args.variant,
+            variant,
             rotor_inertia=args.rotor_inertia,
             gear_ratio=args.gear_ratio,
             stiffness=stiffness,

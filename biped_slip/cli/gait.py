@@ -108,28 +108,29 @@ def run(args) -> int:
 
 def run_map(args) -> int:
     import numpy as np
-    from tqdm.auto import tqdm
 
     from ..errors import OutputError, ParameterError
     from ..parallel import process_pool
     from ..plots import save
     from ..plots import stability_map as plot_stability_map
+    from ..progress import progress_bar
     from ..template.gait import stability_map
 
-    if args.resolution < 2:
-        raise ParameterError(f"--resolution {args.resolution}: it must be >= 2")
+    if not 2 <= args.resolution <= defaults.MAP_MAX_RESOLUTION:
+        raise ParameterError(
+            f"--resolution {args.resolution}: cells per axis in [2, {defaults.MAP_MAX_RESOLUTION}] "
+            f"({defaults.MAP_MAX_RESOLUTION**2} cells at most)"
+        )
     angles = np.linspace(*args.angle_range, args.resolution)
     axis = (
         {"speeds": np.linspace(*args.speed_range, args.resolution)}
         if args.axis == "speed"
         else {"stiffnesses": np.linspace(*args.stiffness_range, args.resolution), "speed": args.speed}
     )
-    bar = tqdm(
-        total=args.resolution**2, desc=f"stability map ({args.axis})", unit="cell", disable=args.quiet, leave=False
-    )
-    with process_pool(args.processes) as executor:
-        smap = stability_map(angles, policy=args.policy, executor=executor, progress=bar.update, **axis)
-    bar.close()
+    cells = args.resolution**2
+    with progress_bar(cells, f"stability map ({args.axis})", not args.quiet, "cell") as bar:
+        with process_pool(args.processes) as executor:
+            smap = stability_map(angles, policy=args.policy, executor=executor, progress=bar.update, **axis)
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -44,7 +44,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..studies.paper import reproduce
+    from ..studies.reproduce import reproduce
 
     reproduce(
         out=args.out,

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 from .. import defaults
 from ..defaults import GUIDE_FOOT_MODES, SWINGS
+from ..outputs import check_folder, staged
 from ..running.options import TOUCHDOWN_POLICIES, RunOptions
 from .common import (
     add_gait_args,
@@ -21,7 +23,6 @@ from .common import (
     find_gait,
     option,
     print_json,
-    writable,
 )
 
 
@@ -100,6 +101,9 @@ def add_parser(sub) -> None:
     p.add_argument("--out", default="results/run", help="folder for run.npz, run.json, figures (default %(default)s)")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--json", action="store_true")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar (none is drawn where stderr is not a terminal)"
+    )
     p.set_defaults(func=run)
 
 
@@ -155,13 +159,11 @@ def add_world_args(p, o: RunOptions) -> None:
         metavar="PATH",
         help='a ground file: JSON {"edges": [x, ...], "heights": [h, ...]}',
     )
-    option(
-        p,
+    p.add_argument(
         "--seed",
-        source=defaults,
-        field="GROUND_SEED",
         type=int,
-        help="the random ground's seed (default %(default)s)",
+        default=None,
+        help=f"the random ground's seed, an integer >= 0 (with --ground-random; default {defaults.GROUND_SEED})",
     )
     p.add_argument(
         "--ground-known",
@@ -190,75 +192,32 @@ def run(args) -> int:
     """Run the robot for many steps; write run.npz, run.json and the figures; exit 1 if it fell."""
     from ..errors import ParameterError
     from ..plant.replay import replay
-    from ..running import load_result
-    from ..running import run as run_steps
     from ..running.inputs import build_robot as rebuild
+    from ..running.result import load_inputs
 
+    check_folder(args.out)  # before any work: a run that cannot be written is not run
     if args.replay is not None:
-        saved = load_result(args.replay)
-        if saved.kind != "run":
-            raise ParameterError(f"--replay {args.replay}: a {saved.kind}'s result, not a run's")
-        result = replay(saved.inputs)
-        biped = rebuild(saved.inputs["robot"])
+        inputs = load_inputs(args.replay)
+        if inputs.get("kind") != "run":
+            raise ParameterError(f"--replay {args.replay}: a {inputs.get('kind')}'s result, not a run's")
+        result = replay(inputs, progress=not args.quiet)
+        biped = rebuild(inputs["robot"])
     else:
-        if args.steps < 1:
-            raise ParameterError(f"--steps {args.steps}: it must be >= 1")
-        biped = build_robot(args)
-        options = RunOptions(
-            touchdown_policy=args.touchdown_policy,
-            feedback_frequency=0.0 if args.no_feedback else args.feedback_frequency,
-            swing_fold=args.swing_fold,
-            swing=args.swing,
-            max_hysteresis=args.max_hysteresis,
-            rest_decay_margin=args.rest_decay_margin,
-            guide_foot=args.guide_foot,
-            guide_foot_from=args.guide_foot_from,
-            allocation=args.allocation,
-            friction=args.friction,
-        )
-        rate = control_rate(args)
-        gait = find_gait(args)
-        ground, pushes = world_args(args, gait)
-        if rate is None:
-            result = run_steps(
-                biped,
-                gait,
-                steps=args.steps,
-                options=options,
-                perturb_apex=args.perturb_apex,
-                model_error=args.model_error,
-                law=args.law,
-                ground=ground,
-                pushes=pushes,
-                ground_known=args.ground_known,
-            )
-        else:
-            from ..plant import run_sampled
-
-            if args.perturb_apex or args.model_error:
-                raise ParameterError("--perturb-apex and --model-error: not with a sampled controller (--control-rate)")
-            if args.ground_known:
-                raise ParameterError("--ground-known: not with a sampled controller (it is blind, as a robot is)")
-            if (not ground.flat or pushes) and args.plant != "mujoco":
-                raise ParameterError(
-                    "--ground, --ground-random, --ground-file and --push with a sampled controller need "
-                    "--plant mujoco (the project's engine runs them continuous, without --control-rate)"
-                )
-            result = run_sampled(
-                biped,
-                gait,
-                steps=args.steps,
-                options=options,
-                control_rate=rate,
-                plant=args.plant,
-                law=args.law,
-                ground=ground,
-                pushes=pushes,
-            )
-    out = writable(args.out)
-    figures = [] if args.no_figures else write_figures(result, biped, out)
-    path = result.save(out / "run.npz", extra={"figures": [str(f) for f in figures]})
+        result, biped = new_run(args)
+    out = Path(args.out)
+    with staged(out, RUN_FILES) as tmp:  # the run's files replace the last run's, or none do
+        figures = [] if args.no_figures else [out / f.name for f in write_figures(result, biped, tmp)]
+        result.save(tmp / "run.npz", extra={"figures": [str(f) for f in figures]}, recorded_as=out / "run.npz")
+    path = out / "run.npz"
     summary = {**result.summary(), "trajectory": str(path), "figures": [str(f) for f in figures]}
+    late = unfelt_pushes(result)
+    if late:
+        summary["pushes_not_felt"] = late
+        for push in late:
+            sys.stderr.write(
+                f"biped-slip: warning: the push at {push['time']:g} s ({push['impulse']:g} N s) came after the run "
+                f"ended at {result.arrays['t'][-1]:.3f} s: it was not felt\n"
+            )
     if args.json:
         print_json(summary)
     else:
@@ -286,23 +245,88 @@ def run(args) -> int:
     return 0 if result.end == "completed" else 1
 
 
+def new_run(args):
+    """(the run the arguments ask for, its robot), every input checked before it runs."""
+    from ..errors import ParameterError
+    from ..running import run as run_steps
+
+    if args.steps < 1:
+        raise ParameterError(f"--steps {args.steps}: it must be >= 1")
+    biped = build_robot(args)
+    options = RunOptions(
+        touchdown_policy=args.touchdown_policy,
+        feedback_frequency=0.0 if args.no_feedback else args.feedback_frequency,
+        swing_fold=args.swing_fold,
+        swing=args.swing,
+        max_hysteresis=args.max_hysteresis,
+        rest_decay_margin=args.rest_decay_margin,
+        guide_foot=args.guide_foot,
+        guide_foot_from=args.guide_foot_from,
+        allocation=args.allocation,
+        friction=args.friction,
+    )
+    rate = control_rate(args)
+    gait = find_gait(args)
+    ground, pushes = world_args(args, gait)
+    world = {"law": args.law, "ground": ground, "pushes": pushes, "progress": not args.quiet}
+    if rate is None:
+        result = run_steps(
+            biped,
+            gait,
+            steps=args.steps,
+            options=options,
+            perturb_apex=args.perturb_apex,
+            model_error=args.model_error,
+            ground_known=args.ground_known,
+            **world,
+        )
+        return result, biped
+    from ..plant import run_sampled
+
+    if args.perturb_apex or args.model_error:
+        raise ParameterError("--perturb-apex and --model-error: not with a sampled controller (--control-rate)")
+    if args.ground_known:
+        raise ParameterError("--ground-known: not with a sampled controller (it is blind, as a robot is)")
+    if (not ground.flat or pushes) and args.plant != "mujoco":
+        raise ParameterError(
+            "--ground, --ground-random, --ground-file and --push with a sampled controller need "
+            "--plant mujoco (the project's engine runs them continuous, without --control-rate)"
+        )
+    result = run_sampled(biped, gait, steps=args.steps, options=options, control_rate=rate, plant=args.plant, **world)
+    return result, biped
+
+
 def world_args(args, gait):
     """(ground, pushes) from the command line: ``--ground``, ``--ground-random`` (a new height every
     stride length of ``gait`` from 1.5 strides on, so the edges fall under the flights, far enough
     for the run), ``--ground-file``; ``--push``."""
+    from ..errors import ParameterError
     from ..terrain import FLAT, load_ground, parse_ground, parse_pushes, random_ground
 
+    if args.seed is not None and args.ground_random is None:
+        raise ParameterError(f"--seed {args.seed}: the seed of a random ground; give --ground-random H with it")
     if args.ground is not None:
         ground = parse_ground(args.ground)
     elif args.ground_random is not None:
         stride = gait.stride_length
+        seed = defaults.GROUND_SEED if args.seed is None else args.seed
         # the heights change under the flights (from 1.5 strides on), not where the feet land
-        ground = random_ground(args.ground_random, args.seed, stride, stride * (args.steps + 2), start=1.5 * stride)
+        ground = random_ground(args.ground_random, seed, stride, stride * (args.steps + 2), start=1.5 * stride)
     elif args.ground_file is not None:
         ground = load_ground(args.ground_file)
     else:
         ground = FLAT
     return ground, parse_pushes(args.push)
+
+
+#: The files a run writes into its --out folder (a new run replaces them all).
+RUN_FILES = ("run.npz", "run.json", "run_*.png")
+
+
+def unfelt_pushes(result) -> list:
+    """The pushes a run was given (run.json's ``pushes``) that came after it ended."""
+    end = float(result.arrays["t"][-1]) if len(result.arrays.get("t", ())) else 0.0
+    return [p for p in result.extra.get("pushes", []) if p["time"] > end]
 
 
 def write_figures(result, biped, out: Path) -> list:

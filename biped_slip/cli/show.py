@@ -46,8 +46,13 @@ def run(args) -> int:
     """Simulate the step (or load a result), then write HTML or a GIF, or serve it live."""
     import time
 
+    from ..errors import ParameterError
     from ..viz.meshcat import export_html, start_viewer, stop_viewer
 
+    if not (0 < args.fps <= defaults.MAX_FPS):
+        raise ParameterError(f"--fps {args.fps:g}: frames per second in (0, {defaults.MAX_FPS:g}]")
+    if args.speed_factor is not None and not (0 < args.speed_factor <= 100):
+        raise ParameterError(f"--speed-factor {args.speed_factor:g}: a playback speed in (0, 100] (1: real time)")
     result, biped = _result(args)
     if args.gif:
         from ..viz.gif import save_gif

@@ -21,12 +21,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..defaults import (
+    FOLD_MOTOR,
     LATE_DESCENT_SPEED,
     MAX_ORIENTATION_BUMP,
     ORIENTATION_NODES,
     SHAPE_DAMPING,
     SHAPE_FREQUENCY,
-    TRAILING_KNEE_MOTOR,
 )
 from ..errors import ParameterError
 from ..robot.actuators import bounds_at
@@ -191,11 +191,11 @@ def flight_orientation(
     m = biped.flight_model
     d = m.createData()
     q = pin.neutral(m)
+    sig, sig_dot, _ = plan.at_many(0.5 * T * (x + 1.0))
     total = 0.0
-    for xi, wi in zip(x, w):
-        sig, sig_dot, _ = plan(0.5 * T * (xi + 1.0))
-        q[s] = sig
-        total += wi * orientation_rate(m, d, q, s, sig_dot, H)
+    for i, wi in enumerate(w):
+        q[s] = sig[i]
+        total += wi * orientation_rate(m, d, q, s, sig_dot[i], H)
     return float(theta0 + 0.5 * T * total)
 
 
@@ -279,10 +279,10 @@ class _PredictedFlight:
         m, d, s = self.m, self.d, self.s
         q = pin.neutral(m)
         rate = np.empty(len(fine))
-        for i, t in enumerate(fine):
-            sig, sig_dot, _ = self.plan(t)
-            q[s] = sig
-            rate[i] = orientation_rate(m, d, q, s, sig_dot, self.H)
+        sig, sig_dot, _ = self.plan.at_many(fine)
+        for i in range(len(fine)):
+            q[s] = sig[i]
+            rate[i] = orientation_rate(m, d, q, s, sig_dot[i], self.H)
         return self.theta0 + cumulative_simpson(rate, x=fine, initial=0.0)
 
 
@@ -328,8 +328,8 @@ def predict_feet(model: Biped, plan: QuinticPlan, qf, vf, samples: int = 121):
 
 class FootGuidedTracking(ShapeTracking):
     """:class:`ShapeTracking` until ``t_switch`` [s]; from then on the landing foot follows the world
-    path ``foot_path`` (a spline of t - t0) with PD feedback, and the trailing knee
-    (:data:`~biped_slip.defaults.TRAILING_KNEE_MOTOR`) its plan. On an exact model the foot is on that path anyway; on a wrong one the
+    path ``foot_path`` (a spline of t - t0) with PD feedback, and every other shape coordinate (the
+    trailing knee; with a torso, the trailing hip too) its plan. On an exact model the foot is on that path anyway; on a wrong one the
     foot still lands where and when the plan put it, at rest, and the posture absorbs the error.
 
     :meth:`anchor` starts the path from the foot's measured state instead: the difference to the
@@ -372,7 +372,11 @@ class FootGuidedTracking(ShapeTracking):
         )
         self.t_switch = float(t_switch)
         self._foot = biped.frame_id("swing_foot", flight=True)
-        self._kept = biped.shape_index(TRAILING_KNEE_MOTOR)  # the shape coordinate that keeps its plan
+        # the shape coordinates that keep their plan: all but the landing leg's hip and knee (the
+        # trailing knee; with a torso, the trailing hip too), so the system is square
+        moving = {biped.shape_index(FOLD_MOTOR), biped.shape_index(biped.orientation_motor)}
+        self._kept = [i for i in range(self.s.size) if i not in moving]
+        self._kept_rows = self.s[self._kept]
         self._offset = None
 
     def _foot_kinematics(self, q, v):
@@ -418,11 +422,10 @@ class FootGuidedTracking(ShapeTracking):
         p, J, drift = self._foot_kinematics(q, v)
         p_d, v_d, a_d = self._target(tau_rel)
         a_foot = a_d + self.kp * (p_d - p) + self.kd * (v_d - J @ v)
-        i = self._kept
-        k = s[i]  # the trailing knee keeps its plan
+        i, k = self._kept, self._kept_rows  # the coordinates that keep their plan
         a_k = ad[i] + self.kp * (sd[i] - q[k]) + self.kd * (vd[i] - v[k])
-        A = np.vstack([J @ Minv[:, s], Minv[k, s]])
-        b = np.concatenate([a_foot - drift + J @ Minv_h, [a_k + Minv_h[k]]])
+        A = np.vstack([J @ Minv[:, s], Minv[np.ix_(k, s)]])
+        b = np.concatenate([a_foot - drift + J @ Minv_h, a_k + Minv_h[k]])
         tau_s = np.linalg.solve(A, b)
         qdd = Minv[:, s] @ tau_s - Minv_h
         self.u = self._Bs_inv @ tau_s
@@ -454,10 +457,10 @@ def predict_flight_torques(model: Biped, plan: QuinticPlan, qf, vf, samples: int
     fine = np.linspace(0.0, T, 4 * (samples - 1) + 1)
     q = np.array(qf, float)
     rate = np.empty(fine.size)
-    for i, t in enumerate(fine):
-        sig, sig_dot, _ = plan(t)
-        q[s] = sig
-        rate[i] = orientation_rate(m, d, q, s, sig_dot, H)
+    sig_fine, sig_dot_fine, _ = plan.at_many(fine)
+    for i in range(fine.size):
+        q[s] = sig_fine[i]
+        rate[i] = orientation_rate(m, d, q, s, sig_dot_fine[i], H)
     theta = float(qf[2]) + cumulative_simpson(rate, x=fine, initial=0.0)
     law = ShapeTracking(model, plan)
     law.limits = ()  # the torques the plan takes, not what the motors would give
@@ -467,10 +470,9 @@ def predict_flight_torques(model: Biped, plan: QuinticPlan, qf, vf, samples: int
     omega = np.empty_like(u)
     v = np.zeros(m.nv)
     for k, t in enumerate(t_out):
-        sig, sig_dot, _ = plan(t)
-        q[s], q[2] = sig, theta[4 * k]
+        q[s], q[2] = sig_fine[4 * k], theta[4 * k]
         v[:] = 0.0
-        v[s], v[2] = sig_dot, rate[4 * k]
+        v[s], v[2] = sig_dot_fine[4 * k], rate[4 * k]
         J = pin.jacobianCenterOfMass(m, d, q)[:2]
         v[:2] = -J[:, 2:] @ v[2:]  # the CoM at rest (J's base columns are the identity)
         law(q, v, t)

@@ -18,6 +18,7 @@ how each coordinate moves between its fixed end states, so the planner can lower
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,43 @@ class QuinticPlan:
             return s + v * (t - T), v, np.zeros_like(v)
         return self._at(max(t, 0.0) / T)
 
+    def at_many(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(s, ds/dt, d2s/dt2), each (N, m), at the N times ``t`` [s] from take-off (past the plan's
+        end: at the final rate), evaluated at once: the planner's quadratures and predictions.
+        Agrees with :meth:`__call__` to rounding (the sums run in another order)."""
+        t = np.asarray(t, float)
+        T = self.duration
+        tau = np.clip(t, 0.0, T) / T
+        w, t2 = 1.0 - tau, tau * tau
+        basis = (
+            np.ones_like(tau),
+            tau,
+            t2,
+            t2 * tau,
+            t2 * t2,
+            t2 * t2 * tau,
+            64.0 * t2 * tau * w * w * w,
+            192.0 * t2 * w * w * (w - tau),
+            384.0 * tau * w * (w * w - 3.0 * tau * w + t2),
+        )
+        K = self._matrix
+        r = basis[0][:, None] * K[0]
+        for b, row in zip(basis[1:], K[1:]):
+            r = r + b[:, None] * row
+        if self.terms is not None:
+            polys = self._term_polynomials()
+            for j, row in enumerate(polys):  # the j-th term's value and derivatives
+                vals = [_horner(c, tau) for c in row]
+                r = r + np.concatenate([vals[i][:, None] * self.terms[j] for i in range(3)], axis=1)
+        m = r.shape[1] // 3
+        s, v, a = r[:, :m], r[:, m : 2 * m], r[:, 2 * m :]
+        late = t > T
+        if np.any(late):
+            s, v, a = s.copy(), v.copy(), a.copy()
+            s[late] = s[late] + v[late] * (t[late] - T)[:, None]
+            a[late] = 0.0
+        return s, v, a
+
     def vector(self, t: float) -> np.ndarray:
         """(3 m,) [s, ds/dt, d2s/dt2] at ``t`` [s] in one array (the plan's fast path)."""
         T = self.duration
@@ -123,17 +161,14 @@ class QuinticPlan:
 
     def _terms_at(self, tau: float) -> np.ndarray:
         """(3 m,) the shape terms' [s | ds/dt | d2s/dt2] at ``tau``."""
-        polys = self.__dict__.get("_P")
-        if polys is None:
-            T, k = self.duration, self.terms.shape[0]
-            base = np.polynomial.Polynomial([0, 0, 0, 64, -192, 192, -64])  # 64 tau^3 (1 - tau)^3
-            p = np.polynomial.Polynomial([-1, 2])
-            phi = [base * p**j for j in range(1, k + 1)]
-            # rows: the j-th term's value and its time derivatives, as polynomials of tau
-            polys = [(f, f.deriv(1) / T, f.deriv(2) / (T * T)) for f in phi]
-            object.__setattr__(self, "_P", polys)
-        vals = np.array([[f(tau) for f in row] for row in polys])  # (k, 3)
+        polys = self._term_polynomials()
+        vals = np.array([[_horner(c, tau) for c in row] for row in polys])  # (k, 3)
         return np.concatenate([vals[:, i] @ self.terms for i in range(3)])
+
+    def _term_polynomials(self) -> list:
+        """Per shape term j: the ascending coefficients in tau of its value and its first two time
+        derivatives."""
+        return _term_coefficients(self.duration, self.terms.shape[0])
 
     @property
     def _matrix(self) -> np.ndarray:
@@ -152,3 +187,23 @@ class QuinticPlan:
             cached[6, :m], cached[7, m : 2 * m], cached[8, 2 * m :] = bump, bump / T, bump / (T * T)
             object.__setattr__(self, "_K", cached)
         return cached
+
+
+@functools.lru_cache(maxsize=256)
+def _term_coefficients(duration: float, k: int) -> list:
+    """Per shape term j = 1..k of a plan of ``duration`` [s]: the ascending coefficients in tau of
+    64 tau^3 (1 - tau)^3 (2 tau - 1)^j and of its first two time derivatives."""
+    base = np.polynomial.Polynomial([0, 0, 0, 64, -192, 192, -64])  # 64 tau^3 (1 - tau)^3
+    p = np.polynomial.Polynomial([-1, 2])
+    phi = [base * p**j for j in range(1, k + 1)]
+    T = duration
+    return [[g.coef.tolist() for g in (f, f.deriv(1) / T, f.deriv(2) / (T * T))] for f in phi]
+
+
+def _horner(c: list, x):
+    """The polynomial with ascending coefficients ``c`` at ``x`` (a float or an array), in the
+    operations numpy's ``polyval`` does (so a plan's values are numpy Polynomial's to the bit)."""
+    acc = c[-1] + x * 0.0
+    for ci in reversed(c[:-1]):
+        acc = ci + acc * x
+    return acc

@@ -33,6 +33,11 @@ from ..robot.model import Biped
 from .frames import LegFrames, Measurement
 from .mjcf import mujoco_urdf_text
 
+#: [s] a landing's impact window: the normal force in this time after a foot's touchdown is its
+#: impact (a soft contact spreads the landing's impulse over a few of its time constants, 1 ms by
+#: default), reported apart from the stance's force (``landing_impact_peak``, ``stance_force_peak``).
+IMPACT_WINDOW = 5e-3
+
 
 @dataclass(frozen=True)
 class MujocoOptions:
@@ -251,8 +256,10 @@ class MujocoPlant:
         self.fallen: str | None = None
         self.nfev = 0  # right-hand sides evaluated outside MuJoCo (none: the plant interface's count)
         self._contact = [True, False]
-        self._peak_force = np.zeros(2)
+        self._peak_force = np.zeros(2)  # per physical foot, outside its landings' impact windows
+        self._peak_impact = np.zeros(2)  # per physical foot, in its last landing's impact window
         self._peak_penetration = np.zeros(2)
+        self._landed_at = np.array([-np.inf, -np.inf])  # [s] each foot's last touchdown
         self._f6 = np.zeros(6)
 
     @property
@@ -322,7 +329,12 @@ class MujocoPlant:
             self._push()
             mj.mj_step(self.model, self.data)
             force, pen, flags = self._contacts()
-            self._peak_force = np.maximum(self._peak_force, force[:, 1])
+            for k in range(2):
+                if flags[k] and not self._contact[k]:
+                    self._landed_at[k], self._peak_impact[k] = self.t, 0.0
+            impact = self.t - self._landed_at <= IMPACT_WINDOW
+            self._peak_impact = np.where(impact, np.maximum(self._peak_impact, force[:, 1]), self._peak_impact)
+            self._peak_force = np.where(impact, self._peak_force, np.maximum(self._peak_force, force[:, 1]))
             self._peak_penetration = np.maximum(self._peak_penetration, pen)
             for k in range(2):
                 if flags[k] and not self._contact[k]:
@@ -366,8 +378,12 @@ class MujocoPlant:
         return Measurement(self.t, q, v, tuple(flags), force, pen)
 
     def take_peaks(self):
-        """(largest normal force (2,) [N], largest penetration (2,) [m]) since the last call."""
-        out = (self._peak_force.copy(), self._peak_penetration.copy())
+        """(largest normal force (2,) [N] outside the landings' impact windows, largest penetration
+        (2,) [m]) per physical foot since the last call, and each foot's last landing's impact peak
+        (2,) [N]: the largest normal force in the :data:`IMPACT_WINDOW` after its touchdown (kept
+        until the foot lands again, so a window that spans the control tick that saw the contact is
+        read whole)."""
+        out = (self._peak_force.copy(), self._peak_penetration.copy(), self._peak_impact.copy())
         self._peak_force[:] = 0.0
         self._peak_penetration[:] = 0.0
         return out

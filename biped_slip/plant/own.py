@@ -230,6 +230,7 @@ class OwnPlant:
         return Measurement(self.t, q, v, tuple(contact), force, np.zeros(2))
 
     def take_peaks(self):
-        """(None, None): a rigid contact has no penetration, and the step's force peak is its
-        sampled ground force's (the plant interface's :meth:`MujocoPlant.take_peaks`)."""
-        return None, None
+        """(None, None, None): a rigid contact has no penetration and no impact window, and the
+        step's force peak is its sampled ground force's (the plant interface's
+        :meth:`MujocoPlant.take_peaks`)."""
+        return None, None, None

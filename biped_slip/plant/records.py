@@ -56,7 +56,7 @@ def step_summary(run, step, completed: bool) -> StepSummary:
     q, total_pos, total_neg, sat, over = _phase_quantities(robot, arr, st, fl)
     gears = np.array([m.gear_ratio for m in robot.motors])
     peak_u = np.max(np.abs(arr["u"]), axis=0)
-    force_peak, pen_peak = step.peaks
+    force_peak, pen_peak, impact_peak = step.peaks
     travel = np.linalg.norm(arr["stance_foot"][st] - arr["stance_foot"][st][0], axis=1) if np.any(st) else np.zeros(1)
     flight_rows = np.flatnonzero(fl)
     apex = apex_speed = None
@@ -120,11 +120,15 @@ def step_summary(run, step, completed: bool) -> StepSummary:
         penetration_peak=float(np.max(pen_peak))
         if pen_peak is not None
         else float(max(r["penetration"] for r in rows)),
-        contact_force_peak=float(np.max(force_peak))
+        contact_force_peak=float(max(np.max(force_peak), np.max(impact_peak)))
         if force_peak is not None
         else float(np.max(grf[:, 1]))
         if grf.size
         else None,
+        stance_force_peak=float(force_peak[step.foot - 1])
+        if force_peak is not None
+        else (float(np.max(grf[:, 1])) if grf.size else None),
+        landing_impact_peak=float(impact_peak[step.foot - 1]) if impact_peak is not None else None,
         angular_momentum_about_com=step.angular_momentum[0],
         angular_momentum_change_in_stance=(
             step.angular_momentum[1] - step.angular_momentum[0] if len(step.angular_momentum) > 1 else None

@@ -16,9 +16,10 @@ from .mujoco_world import MujocoOptions
 from .runs import run_sampled
 
 
-def replay(inputs: dict) -> Result:
+def replay(inputs: dict, progress: bool = False) -> Result:
     """Rerun the run whose ``inputs`` a saved result holds (``Result.inputs``, ``run.json``'s
-    "inputs"): the same robot, gait, steps, perturbations and options."""
+    "inputs"): the same robot, gait, steps, perturbations, world and options (``progress``: a bar
+    on stderr)."""
     if not isinstance(inputs, dict) or inputs.get("kind") != "run":
         raise ParameterError('replay needs a run\'s inputs (run.json\'s "inputs", kind "run")')
     try:
@@ -39,6 +40,7 @@ def replay(inputs: dict) -> Result:
                 landing_speed=float(inputs.get("landing_speed", 0.0)),
                 ground=Ground.from_dict(inputs.get("ground")),
                 pushes=tuple(Push(**p) for p in inputs.get("pushes", ())),
+                progress=progress,
                 **common,
             )
         return run(
@@ -49,7 +51,10 @@ def replay(inputs: dict) -> Result:
             ground=Ground.from_dict(inputs.get("ground")),
             pushes=tuple(Push(**p) for p in inputs.get("pushes", ())),
             ground_known=bool(inputs.get("ground_known", False)),
+            progress=progress,
             **common,
         )
     except KeyError as exc:
         raise ParameterError(f"the run's inputs miss {exc}; they cannot be rerun") from None
+    except TypeError as exc:
+        raise ParameterError(f"the run's inputs cannot be rerun: {exc}") from None

@@ -3,11 +3,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict
 
 import numpy as np
 
+from .. import defaults
 from ..errors import ParameterError
+from ..progress import progress_bar
 from ..robot.model import Biped
 from ..running.controller import Controller
 from ..running.gait import find_robot_gait
@@ -55,6 +58,7 @@ def run_sampled(
     landing_speed: float = LANDING_SPEED,
     ground=None,
     pushes=(),
+    progress: bool = False,
 ):
     """Run ``biped`` for ``steps`` steps with the running controller sampled at ``control_rate``
     [Hz], on ``plant`` ("pinocchio": the project's engine with the torques held between ticks;
@@ -74,11 +78,19 @@ def run_sampled(
     if biped.is_series:
         raise ParameterError("a sampled run needs a robot whose motors act on the links (parallel or nospring)")
     ground = FLAT if ground is None else ground
-    pushes = check_pushes(pushes)
+    ground.check_start()
+    pushes = check_pushes(pushes, biped.total_mass)
+    if not (math.isfinite(control_rate) and 0 < control_rate <= defaults.MAX_CONTROL_RATE):
+        raise ParameterError(f"control rate {control_rate!r} Hz: a rate in (0, {defaults.MAX_CONTROL_RATE:g}] Hz")
     if plant != "mujoco" and (not ground.flat or pushes):
         raise ParameterError("a ground or pushes in a sampled run need the MuJoCo plant (--plant mujoco)")
     options = options or RunOptions()
     mujoco = mujoco or MujocoOptions()
+    if plant == "mujoco" and 1.0 / control_rate < mujoco.timestep:
+        raise ParameterError(
+            f"control rate {control_rate:g} Hz: faster than MuJoCo's step ({mujoco.timestep * 1e3:g} ms); "
+            f"at most {1.0 / mujoco.timestep:g} Hz"
+        )
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
     plan, shape = resolve_plan(options, biped, gait, engine=plant, rough=not ground.flat or bool(pushes))
@@ -89,7 +101,8 @@ def run_sampled(
     else:
         world = MujocoPlant(biped, q, qd, options=mujoco, ground=ground, pushes=pushes)
     sampled = SampledRun(biped, controller, world, control_rate, hold, landing_speed, ground)
-    end = sampled.run(int(steps))
+    with progress_bar(int(steps), "run", progress) as bar:
+        end = sampled.run(int(steps), on_step=bar.update)
     summaries = [step_summary(sampled, st, st.end == "touchdown") for st in sampled.steps]
     inputs = {
         "kind": "run",

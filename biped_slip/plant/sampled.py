@@ -90,7 +90,7 @@ class _Step:
     angular_momentum: list = field(default_factory=list)  # H_G [kg m^2/s] at touchdown, take-off
     end: str = ""
     touchdown: dict = field(default_factory=dict)
-    peaks: tuple = (None, None)
+    peaks: tuple = (None, None, None)
 
 
 class SampledRun:
@@ -132,8 +132,9 @@ class SampledRun:
         self._u = np.zeros(robot.n_motors)
 
     # ------------------------------------------------------------------ the tick loop
-    def run(self, steps: int) -> str:
-        """Run until ``steps`` steps are complete or the robot falls; returns how it ended."""
+    def run(self, steps: int, on_step=None) -> str:
+        """Run until ``steps`` steps are complete or the robot falls; returns how it ended
+        (``on_step()``, if given, after each step's touchdown)."""
         meas = self.plant.measure(1)
         self._start_stance(meas, 1, 0)
         phase = "stance"
@@ -166,6 +167,8 @@ class SampledRun:
                 if meas.contact[other - 1]:
                     step.end = "touchdown"
                     self._touchdown(meas, step)
+                    if on_step is not None:
+                        on_step()
                     if len(self.steps) >= steps:
                         return "completed"
                     meas = self.plant.measure(other)

@@ -181,6 +181,16 @@ def _load_description(urdf_path: Path, srdf_path: Path, urdf_state, srdf_state) 
     root, urdf = parse_urdf(urdf_path)
     movable = {j.name for j in urdf.robot.joints if j.type in ("revolute", "continuous", "prismatic")}
     links = tuple(link.name for link in urdf.robot.links)
+    dangling = [
+        f"joint {j.name!r} names {role} link {name!r}"
+        for j in urdf.robot.joints
+        for role, name in (("parent", j.parent), ("child", j.child))
+        if name not in links
+    ]
+    if dangling:
+        raise DescriptionError(
+            f"{urdf_path}: {'; '.join(dangling)}, which the file does not have (links: {', '.join(links)})"
+        )
     srdf_root = parse_xml(srdf_path, "SRDF")
     declared = parse_coordinates(srdf_root, srdf_path, movable | set(KNEED_BIPED_COORDINATES), check=False)
     order, table = declared or (KNEED_BIPED_ORDER, KNEED_BIPED_COORDINATES)

@@ -381,6 +381,22 @@ def _motors(model: pin.Model, description: Description, options: ModelOptions) -
     return tuple(out)
 
 
+def _pinocchio_models(urdf: str, description: Description, options: ModelOptions):
+    """(the stance model rooted at the stance foot, the flight model on a planar floating root), with
+    gravity along -y and the rotors' armature."""
+    try:
+        model = pin.buildModelFromUrdf(urdf)
+        full = pin.buildModelFromUrdf(urdf, floating_root_joint())
+    except (ValueError, RuntimeError) as exc:
+        raise DescriptionError(f"{urdf}: Pinocchio cannot build a model from it ({exc})") from None
+    model.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
+    _apply_rotors(model, description, options)
+    flight = pin.buildReducedModel(full, [full.getJointId(description.root_joint)], pin.neutral(full))
+    flight.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
+    _apply_rotors(flight, description, options)
+    return model, flight
+
+
 def build_biped(
     variant: str = defaults.VARIANT,
     rotor_inertia: float | None = None,
@@ -422,13 +438,7 @@ def build_biped(
         raise ParameterError(f"unknown spring(s) {', '.join(unknown)}; springs are {', '.join(sorted(known))}")
     urdf = str(description.urdf_path)
 
-    model = pin.buildModelFromUrdf(urdf)
-    model.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
-    _apply_rotors(model, description, options)
-    full = pin.buildModelFromUrdf(urdf, floating_root_joint())
-    flight = pin.buildReducedModel(full, [full.getJointId(description.root_joint)], pin.neutral(full))
-    flight.gravity.linear = np.array([0.0, -GRAVITY, 0.0])
-    _apply_rotors(flight, description, options)
+    model, flight = _pinocchio_models(urdf, description, options)
     T = _coordinate_map(model, description)
     names = description.coordinates
 

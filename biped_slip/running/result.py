@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import csv
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -164,9 +166,10 @@ class Result:
         return plain({**self.header(), **self.steps[index].to_dict()})
 
     # ------------------------------------------------------------------ files
-    def save(self, path, extra: dict | None = None) -> Path:
+    def save(self, path, extra: dict | None = None, recorded_as=None) -> Path:
         """Write ``path`` (.npz: every array and the summary as ``meta``) and the summary beside it
-        (.json, with the trajectory's path and ``extra``); returns the .npz path."""
+        (.json, with the trajectory's path, ``recorded_as`` where the files will end up (default
+        ``path``), and ``extra``); returns the .npz path."""
         path = Path(path)
         meta = {"format": FORMAT, **self.summary(), "all_steps": [s.to_dict() for s in self.steps]}
         try:
@@ -175,7 +178,8 @@ class Result:
         except OSError as exc:
             raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
         summary = self.summary() if self.kind == "run" else self.step_summary()
-        write_json(path.with_suffix(".json"), {**summary, "trajectory": str(path), **(extra or {})})
+        trajectory = str(path if recorded_as is None else recorded_as)
+        write_json(path.with_suffix(".json"), {**summary, "trajectory": trajectory, **(extra or {})})
         return path
 
     def save_csv(self, folder, stem: str = "step") -> Path:
@@ -205,58 +209,97 @@ class Result:
         return path
 
 
-def load_result(path) -> Result:
-    """A :class:`Result` saved by :meth:`Result.save`, from its .npz or .json file or the folder
-    that holds one (``run.npz`` first, else the folder's only .npz)."""
+def _result_file(path, suffixes=(".npz",)) -> Path:
+    """The result file ``path`` names: the file itself, or in a folder ``run.npz`` first (then
+    ``run.json`` where ``.json`` is accepted), else the folder's only .npz."""
     path = Path(path)
     if path.is_dir():
-        candidates = [path / "run.npz"] if (path / "run.npz").is_file() else sorted(path.glob("*.npz"))
+        for name in ("run" + s for s in suffixes):
+            if (path / name).is_file():
+                return path / name
+        candidates = sorted(path.glob("*.npz"))
         if len(candidates) != 1:
             raise OutputError(
                 f"{path}: expected one result file (run.npz or a single .npz) in the folder, found "
                 f"{', '.join(c.name for c in candidates) or 'none'} (write one with: biped-slip run --out DIR)"
             )
-        path = candidates[0]
-    elif path.suffix == ".json":
+        return candidates[0]
+    if path.suffix == ".json" and ".json" not in suffixes:
         path = path.with_suffix(".npz")
     if not path.is_file():
         raise OutputError(f"no result file {path} (write one with: biped-slip run --out DIR)")
+    return path
+
+
+def _unreadable(path, exc) -> OutputError:
+    return OutputError(f"{path} is not a biped_slip result ({type(exc).__name__}: {exc}); write it anew")
+
+
+def load_result(path) -> Result:
+    """A :class:`Result` saved by :meth:`Result.save`, from its .npz or .json file or the folder
+    that holds one (``run.npz`` first, else the folder's only .npz)."""
+    path = _result_file(path)
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             arrays = {k: z[k] for k in z.files if k != "meta"}
-    except (OSError, ValueError, KeyError) as exc:
-        raise OutputError(f"{path} is not a biped_slip result ({type(exc).__name__}: {exc})") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise _unreadable(path, exc) from None
+    _check_format(path, meta)
+    try:
+        steps = [StepSummary.from_dict(s) for s in meta["all_steps"]]
+        keys = (
+            "variant",
+            "synchronizable",
+            "rotor_inertia",
+            "gear_ratio",
+            "speed",
+            "touchdown_angle",
+            "motors",
+            "law",
+            "limits",
+        )
+        extra = {k: v for k, v in meta.items() if k in _EXTRA}
+        return Result(
+            kind=meta["kind"],
+            robot=meta["robot"],
+            inputs=meta["inputs"],
+            gait=meta["gait"],
+            steps=steps,
+            steps_requested=meta["steps_requested"],
+            end=meta["end"],
+            arrays=arrays,
+            robot_gait=meta.get("robot_gait"),
+            extra={k: v for k, v in extra.items() if k not in keys},
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise _unreadable(path, exc) from None
+
+
+def load_inputs(path) -> dict:
+    """The inputs that rerun a saved result (``Result.inputs``), from its .npz or its .json alone
+    (a folder: ``run.npz``, else ``run.json``)."""
+    path = _result_file(path, (".npz", ".json"))
+    if path.suffix == ".npz":
+        return load_result(path).inputs
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise _unreadable(path, exc) from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("inputs"), dict):
+        raise OutputError(f"{path} is not a biped_slip result (no inputs in it); write it anew")
+    _check_format(path, meta, json_file=True)
+    return meta["inputs"]
+
+
+def _check_format(path, meta: dict, json_file: bool = False) -> None:
+    if json_file and "format" not in meta:  # a run.json carries the summary, not the file format
+        return
     if meta.get("format") != FORMAT:
         raise OutputError(
             f"{path} was written in another format ({meta.get('format', 'before biped_slip 0.3')}); "
             f"this version reads format {FORMAT}: rerun it"
         )
-    steps = [StepSummary.from_dict(s) for s in meta["all_steps"]]
-    keys = (
-        "variant",
-        "synchronizable",
-        "rotor_inertia",
-        "gear_ratio",
-        "speed",
-        "touchdown_angle",
-        "motors",
-        "law",
-        "limits",
-    )
-    extra = {k: v for k, v in meta.items() if k in _EXTRA}
-    return Result(
-        kind=meta["kind"],
-        robot=meta["robot"],
-        inputs=meta["inputs"],
-        gait=meta["gait"],
-        steps=steps,
-        steps_requested=meta["steps_requested"],
-        end=meta["end"],
-        arrays=arrays,
-        robot_gait=meta.get("robot_gait"),
-        extra={k: v for k, v in extra.items() if k not in keys},
-    )
 
 
 #: Header fields a result may carry beyond the common ones (a run's perturbations, the series law's).

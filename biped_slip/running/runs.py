@@ -78,7 +78,7 @@ def run(
     _check_run(biped, steps, perturb_apex, options, law, ground)
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
-    pushes = check_pushes(pushes)
+    pushes = check_pushes(pushes, biped.total_mass)
     rough = not ground.flat or bool(pushes)
     controller, plan = _controller(biped, gait, robot_gait, options, model_error, law, rough, ground_known, ground)
     q = robot_gait.posture
@@ -178,6 +178,7 @@ def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, grou
         raise ParameterError(f"law = {law!r}: a run's stance law is paper or qp")
     if not isinstance(ground, Ground):
         raise ParameterError(f"ground = {ground!r}: a biped_slip.terrain.Ground")
+    ground.check_start()
     if not (isinstance(steps, (int, np.integer)) and not isinstance(steps, bool) and steps >= 1):
         raise ParameterError(f"steps = {steps!r}: it must be an integer >= 1")
     if not math.isfinite(perturb_apex):

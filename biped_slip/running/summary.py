@@ -89,6 +89,11 @@ class StepSummary:
         A sampled run's (:mod:`biped_slip.plant`): how far the measured stance foot travelled [m],
         the deepest foot below the ground [m] and the largest normal contact force [N] (None
         elsewhere).
+    stance_force_peak, landing_impact_peak : float
+        A sampled run's [N]: the stance foot's largest normal force apart from its landing, and its
+        landing's impact peak (the largest normal force in the impact window after the contact that
+        began the stance: :data:`~biped_slip.plant.mujoco_world.IMPACT_WINDOW` on MuJoCo; None on
+        the rigid contact of the project's engine, whose impact is an impulse, ``impulse`` [N s]).
     spring_deflection_peak : tuple
         [rad] per spring.
     spring_energy_peak : float
@@ -174,6 +179,8 @@ class StepSummary:
     foot_slip: float | None = None
     penetration_peak: float | None = None
     contact_force_peak: float | None = None
+    stance_force_peak: float | None = None
+    landing_impact_peak: float | None = None
     spring_deflection_peak: tuple = ()
     spring_energy_peak: float | None = None
     spring_preload: tuple = ()

@@ -20,9 +20,10 @@ from ..json_tools import plain
 from .motors import paper_motor, speed_study
 
 
-def paper_claim(speeds=defaults.CLAIM_SPEEDS, steps: int = defaults.STEPS, workers: int | None = 2) -> dict:
-    """The speed study at ``speeds`` [m/s] with the studies' motor, ``steps`` steps per speed."""
-    return speed_study(speeds=list(speeds), motor=paper_motor(), steps=steps, workers=workers)
+def paper_claim(speeds=defaults.CLAIM_SPEEDS, steps: int = defaults.STEPS, workers: int | None = 2, tick=None) -> dict:
+    """The speed study at ``speeds`` [m/s] with the studies' motor, ``steps`` steps per speed
+    (``tick()`` after each of its runs)."""
+    return speed_study(speeds=list(speeds), motor=paper_motor(), steps=steps, workers=workers, tick=tick)
 
 
 def verdict(d: dict) -> str:
@@ -35,7 +36,7 @@ def verdict(d: dict) -> str:
     return f"the fastest of {speeds} m/s at which all {d['steps']} steps run with the motor: " + ", ".join(parts)
 
 
-def add_claim(out: Path, say=None, speeds=defaults.CLAIM_SPEEDS, steps: int = defaults.STEPS) -> dict:
+def add_claim(out: Path, say=None, speeds=defaults.CLAIM_SPEEDS, steps: int = defaults.STEPS, tick=None) -> dict:
     """Compute the claim, write ``fig_claim.png``, add its table to ``results.md`` and the study
     to ``results.json`` in ``out`` (written by the paper's study before), print the table."""
     import time
@@ -43,7 +44,7 @@ def add_claim(out: Path, say=None, speeds=defaults.CLAIM_SPEEDS, steps: int = de
     from .. import plots
 
     t = time.perf_counter()
-    d = paper_claim(speeds, steps)
+    d = paper_claim(speeds, steps, tick=tick)
     seconds = time.perf_counter() - t
     plots.save(
         plots.speed_study(d, title="The paper's claim: can it run with a 50 kW-class motor?"), out / "fig_claim.png"

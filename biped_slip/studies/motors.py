@@ -12,6 +12,7 @@ Every study runs its cases through :mod:`biped_slip.sweeps` (one row per case, f
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -33,12 +34,14 @@ def _peaks(row: dict):
     )
 
 
-def _run(specs, workers: int | None, chunksize: int = 4):
-    """Rows of ``specs`` in their order (local processes when there are many)."""
+def _run(specs, workers: int | None, chunksize: int = 4, tick=None):
+    """Rows of ``specs`` in their order (local processes when there are many); ``tick()`` after each."""
     if workers in (None, 1) or len(specs) < 8:
-        return [evaluate_case(s) for s in specs]
-    with process_pool(workers) as pool:
-        return pool_map(pool, evaluate_case, specs, chunksize)
+        pool_context = contextlib.nullcontext(None)
+    else:
+        pool_context = process_pool(workers)
+    with pool_context as pool:
+        return pool_map(pool, evaluate_case, specs, chunksize, tick=tick)
 
 
 # ---------------------------------------------------------------------------- the motor
@@ -158,6 +161,7 @@ def speed_study(
     variants=("parallel", "nospring"),
     steps: int = defaults.STEPS,
     workers: int | None = 2,
+    tick=None,
 ) -> dict:
     """Can it run with these motors? Against speed (3 to 12 m/s; the touchdown angle per speed by
     :func:`most_stable_touchdown_angle`), at the gear ratios ``gear_ratios`` {variant: Kg}
@@ -201,7 +205,12 @@ def speed_study(
     # every case in one batch, so the workers share them all
     specs = [spec(v, i, steps=2, enforce_limits=False) for v in variants for i in where]
     specs += [spec(v, i, steps=int(steps)) for v in variants for i in where]
-    rows = _run(specs, workers, chunksize=1)  # runs differ in cost: one at a time balances the workers
+    # runs differ in cost: one at a time, the bounded and fast ones first, balances the workers
+    order = sorted(range(len(specs)), key=lambda i: (specs[i].enforce_limits, specs[i].speed), reverse=True)
+    ordered = _run([specs[i] for i in order], workers, chunksize=1, tick=tick)
+    rows: list = [None] * len(specs)
+    for i, row in zip(order, ordered):
+        rows[i] = row
     k = len(variants) * len(where)
     for j, variant in enumerate(variants):
         needs = rows[j * len(where) : (j + 1) * len(where)]

@@ -2,31 +2,27 @@
 
 Cases: parallel springs and no springs, each with and without rotor inertia, at the default
 gait (10 m/s, touchdown angle 0.33 rad), and the series variant (reported not synchronizable,
-with the norm of B'). :func:`run_study` returns the results; :func:`reproduce` also writes
-``fig3a.png`` ... ``fig5b.png``, ``fig_sync_error.png``, ``results.json``, ``results.md``, one
-``.npz`` per case and (optionally) the meshcat ``step.html``.
+with the norm of B'). :func:`run_study` returns the results, :func:`run_beyond` adds the series robot synchronized by the
+dynamic extension (:mod:`biped_slip.studies.series_stiffness`);
+:func:`biped_slip.studies.reproduce.reproduce` writes the figures, tables and trajectories.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 import time
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import defaults
 from ..control.pinv import b_prime
-from ..errors import OutputError, ParameterError, SynchronizationImpossible
+from ..errors import ParameterError, SynchronizationImpossible
 from ..robot.model import build_biped
 from ..running import simulate_step
 from ..sim import SimulationOptions
 from ..template.gait import PeriodicGait, find_periodic_gait
-from .claim import add_claim
-from .torso import add_torso  # beyond the paper: the robot with a torso beside this one
+from .series_stiffness import BEYOND, series_biped, series_stiffness_study
 
 #: The paper's headline numbers (section IV).
 PAPER = {
@@ -240,55 +236,13 @@ def run_study(config: StudyConfig = StudyConfig(), progress=None) -> Study:
     return Study(config, gait, results, series, bipeds, seconds)
 
 
-#: Beyond the paper: the series robot synchronized by the dynamic extension of the law, at the
-#: paper's stiffnesses and at an ATRIAS-like 3000 N m/rad on every spring.
-BEYOND = (
-    ("series_de_paper", None, "series springs 200/1000/500 N m/rad, dynamic extension"),
-    ("series_de_3000", 3000.0, "series springs 3000 N m/rad, dynamic extension"),
-)
-#: The stiffness study's grid [N m/rad] (the same stiffness on the three springs).
-STIFFNESS_GRID = tuple(float(k) for k in np.geomspace(100.0, 1e5, 10))
-
-
-def _series_biped(stiffness, config: StudyConfig):
-    """The series robot with ``stiffness`` [N m/rad] on every spring (None: the description's)."""
-    biped = build_biped("series", rotor_inertia=config.rotor_inertia, gear_ratio=config.gear_ratio)
-    if stiffness is None:
-        return biped
-    k = dict.fromkeys(biped.spring_names, float(stiffness))
-    return build_biped("series", rotor_inertia=config.rotor_inertia, gear_ratio=config.gear_ratio, stiffness=k)
-
-
-def series_stiffness_study(gait, config: StudyConfig = StudyConfig(), stiffnesses=STIFFNESS_GRID) -> list[dict]:
-    """Peak motor torque [N m], peak power [W] and peak spring deflection [rad] of the series robot
-    (dynamic extension) against the series stiffness [N m/rad], the same on the three springs."""
-    rows = []
-    for k in stiffnesses:
-        if not (math.isfinite(k) and k > 0):
-            raise ParameterError(f"series stiffness {k} N m/rad: it must be > 0")
-        d = simulate_step(
-            _series_biped(k, config), gait, law="dynamic-extension", options=config.options, with_flight=False
-        ).step_summary()
-        rows.append(
-            {
-                "stiffness": float(k),
-                "stance_end": d["stance_end"],
-                "peak_torque": d["peak_torque"],
-                "peak_power": d["peak_power"],
-                "spring_deflection_peak": d["spring_deflection_peak"],
-                "sync_error": max(d["sync_error"].values()),
-            }
-        )
-    return rows
-
-
 def run_beyond(study: Study, progress=None) -> None:
     """Add the dynamic-extension cases and the stiffness study to ``study``."""
     for name, k, label in BEYOND:
         t = time.perf_counter()
-        study.beyond[name] = simulate_step(
-            _series_biped(k, study.config), study.gait, law="dynamic-extension", options=study.config.options
-        )
+        c = study.config
+        biped = series_biped(k, c.rotor_inertia, c.gear_ratio)
+        study.beyond[name] = simulate_step(biped, study.gait, law="dynamic-extension", options=c.options)
         study.seconds[name] = time.perf_counter() - t
         d = study.beyond[name].step_summary()
         if progress:
@@ -297,202 +251,12 @@ def run_beyond(study: Study, progress=None) -> None:
                 f"peak deflection {max(d['spring_deflection_peak']):.2f} rad  [{study.seconds[name]:.2f} s]"
             )
     t = time.perf_counter()
-    study.stiffness_study = series_stiffness_study(study.gait, study.config)
+    c = study.config
+    study.stiffness_study = series_stiffness_study(
+        study.gait, rotor_inertia=c.rotor_inertia, gear_ratio=c.gear_ratio, options=c.options
+    )
     study.seconds["series_stiffness_study"] = time.perf_counter() - t
     if progress:
         progress(
             f"series stiffness study: {len(study.stiffness_study)} stiffnesses  [{study.seconds['series_stiffness_study']:.1f} s]"
         )
-
-
-def beyond_table(study: Study) -> str:
-    """One row per synchronized case, the dynamic-extension series robot beside the others."""
-    s = study.summaries()
-    lines = [
-        "| Case | Sync error [m, rad] | Peak torque hip / st. knee / sw. knee [N m] | Peak power [kW] "
-        "| Peak spring deflection [rad] |",
-        "|---|---|---|---|---|",
-    ]
-    rows = [(CASES[i].label, s[CASES[i].name]) for i in (0, 2)]
-    rows += [(label, study.beyond[name].step_summary()) for name, _, label in BEYOND if name in study.beyond]
-    for label, d in rows:
-        defl = " / ".join(f"{x:.3f}" for x in d["spring_deflection_peak"]) if "spring_deflection_peak" in d else "-"
-        lines.append(
-            f"| {label} | {max(d['sync_error'].values()):.1e} | "
-            f"{' / '.join(f'{x:.1f}' for x in d['peak_torque'])} | "
-            f"{' / '.join(f'{x / 1e3:.1f}' for x in d['peak_power'])} | {defl} |"
-        )
-    return "\n".join(lines)
-
-
-def markdown_table(study: Study) -> str:
-    """The comparison table (Markdown), as in results.md and the README."""
-    lines = ["| Quantity | Paper | biped_slip |", "|---|---|---|"]
-    for row in study.comparison():
-        lines.append(f"| {row['quantity']} | {row['paper']} | {row['ours']} |")
-    return "\n".join(lines)
-
-
-def cases_table(study: Study) -> str:
-    s = study.summaries()
-    lines = [
-        "| Case | Stance [ms] | Sync error rho [m] / gamma [rad] | Peak torque hip / st. knee / sw. knee [N m] "
-        "| Peak power [kW] | Motor work, positive and negative [J] |",
-        "|---|---|---|---|---|---|",
-    ]
-    for case in CASES:
-        d = s[case.name]
-        if not d.get("synchronizable", True):
-            lines.append(f"| {case.label} | - | not synchronizable (norm of B' {d['b_prime_norm']:.1e}) | - | - | - |")
-            continue
-        pt = " / ".join(f"{x:.1f}" for x in d["peak_torque"])
-        pp = " / ".join(f"{x / 1e3:.1f}" for x in d["peak_power"])
-        w = " / ".join(
-            f"+{p:.0f} {n:.0f}".replace("-0", "0") if round(n) == 0 else f"+{p:.0f} {n:.0f}"
-            for p, n in zip(d["positive_work"], d["negative_work"])
-        )
-        lines.append(
-            f"| {case.label} | {1e3 * d['stance_time']:.2f} | {d['sync_error']['rho']:.1e} / "
-            f"{d['sync_error']['gamma']:.1e} | {pt} | {pp} | {w} |"
-        )
-    return "\n".join(lines)
-
-
-OUR_FILES = (
-    *(f"fig{n}.png" for n in ("3a", "3b", "4a", "4b", "4c", "5a", "5b", "_sync_error", "_series", "_series_stiffness")),
-    "fig_claim.png",
-    "results.json",
-    "results.md",
-)
-
-
-def _check_writable(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".biped_slip_write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
-
-
-def write_outputs(study: Study, out: Path, html: bool = True) -> list[Path]:
-    """Write the figures, tables, trajectories (and step.html) into ``out``; only our own files."""
-    from .. import plots
-
-    written = []
-    r = study.results
-    written.append(plots.save(plots.com_trajectories(r["parallel_rotor"]), out / "fig3a.png"))
-    written.append(
-        plots.save(plots.stick_diagram(r["parallel_rotor"], study.bipeds["parallel_rotor"]), out / "fig3b.png")
-    )
-    figs = (
-        ("fig4a.png", "parallel_rotor", "torque", "Fig. 4a: motor torques, parallel springs, with rotor inertia"),
-        ("fig4b.png", "parallel_norotor", "torque", "Fig. 4b: motor torques, parallel springs, without rotor inertia"),
-        ("fig4c.png", "parallel_rotor", "power", "Fig. 4c: motor powers, parallel springs, with rotor inertia"),
-        ("fig5a.png", "nospring_rotor", "torque", "Fig. 5a: motor torques, no springs, with rotor inertia"),
-        ("fig5b.png", "nospring_norotor", "torque", "Fig. 5b: motor torques, no springs, without rotor inertia"),
-    )
-    for name, case, quantity, title in figs:
-        written.append(plots.save(plots.motor_series(r[case], quantity, title), out / name))
-    labels = {c.name: c.label for c in CASES}
-    written.append(plots.save(plots.sync_error({labels[k]: v for k, v in r.items()}), out / "fig_sync_error.png"))
-    if study.beyond:
-        written.append(
-            plots.save(
-                plots.series_torques({label: study.beyond[name] for name, _, label in BEYOND}),
-                out / "fig_series.png",
-            )
-        )
-    if study.stiffness_study:
-        motors = study.bipeds["series_rotor"].motors
-        written.append(
-            plots.save(
-                plots.series_stiffness(study.stiffness_study, [m.label for m in motors]),
-                out / "fig_series_stiffness.png",
-            )
-        )
-    for name, res in r.items():
-        written.append(res.save(out / f"{name}.npz"))
-    doc = {
-        "config": {**asdict(study.config), "options": asdict(study.config.options)},
-        "gait": study.gait.to_dict(),
-        "cases": study.summaries(),
-        "comparison": [{k: v for k, v in row.items()} for row in study.comparison()],
-        "paper": PAPER,
-        "assumptions": list(ASSUMPTIONS),
-        "seconds": study.seconds,
-        "beyond_the_paper": {name: study.beyond[name].step_summary() for name in study.beyond},
-        "series_stiffness_study": study.stiffness_study,
-    }
-    (out / "results.json").write_text(json.dumps(doc, indent=2, default=float))
-    written.append(out / "results.json")
-    md = (
-        [
-            "# biped_slip: the paper's study, reproduced",
-            "",
-            f"Gait: {study.config.speed:g} m/s, touchdown angle {study.config.touchdown_angle:g} rad; rotor inertia "
-            f"{study.config.rotor_inertia:g} kg m^2, gear ratio {study.config.gear_ratio:g}.",
-            "",
-            "## Comparison with the paper",
-            "",
-            markdown_table(study),
-            "",
-            "## Every case",
-            "",
-            cases_table(study),
-            "",
-            "## Beyond the paper: the series robot synchronized (dynamic extension of the law)",
-            "",
-            beyond_table(study),
-            "",
-            "## Assumptions not in the paper",
-            "",
-        ]
-        + [f"- {a}" for a in ASSUMPTIONS]
-        + [""]
-    )
-    (out / "results.md").write_text("\n".join(md))
-    written.append(out / "results.md")
-    if html:
-        from ..viz.meshcat import export_html
-
-        written.append(export_html(r["parallel_rotor"], study.bipeds["parallel_rotor"], out / "step.html"))
-    return written
-
-
-def reproduce(
-    out="results",
-    rotor_inertia: float = defaults.ROTOR_INERTIA,
-    gear_ratio: float = defaults.GEAR_RATIO,
-    speed: float = defaults.SPEED,
-    touchdown_angle: float = defaults.TOUCHDOWN_ANGLE,
-    quiet: bool = False,
-    html: bool = True,
-    claim: bool = True,
-    claim_speeds=defaults.CLAIM_SPEEDS,
-    claim_steps: int = defaults.STEPS,
-) -> Study:
-    """Run the study and write every output into ``out`` (``claim``: also the paper's claim,
-    :mod:`biped_slip.studies.claim`). Returns the :class:`Study`."""
-    out = Path(out)
-    _check_writable(out)
-    t0 = time.perf_counter()
-    say = None if quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    study = run_study(StudyConfig(speed, touchdown_angle, rotor_inertia, gear_ratio), say)
-    run_beyond(study, say)
-    try:
-        write_outputs(study, out, html=html)
-    except OSError as exc:
-        raise OutputError(f"cannot write into {out}: {exc.strerror or exc}") from None
-    if say:
-        print(markdown_table(study))
-    add_torso(study, out, say)
-    if claim:
-        add_claim(out, say, claim_speeds, claim_steps)
-    study.seconds["total"] = time.perf_counter() - t0
-    if say:
-        say(
-            f"wrote the figures, tables and {len(study.results)} trajectories into {out} in {study.seconds['total']:.1f} s"
-        )
-    return study

@@ -42,7 +42,7 @@ def design_study(
     if speeds is not None:
         if name not in ("speed", "robustness"):
             raise ParameterError(f"speeds: the {name} study has no speeds to choose (the speed and robustness ones do)")
-        speeds = robustness.check_speeds(speeds)
+        speeds = robustness.check_speeds(speeds, name)
     if name == "gear-ratio":
         return gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=workers, motor=motor)
     if name == "speed":

@@ -195,9 +195,11 @@ def terrain_study(name: str, small: bool, workers, motor, speeds) -> dict:
     return robustness_study(**chosen, workers=workers, motor=motor)
 
 
-def check_speeds(speeds) -> tuple:
-    """``speeds`` [m/s] as a tuple of finite positive floats."""
+def check_speeds(speeds, study: str = "robustness") -> tuple:
+    """``speeds`` [m/s] as a tuple of finite positive floats (``study``: whose, for the message)."""
     out = tuple(float(v) for v in speeds)
     if not out or not all(math.isfinite(v) and v > 0 for v in out):
-        raise ParameterError(f"robustness speeds {speeds!r} m/s: finite and > 0")
+        raise ParameterError(
+            f"--speeds {', '.join(f'{v:g}' for v in out)}: the {study} study's speeds [m/s] must be finite and > 0"
+        )
     return out

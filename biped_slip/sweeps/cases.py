@@ -118,6 +118,10 @@ class CaseSpec:
             raise ParameterError(f"unknown law {self.law!r}: valid are {', '.join(LAWS)}")
         if self.law != "paper" and self.controller == "dynamic-extension":
             raise ParameterError("the dynamic-extension controller has its own law (law paper)")
+        if self.controller == "dynamic-extension" and not self.urdf and self.variant != "series":
+            raise ParameterError(
+                f"the dynamic-extension controller synchronizes springs in series: variant series, not {self.variant}"
+            )
         _ = self.limits  # validates the limits (ActuatorLimits raises the clear error)
         if self.model_error and self.controller != "run":
             raise ParameterError(f"model_error = {self.model_error!r}: only a run (--controller run) has a model error")

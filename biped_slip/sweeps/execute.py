@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 from .. import defaults
 from ..errors import SweepError
 from ..parallel import process_pool, worker_count
+from ..progress import progress_bar
 from .evaluate import evaluate_case, evaluate_chunk
 from .storage import locked, read_rows, write_rows
 
@@ -65,43 +66,44 @@ def run_sweep(
 
 def _execute(cases, todo, rows, out, workers, scheduler, progress, command, flush_every, scheduler_timeout) -> int:
     """Compute ``todo`` into ``rows`` (written to ``out`` as they come); returns how many failed."""
-    from tqdm.auto import tqdm
-
-    bar = tqdm(total=len(todo), desc="sweep", unit="case", disable=not progress)
     failed = 0
     last = time.perf_counter()
+    with progress_bar(len(todo), "sweep", progress, "case") as bar:
 
-    def collect(row):
-        nonlocal failed, last
-        rows.append(row)
-        failed += row["end"] == "error" or bool(row["reason"])
-        bar.update(1)
-        if time.perf_counter() - last >= flush_every:
-            write_rows(out, rows, command)
-            last = time.perf_counter()
+        def collect(row):
+            nonlocal failed, last
+            rows.append(row)
+            failed += row["end"] == "error" or bool(row["reason"])
+            bar.update(1)
+            if time.perf_counter() - last >= flush_every:
+                write_rows(out, rows, command)
+                last = time.perf_counter()
 
-    try:
-        if scheduler is not None:
-            _on_cluster(todo, scheduler, scheduler_timeout, collect)
-        elif workers <= 1 or len(todo) <= 1:
-            for spec in todo:
-                collect(evaluate_case(spec))
-        else:
-            _on_processes(todo, workers, rows, out, collect)
-    finally:
-        bar.close()
-        if rows:
-            order = {c.key(): i for i, c in enumerate(cases)}
-            rows.sort(key=lambda r: order.get(r["key"], -1))
-            write_rows(out, rows, command)
+        try:
+            if scheduler is not None:
+                _on_cluster(todo, scheduler, scheduler_timeout, collect)
+            elif workers <= 1 or len(todo) <= 1:
+                for spec in todo:
+                    collect(evaluate_case(spec))
+            else:
+                _on_processes(todo, workers, rows, out, collect)
+        finally:
+            if rows:
+                order = {c.key(): i for i, c in enumerate(cases)}
+                rows.sort(key=lambda r: order.get(r["key"], -1))
+                write_rows(out, rows, command)
     return failed
 
 
 def _on_cluster(todo, scheduler: str, timeout: float, collect) -> None:
     """The cases on a Dask cluster, in chunks (a cluster's scheduling costs milliseconds per task,
     as much as a single-step case takes; four chunks per worker thread keep the load even)."""
-    from distributed import Client, as_completed
-
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise SweepError(
+            "a sweep on a Dask cluster (--scheduler) needs the dask extra: pip install 'biped_slip[dask]'"
+        ) from None
     try:
         client = Client(scheduler, timeout=f"{timeout}s")
     except (OSError, TimeoutError, ValueError) as exc:

@@ -18,6 +18,7 @@ from dataclasses import fields
 from pathlib import Path
 
 from ..errors import OutputError, SweepError
+from ..outputs import check_folder
 from .cases import PARAMETERS, CaseSpec
 from .evaluate import COLUMNS, PER_MOTOR
 
@@ -86,6 +87,16 @@ def write_rows(path, rows, command: str = "") -> Path:
     return path
 
 
+def check_sweep_file(path) -> Path:
+    """``path`` as a sweep file one can write (a file, not a folder, in a folder one can write
+    into); an OutputError naming it and the reason otherwise. Checked before any case runs."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"--out {path}: a folder; a sweep writes one Parquet file (e.g. {path / 'sweep.parquet'})")
+    check_folder(path.parent)
+    return path
+
+
 def _holder_path(path: Path) -> Path:
     return path.with_name(path.name + ".lock.holder")
 
@@ -98,10 +109,7 @@ def locked(path, command: str = "", timeout: float = 0.0):
     from filelock import FileLock, Timeout
 
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    check_sweep_file(path)
     lock = FileLock(str(path) + ".lock", timeout=timeout)
     try:
         lock.acquire()

@@ -89,8 +89,11 @@ def fixed_step_stance(params: SlipParams, x0, steps_per_period: int = STEPS_PER_
     while t < T_MAX:
         # the hysteretic stiffness turns over abs(l_dot) ~ v_h, within about one coarse step: finer there
         h = h_coarse / HYSTERESIS_REFINE if abs(ld) < zone else h_coarse
-        l1, a1, ld1, ad1, p5, q5 = _rk4_step(f, t, h, l, a, ld, ad, p1, q1)
-        if not math.isfinite(l1) or l1 * math.cos(a1) <= 0.0:
+        try:
+            l1, a1, ld1, ad1, p5, q5 = _rk4_step(f, t, h, l, a, ld, ad, p1, q1)
+        except (ValueError, OverflowError):  # math.cos of an infinite angle: the state blew up
+            l1 = a1 = math.nan
+        if not math.isfinite(l1) or not math.isfinite(a1) or l1 * math.cos(a1) <= 0.0:
             raise SlipFallError(
                 f"the SLIP fell in stance (CoM reached the ground at t = {t + h:.4f} s) from touchdown state "
                 f"l={x[0]:.4g} m, alpha={x[1]:.4g} rad, l_dot={x[2]:.4g} m/s, alpha_dot={x[3]:.4g} rad/s"
@@ -129,8 +132,11 @@ def fixed_step_reference(params: SlipParams, x0, duration: float, samples: int =
     for i in range(len(grid) - 1):
         n = coarse * HYSTERESIS_REFINE if abs(ld) < zone else coarse
         h, t = spacing / n, float(grid[i])
-        for j in range(n):
-            l, a, ld, ad, p1, q1 = _rk4_step(f, t + j * h, h, l, a, ld, ad, p1, q1)
+        try:
+            for j in range(n):
+                l, a, ld, ad, p1, q1 = _rk4_step(f, t + j * h, h, l, a, ld, ad, p1, q1)
+        except (ValueError, OverflowError):  # math.cos of an infinite angle: the state blew up
+            l = math.nan
         if not math.isfinite(l) or l <= 0.0:
             raise SlipFallError(
                 f"the SLIP reference left the stance's domain (leg length {l!r} m at t = {grid[i + 1]:.4f} s)"

@@ -38,8 +38,13 @@ class Ground:
     _h: np.ndarray = field(init=False, repr=False, compare=False)  # 0, then the heights
 
     def __post_init__(self):
-        edges = tuple(float(x) for x in self.edges)
-        heights = tuple(float(h) for h in self.heights)
+        try:
+            edges = tuple(float(x) for x in self.edges)
+            heights = tuple(float(h) for h in self.heights)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"ground edges {self.edges!r} and heights {self.heights!r}: numbers [m], one height per edge"
+            ) from None
         if len(edges) != len(heights):
             raise ParameterError(f"ground: {len(edges)} edges but {len(heights)} heights; one height per edge")
         if not all(math.isfinite(v) for v in edges + heights):
@@ -50,6 +55,16 @@ class Ground:
         object.__setattr__(self, "heights", heights)
         object.__setattr__(self, "_x", np.array(edges))
         object.__setattr__(self, "_h", np.array((0.0,) + heights))
+
+    def check_start(self) -> None:
+        """A clear error unless the ground is at 0 m under and behind the first stance foot (x <= 0),
+        where a run starts: the robot stands at its touchdown there."""
+        for x, h in zip(self.edges, self.heights):
+            if x <= 0.0 and h != 0.0:
+                raise ParameterError(
+                    f"ground edge at x = {x:g} m with height {h:g} m: a run starts with its stance foot at "
+                    "x = 0 on the ground at 0 m, so the ground must be 0 m high for x <= 0 (edges at x > 0)"
+                )
 
     @property
     def flat(self) -> bool:
@@ -85,9 +100,15 @@ class Ground:
         """A ground from ``{"edges": [...], "heights": [...]}`` [m] (None: flat)."""
         if data is None:
             return FLAT
+        shape = 'a ground is {"edges": [x, ...], "heights": [h, ...]} in metres'
         if not isinstance(data, dict) or set(data) - {"edges", "heights"}:
-            raise ParameterError('a ground is {"edges": [x, ...], "heights": [h, ...]} in metres')
-        return cls(tuple(data.get("edges", ())), tuple(data.get("heights", ())))
+            raise ParameterError(shape)
+        edges, heights = data.get("edges", ()), data.get("heights", ())
+        if not (isinstance(edges, (list, tuple)) and isinstance(heights, (list, tuple))):
+            raise ParameterError(f"{shape}; got edges {edges!r}, heights {heights!r}")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (*edges, *heights)):
+            raise ParameterError(f"{shape}: every edge and height a number; got edges {edges!r}, heights {heights!r}")
+        return cls(tuple(edges), tuple(heights))
 
 
 FLAT = Ground()
@@ -122,6 +143,8 @@ def random_ground(amplitude: float, seed: int, spacing: float, length: float, st
         raise ParameterError(f"--ground-random {amplitude!r} m: a height amplitude >= 0")
     if not (math.isfinite(spacing) and spacing > 0):
         raise ParameterError(f"random ground spacing {spacing!r} m: it must be > 0")
+    if not (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0):
+        raise ParameterError(f"random ground seed {seed!r}: an integer >= 0")
     start = spacing if start is None else float(start)
     n = int(math.ceil(max(length - start, 0.0) / spacing)) + 1
     if n > MAX_RANDOM_EDGES:

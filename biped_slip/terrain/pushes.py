@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..defaults import MAX_PUSH_SPEED
 from ..errors import ParameterError
 from ..robot.dynamics import frame_motion
 from .ground import colon_pairs
@@ -56,9 +57,17 @@ def pushes_between(pushes, start: float, end: float) -> list:
     return [p for p in pushes if start <= p.time < end]
 
 
-def check_pushes(pushes) -> tuple:
-    """``pushes`` as a tuple of :class:`Push`, sorted by time."""
+def check_pushes(pushes, mass: float | None = None) -> tuple:
+    """``pushes`` as a tuple of :class:`Push`, sorted by time; with the robot's ``mass`` [kg], each
+    checked to change its speed by at most :data:`~biped_slip.defaults.MAX_PUSH_SPEED`."""
     pushes = tuple(pushes or ())
     if not all(isinstance(p, Push) for p in pushes):
         raise ParameterError(f"pushes = {pushes!r}: biped_slip.terrain.Push records")
+    for p in pushes:
+        if mass is not None and abs(p.impulse) > MAX_PUSH_SPEED * mass:
+            raise ParameterError(
+                f"push {p.impulse:g} N s at {p.time:g} s: it would change the {mass:g} kg robot's speed by "
+                f"{abs(p.impulse) / mass:.3g} m/s; a push takes at most {MAX_PUSH_SPEED:g} m/s "
+                f"({MAX_PUSH_SPEED * mass:g} N s)"
+            )
     return tuple(sorted(pushes, key=lambda p: p.time))
