@@ -288,7 +288,7 @@ def test_torque_speed_line_is_respected_along_the_stance():
 def test_predicted_flight_torques_are_the_simulated_ones():
     """The planner's prediction (quadrature of the orientation, inverse dynamics along the plan)
     against the simulated flight's torques (RK45 with the shape tracking), sample for sample."""
-    from biped_slip.control.flight import predict_flight_torques
+    from biped_slip.control.prediction import predict_flight_torques
     from biped_slip.running.gait import find_robot_gait, gait_plan, running_controller
     from biped_slip.running.state import StepState
     from biped_slip.running.step import run_step
@@ -350,8 +350,8 @@ def test_bad_limit_arguments_are_one_line_and_exit_2(capsys, args, needle, tmp_p
 def test_the_flight_law_clips_and_its_accelerations_are_abas():
     """Where the plan asks more than a bound, the flight law gives the bound and the motion is the
     forward dynamics under it (ABA, computed here independently), not the plan's."""
-    from biped_slip.control.flight import ShapeTracking
     from biped_slip.control.plans import QuinticPlan
+    from biped_slip.control.tracking import ShapeTracking
 
     b = bs.build_biped("parallel", limits=ActuatorLimits(peak_torque=5.0))
     m = b.flight_model

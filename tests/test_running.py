@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from biped_slip.control.flight import flight_orientation
+from biped_slip.control.orientation import flight_orientation
 from biped_slip.control.plans import QuinticPlan
 from biped_slip.robot.model import build_biped
 from biped_slip.robot.variations import with_hip_mass_error
@@ -124,7 +124,8 @@ def test_angular_momentum_is_conserved_in_stance_and_flight(parallel):
 
 
 def test_orientation_quadrature_matches_the_simulated_flight(parallel):
-    from biped_slip.control.flight import ShapeTracking, flight_angular_momentum
+    from biped_slip.control.orientation import flight_angular_momentum
+    from biped_slip.control.tracking import ShapeTracking
     from biped_slip.robot.dynamics import angular_momentum_row
     from biped_slip.sim import simulate_robot_flight
 
@@ -312,7 +313,7 @@ def test_anchored_foot_path_starts_at_the_measured_foot_and_ends_on_the_predicti
     acceleration at the switch, and the predicted path from the planned touchdown on."""
     from scipy.interpolate import make_interp_spline
 
-    from biped_slip.control.flight import FootGuidedTracking
+    from biped_slip.control.tracking import FootGuidedTracking
 
     b, g = parallel
     T = 0.12

@@ -9,8 +9,10 @@ through these attributes.
 
 * :mod:`biped_slip.control.pinv` - the paper's synchronization law, u = pinv(B') (C' - D^-1 C),
   with an optional PD on the synchronization error;
-* :mod:`biped_slip.control.flight` - computed torque that makes the shape follow a plan in flight,
-  and the planner's orientation closure; :mod:`biped_slip.control.plans` - the quintic plans;
+* :mod:`biped_slip.control.tracking` - computed torque that makes the shape follow a plan in flight;
+  :mod:`biped_slip.control.orientation` - the orientation closure;
+  :mod:`biped_slip.control.prediction` - what a plan predicts (feet, torques);
+  :mod:`biped_slip.control.plans` - the quintic plans;
 * :mod:`biped_slip.control.plant` - motors off, and a law's torques applied to another model.
 """
 

@@ -7,8 +7,8 @@ import numpy as np
 
 from ..defaults import SHAPE_DAMPING, SHAPE_FREQUENCY
 from ..robot.model import Biped
-from .flight import FootGuidedTracking
 from .plans import QuinticPlan
+from .tracking import FootGuidedTracking
 
 
 class ReachingTracking(FootGuidedTracking):

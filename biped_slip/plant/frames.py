@@ -12,11 +12,32 @@ labelling the controller uses.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..robot.dynamics import frame_motion
 from ..robot.model import Biped
+
+
+class Impact(NamedTuple):
+    """A landing's impact on the project's rigid plant: the impulse (2,) [N s] on the landing foot,
+    the kinetic energy lost [J] and the foot's velocity (2,) [m/s] before it (None: not known)."""
+
+    impulse: np.ndarray
+    kinetic_energy_lost: float
+    foot_velocity: np.ndarray | None
+
+
+class PlantEvent(NamedTuple):
+    """What happened in a plant: ``name`` ("takeoff", "touchdown", "push", "fell") at ``time`` [s], of
+    physical ``foot`` 1 or 2 (0 for a push, None for a fall), with ``detail``: a touchdown's
+    :class:`Impact` (None where the contact is soft), a push's impulse [N s], a fall's reason."""
+
+    name: str
+    time: float
+    foot: int | None
+    detail: object = None
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from ..errors import BipedSlipError, ParameterError
 from ..robot.model import Biped
-from .frames import LegFrames, Measurement
+from .frames import LegFrames, Measurement, PlantEvent
 from .mjcf import mujoco_urdf_text
 
 #: [s] a landing's impact window: the normal force in this time after a foot's touchdown is its
@@ -252,7 +252,7 @@ class MujocoPlant:
         #: at each touchdown (see :meth:`_reroot`)
         self.root_foot = 1
         self._set_springs(1)
-        self.events: list = []
+        self.events: list[PlantEvent] = []
         self.fallen: str | None = None
         self.nfev = 0  # right-hand sides evaluated outside MuJoCo (none: the plant interface's count)
         self._contact = [True, False]
@@ -338,9 +338,9 @@ class MujocoPlant:
             self._peak_penetration = np.maximum(self._peak_penetration, pen)
             for k in range(2):
                 if flags[k] and not self._contact[k]:
-                    self.events.append(("touchdown", self.t, k + 1, None))
+                    self.events.append(PlantEvent("touchdown", self.t, k + 1))
                 elif self._contact[k] and not flags[k]:
-                    self.events.append(("takeoff", self.t, k + 1, None))
+                    self.events.append(PlantEvent("takeoff", self.t, k + 1))
             self._contact = flags
             landed = 3 - self.root_foot
             if flags[landed - 1] and not flags[self.root_foot - 1]:  # a landing: it becomes the root
@@ -365,7 +365,7 @@ class MujocoPlant:
             hip = np.array(self._fdata.oMf[self._hip_frame].translation)
             force = np.array([p.impulse / dt, 0.0, 0.0])
             self._mj.mj_applyFT(self.model, d, force, np.zeros(3), hip, self._hip_body, d.qfrc_applied)
-            self.events.append(("push", float(d.time), 0, p.impulse))
+            self.events.append(PlantEvent("push", float(d.time), 0, p.impulse))
 
     def measure(self, root: int) -> Measurement:
         """The state rooted at foot ``root`` (the sphere centres lowered by their radius onto the

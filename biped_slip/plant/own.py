@@ -21,7 +21,7 @@ from ..robot.dynamics import frame_motion, ground_force
 from ..robot.model import Biped
 from ..sim.options import SimulationOptions
 from ..sim.touchdown import touch_down
-from .frames import LegFrames, Measurement
+from .frames import Impact, LegFrames, Measurement, PlantEvent
 
 #: [m] how far below the ground the foot that took off must come to touch down again.
 RECONTACT_DEPTH = 1e-9
@@ -48,9 +48,8 @@ class OwnPlant:
     q, qd : paper coordinates of a stance on foot 1 at time ``t0`` [s], foot 1 at ``foot`` [m].
     options : the integration's tolerances (rtol, atol) and the impact tolerance.
 
-    ``events`` lists what happened: (name, time [s], foot, details) with names "takeoff",
-    "touchdown" (details: impulse [N s], kinetic energy lost [J], the landing foot's velocity
-    before the impact [m/s] or None) and "fell" (details: why).
+    ``events`` lists what happened (:class:`~biped_slip.plant.frames.PlantEvent`: "takeoff",
+    "touchdown" with its :class:`~biped_slip.plant.frames.Impact`, "fell" with why).
     """
 
     def __init__(
@@ -153,7 +152,7 @@ class OwnPlant:
     def _take_off(self) -> None:
         self.qf, self.vf = self.biped.stance_to_flight(self.qs, self.vs, self.foot, (0.0, 0.0))
         self.mode = "flight"
-        self.events.append(("takeoff", self.t, self.root, None))
+        self.events.append(PlantEvent("takeoff", self.t, self.root))
 
     def _flight_until(self, t_end: float) -> None:
         b, nf = self.biped, self.biped.flight_model.nv
@@ -182,14 +181,8 @@ class OwnPlant:
             self.qs, self.vs = b.to_pinocchio(td.q, td.qd)
             self.foot = np.array(td.foot, float)
             self.mode = "stance"
-            self.events.append(
-                (
-                    "touchdown",
-                    self.t,
-                    self.root,
-                    (td.impulse, td.kinetic_energy_lost, td.landing_foot_velocity),
-                )
-            )
+            impact = Impact(td.impulse, td.kinetic_energy_lost, td.landing_foot_velocity)
+            self.events.append(PlantEvent("touchdown", self.t, self.root, impact))
         elif sol.status == 1:  # the foot that took off comes down again
             self._recontact()
         elif sol.status < 0:
@@ -208,11 +201,13 @@ class OwnPlant:
         self.qs, self.vs, self.foot = qs, vs, np.array(foot, float)
         self.mode = "stance"
         self._may_lift = False
-        self.events.append(("touchdown", self.t, self.root, (np.array(self._fd.impulse_c[:2]), 0.0, None)))
+        self.events.append(
+            PlantEvent("touchdown", self.t, self.root, Impact(np.array(self._fd.impulse_c[:2]), 0.0, None))
+        )
 
     def _fall(self, why: str) -> None:
         self.fallen = why
-        self.events.append(("fell", self.t, None, why))
+        self.events.append(PlantEvent("fell", self.t, None, why))
 
     def measure(self, root: int) -> Measurement:
         """The state rooted at foot ``root``, the contacts and the ground forces (the stance foot's

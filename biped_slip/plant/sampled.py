@@ -33,7 +33,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import ShapeTracking, flight_angular_momentum, predict_foot_position
+from ..control.orientation import flight_angular_momentum
+from ..control.prediction import predict_foot_position
+from ..control.tracking import ShapeTracking
 from ..errors import ParameterError, SlipFallError
 from ..robot.model import Biped
 from ..running.controller import Controller
@@ -143,7 +145,7 @@ class SampledRun:
             step = self.steps[-1]
             if self.plant.fallen:
                 return self._fail(step, self.plant.fallen)
-            pushed = [e[3] for e in self.plant.events[seen:] if e[0] == "push"]
+            pushed = [e.detail for e in self.plant.events[seen:] if e.name == "push"]
             seen = len(self.plant.events)
             if pushed:  # the robot measures its state: a push starts the stance anew or replans the flight
                 step.pushes_felt += pushed
@@ -343,11 +345,16 @@ class SampledRun:
         # the first contact since take-off: its impulse and the foot's speed before it (the
         # plant's, or the foot's speed at the last flight tick); a bounce's re-contact adds to it
         impulse, speed, first = None, self._foot_speed, True
-        for name, t, foot, detail in self.plant.events:
-            if name == "touchdown" and foot == 3 - step.foot and t > step.takeoff_time and detail is not None:
-                impulse = np.asarray(detail[0], float) + (0.0 if impulse is None else impulse)
-                if first and detail[2] is not None:
-                    speed = float(np.linalg.norm(detail[2]))
+        for e in self.plant.events:
+            if (
+                e.name == "touchdown"
+                and e.foot == 3 - step.foot
+                and e.time > step.takeoff_time
+                and e.detail is not None
+            ):
+                impulse = np.asarray(e.detail.impulse, float) + (0.0 if impulse is None else impulse)
+                if first and e.detail.foot_velocity is not None:
+                    speed = float(np.linalg.norm(e.detail.foot_velocity))
                 first = False
         step.peaks = self.plant.take_peaks()
         step.rhs_evaluations.append(self.plant.nfev)

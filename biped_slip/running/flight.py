@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import ShapeTracking, predict_foot_position
 from ..control.plant import MotorsOff
+from ..control.prediction import predict_foot_position
+from ..control.tracking import ShapeTracking
 from ..errors import SlipFallError
 from ..robot.model import Biped
 from ..sim.flight import simulate_robot_flight

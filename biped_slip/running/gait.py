@@ -12,8 +12,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from ..control.flight import flight_orientation
 from ..control.laws import biped_law
+from ..control.orientation import flight_orientation
 from ..defaults import ROBOT_GAIT_TOLERANCE
 from ..errors import SlipFallError
 from ..robot.initial_state import InitialStateOptions, solve_touchdown_posture, touchdown_velocity

@@ -8,7 +8,7 @@ differs between them is the plan's (:class:`~biped_slip.running.plan.RunPlan`), 
   is planned on: the gait's, or the terrain policy's choice for the measured take-off;
 * :func:`should_guide` - whether the landing foot follows its predicted world path from
   ``plan.guide_foot_from`` of the flight on (``plan.guide_foot``), and :func:`guided_law`, the law
-  that guides it (:class:`~biped_slip.control.flight.FootGuidedTracking`, anchored at the foot's
+  that guides it (:class:`~biped_slip.control.tracking.FootGuidedTracking`, anchored at the foot's
   measured state);
 * :func:`late_law` - the law of a landing foot still above the ground at the planned touchdown:
   the reaching leg (``plan.late_landing`` "reach") or the foot lowered where it is ("lower"; a
@@ -22,9 +22,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import make_interp_spline
 
-from ..control.flight import FootGuidedTracking, predict_foot_path
 from ..control.plans import QuinticPlan
+from ..control.prediction import predict_foot_path
 from ..control.reaching import ReachingTracking
+from ..control.tracking import FootGuidedTracking
 from ..errors import SlipFallError
 from ..robot.model import Biped
 from ..sim.touchdown import landing_foot_state

@@ -6,7 +6,7 @@ flight time (closed form from the take-off CoM state); the target is the touchdo
 CoM at (l0, alpha_td) from the landing foot) with the least-kinetic-energy rates that give the
 SLIP's CoM velocity at touchdown and the conserved H_G, and the stance law's accelerations there,
 so the torques are continuous across touchdown. The bump on one shape coordinate closes the
-orientation (:func:`~biped_slip.control.flight.close_orientation`).
+orientation (:func:`~biped_slip.control.orientation.close_orientation`).
 """
 
 from __future__ import annotations
@@ -18,9 +18,10 @@ import numpy as np
 import pinocchio as pin
 
 from .. import defaults
-from ..control.flight import close_orientation, flight_angular_momentum, predict_flight_torques
 from ..control.laws import biped_law
+from ..control.orientation import close_orientation, flight_angular_momentum
 from ..control.plans import QuinticPlan
+from ..control.prediction import predict_flight_torques
 from ..defaults import FOLD_MOTOR, RUN_POSTURE
 from ..errors import ParameterError
 from ..robot.actuators import utilization
@@ -167,7 +168,7 @@ def plan_flight(
 
     accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the plan's
     start acceleration. settings : :class:`PlanSettings`. Where the orientation bump alone cannot
-    close the orientation (:func:`~biped_slip.control.flight.close_orientation` leaves a miss), the
+    close the orientation (:func:`~biped_slip.control.orientation.close_orientation` leaves a miss), the
     swing fold deepens in steps of :data:`FOLD_STEP` down to ``settings.fold_limit``, the first
     that closes it kept (where none does, the fold as given): a folded leg turns the body
     differently, and a swing leg left far behind by an impact stance needs it.
@@ -318,7 +319,7 @@ def fit_plan_to_limits(
     coordinate (:class:`~biped_slip.control.plans.QuinticPlan`'s ``terms``); the orientation
     motor's bump closes the orientation for each candidate. Nelder-Mead minimizes the largest
     share of a bound the predicted torques take
-    (:func:`~biped_slip.control.flight.predict_flight_torques`, :func:`~biped_slip.robot.actuators.utilization`)
+    (:func:`~biped_slip.control.prediction.predict_flight_torques`, :func:`~biped_slip.robot.actuators.utilization`)
     and stops once it is at most ``target`` (or what the fixed end states already take, if more),
     or after ``maxiter`` iterations.
 

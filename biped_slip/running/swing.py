@@ -31,8 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.flight import close_orientation, predict_feet, predict_flight_torques
+from ..control.orientation import close_orientation
 from ..control.plans import QuinticPlan
+from ..control.prediction import predict_feet, predict_flight_torques
 from ..robot.model import Biped
 
 #: [m] the heights above the landing point at which a higher ground would meet the foot: the
