@@ -118,8 +118,8 @@ def test_random_ground_study_runs_the_command_lines_ground(capsys, tmp_path):
         random_ground_study(amplitudes=(0.01,), seeds=(-1,), workers=1)
 
 
-def test_readme_random_ground_table_is_the_committed_study():
-    """The README's random-ground table is the committed study's (counts of seeds and steps, exact
+def test_the_terrain_pages_random_ground_table_is_the_committed_study():
+    """The terrain page's random-ground table (docs/terrain.md) is the committed study's (counts of seeds and steps, exact
     integers), and the study's summary is what its own rows give."""
     from pathlib import Path
 
@@ -128,7 +128,7 @@ def test_readme_random_ground_table_is_the_committed_study():
     root = Path(__file__).resolve().parents[1]
     d = json.loads((root / "docs/terrain/random_ground.json").read_text())
     assert largest_amplitude(d["cases"]) == d["largest"]
-    readme = (root / "README.md").read_text()
+    readme = (root / "docs" / "terrain.md").read_text()
     names = {"parallel": "parallel", "nospring": "no springs"}
     for r in d["largest"]:
         ladder = {x["amplitude"]: x for x in r["ladder"]}
@@ -136,3 +136,26 @@ def test_readme_random_ground_table_is_the_committed_study():
         fewest = " / ".join(str(ladder[a]["fewest_steps"]) for a in (0.01, 0.02, 0.05))
         row = f"| {names[r['variant']]} | **+-{100 * r['largest']:g} cm** | {survived} | {fewest} |"
         assert row in readme, row
+
+
+def test_the_claims_spread_table_is_the_committed_measurement():
+    """docs/studies.md's spread of the claim's steps is benchmarks/claim_spread.py's committed output,
+    and the runs that complete under every rounding are the ones the page calls robust."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    d = json.loads((root / "docs/results/claim_spread.json").read_text())
+    page = (root / "docs/studies.md").read_text()
+    block = page.split("<!-- claim-spread:start -->\n", 1)[1].split("\n<!-- claim-spread:end -->", 1)[0]
+    rows = block.splitlines()[2:]
+    entries = [(robot, e) for robot, es in d["spread"].items() for e in es]
+    assert len(rows) == len(entries) == 8
+    names = {"parallel": "parallel", "nospring": "no springs"}
+    for row, (robot, e) in zip(rows, entries):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert cells[0] == names[robot]
+        span = str(e["steps_min"]) if e["steps_min"] == e["steps_max"] else f"{e['steps_min']} to {e['steps_max']}"
+        assert cells[1] == f"{e['speed']:g}" and cells[2] == span
+        assert len(e["steps"]) == len(d["variants"])
+    robust = {(r, e["speed"]) for r, e in entries if e["steps_min"] == e["steps_max"] == 20}
+    assert robust == {(r, v) for r in ("parallel", "nospring") for v in (6.0, 8.0)}

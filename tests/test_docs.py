@@ -46,7 +46,10 @@ def _local_assets(page: Path):
     return [r for r in refs if not urlparse(r).scheme and not r.startswith("//") and not r.startswith("mailto")]
 
 
-@pytest.mark.parametrize("page", ["index.html", "notebooks/06_running.html", "study.html", "cli.html", "api.html"])
+@pytest.mark.parametrize(
+    "page",
+    ["index.html", "notebooks/06_running.html", "study.html", "cli.html", "api.html", "terrain.html", "series.html"],
+)
 def test_pages_have_no_missing_assets(site, page):
     path = site / page
     assert path.is_file()
@@ -94,3 +97,21 @@ def test_pages_render_in_headless_chromium_without_console_errors(site, page, tm
 
     img = (mpimg.imread(shot)[:, :, :3] * 255).astype(int)
     assert len(np.unique(img.reshape(-1, 3) // 8, axis=0)) > 30, "a blank page"
+
+
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_every_notebook_ran_in_the_build_without_errors(site, path):
+    """The build executes every notebook (nb_execution_mode "force", errors raise); myst-nb leaves the
+    executed copies beside the site: every code cell ran, none printed an error."""
+    import nbformat
+
+    executed = site.parent / "jupyter_execute" / "notebooks" / path.name
+    nb = nbformat.read(executed, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code and all(c.get("execution_count") for c in code)
+    errors = [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    assert not errors
+    assert any(c.get("outputs") for c in code)

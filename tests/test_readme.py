@@ -1,4 +1,5 @@
-"""The README's quickstart: two commands, the second is what CI runs."""
+"""The README is the front page: at most 250 lines, its quickstart two commands (the second is what CI
+runs), every command named, and every capability's chapter on the docs site."""
 
 import re
 from pathlib import Path
@@ -22,3 +23,18 @@ def test_readme_names_every_subcommand():
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     for name in sub.choices:
         assert f"biped-slip {name}" in readme
+
+
+#: The capabilities whose chapters the docs site must have (docs/<page>.md, in its toctree).
+CAPABILITY_PAGES = ("running", "motors", "plant", "terrain", "torso", "series", "studies", "own_robot", "performance")
+
+
+def test_the_readme_is_a_front_page():
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 250
+    index = (ROOT / "docs" / "index.md").read_text()
+    for page in (*CAPABILITY_PAGES, "notes", "changelog", "assumptions"):
+        assert (ROOT / "docs" / f"{page}.md").is_file(), page
+        assert f"\n{page}\n" in index, f"{page} not in the docs' toctree"
+    for page in CAPABILITY_PAGES:
+        assert f"docs/{page}.md" in readme, f"the README does not point at docs/{page}.md"

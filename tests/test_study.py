@@ -10,6 +10,8 @@ from biped_slip.cli import main
 from biped_slip.studies.reproduce import OUR_FILES
 
 README = Path(__file__).resolve().parent.parent / "README.md"
+#: one reproduce for the module's tests: they share one xdist worker (--dist loadgroup)
+pytestmark = pytest.mark.xdist_group("reproduce")
 
 
 @pytest.fixture(scope="module")
@@ -98,8 +100,9 @@ def test_the_torso_robot_beside_the_point_mass_robot(reproduced):
     assert max(torso["torso_rotor"]["peak_torque"]) < max(torso["torso_nospring_rotor"]["peak_torque"])
     md = (reproduced / "results.md").read_text()
     assert "## Beyond the paper: a robot with a torso" in md and "| torso, parallel springs, with rotor inertia |" in md
-    block = re.search(r"<!-- torso-table:start -->\n(.*?)\n<!-- torso-table:end -->", README.read_text(), re.S)
-    assert block, "README lacks the torso table markers"
+    torso_page = README.parent / "docs" / "torso.md"
+    block = re.search(r"<!-- torso-table:start -->\n(.*?)\n<!-- torso-table:end -->", torso_page.read_text(), re.S)
+    assert block, "docs/torso.md lacks the torso table markers"
     table = md.split("## Beyond the paper: a robot with a torso", 1)[1].split("\n\n", 2)[2].split("\n\n", 1)[0]
     assert block.group(1).strip() == table.strip()
 

@@ -37,6 +37,9 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--port", type=int, default=None, help="zmq port of the live meshcat server (default: free)")
     p.add_argument(
+        "--quiet", action="store_true", help="no progress bar (none is drawn where stderr is not a terminal)"
+    )
+    p.add_argument(
         "--duration", type=float, default=None, help="live viewer: seconds to keep serving (default: until Ctrl-C)"
     )
     p.set_defaults(func=run)
@@ -59,7 +62,8 @@ def run(args) -> int:
         from ..viz.playback import Playback
 
         speed = defaults.GIF_SPEED_FACTOR if args.speed_factor is None else args.speed_factor
-        info = save_gif(Playback(result), biped, args.gif, speed, min(args.fps, defaults.GIF_FPS))
+        fps = min(args.fps, defaults.GIF_FPS)
+        info = save_gif(Playback(result), biped, args.gif, speed, fps, progress=not args.quiet)
         print(
             f"wrote {args.gif}: {info['frames']} frames at {info['fps']:g} fps ({info['duration']:.1f} s), "
             f"{info['bytes'] / 1e6:.2f} MB"

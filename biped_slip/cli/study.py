@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
         help="the speed and robustness studies' speeds [m/s] (default: their own, 3 to 12 and 5, 7, 10, 12)",
     )
     p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar (none is drawn where stderr is not a terminal)"
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -54,10 +57,14 @@ def run(args) -> int:
     """One design study: its JSON and its figure into --out."""
     from .. import plots
     from ..json_tools import plain, write_json
+    from ..progress import progress_bar
     from ..studies.registry import describe_study, design_study, study_figure
 
     motor = study_motor(args)
-    raw = design_study(args.name, small=args.small, workers=args.workers, motor=motor, speeds=args.speeds)
+    with progress_bar(None, f"study {args.name}", not args.quiet, "case") as bar:
+        raw = design_study(
+            args.name, small=args.small, workers=args.workers, motor=motor, speeds=args.speeds, tick=bar.update
+        )
     name = args.name.replace("-", "_")
     out = writable(args.out)
     figure = plots.save(study_figure(args.name, raw), out / f"study_{name}.png")

@@ -40,16 +40,15 @@ class _Event:
 
 
 class OwnPlant:
-    """The robot on the project's engine (see the module's docstring).
+    """The robot on the project's engine (see the module's docstring). ``events`` lists what
+    happened (:class:`~biped_slip.plant.frames.PlantEvent`: "takeoff", "touchdown" with its
+    :class:`~biped_slip.plant.frames.Impact`, "fell" with why).
 
     Parameters
     ----------
     biped : the simulated robot.
     q, qd : paper coordinates of a stance on foot 1 at time ``t0`` [s], foot 1 at ``foot`` [m].
     options : the integration's tolerances (rtol, atol) and the impact tolerance.
-
-    ``events`` lists what happened (:class:`~biped_slip.plant.frames.PlantEvent`: "takeoff",
-    "touchdown" with its :class:`~biped_slip.plant.frames.Impact`, "fell" with why).
     """
 
     def __init__(

@@ -27,7 +27,8 @@ def paper_claim(speeds=defaults.CLAIM_SPEEDS, steps: int = defaults.STEPS, worke
 
 
 def verdict(d: dict) -> str:
-    """One sentence: the fastest speed each variant runs every step of with the motor."""
+    """One sentence: the fastest speed each variant runs every step of with the motor (on this
+    machine: at a marginal speed another CPU's rounding may decide otherwise)."""
     parts = []
     for v, r in d["variants"].items():
         fast = r["fastest_feasible_speed"]
@@ -82,13 +83,19 @@ def claim_table(d: dict) -> str:
             t, p, u = r["peak_torque"][i], r["peak_power"][i], r["peak_utilization"][i]
             n, end = r["steps_completed"][i], r["end"][i]
             sat = r["saturated_time"][i]
-            ran = f"{n} ({end})" if n is not None else "no gait"
+            ran = "no gait" if n is None else (f"{n} (completed)" if end == "completed" else f"{n} (falls)")
             per_step = 1e3 * sat / max(n, 1) if sat is not None and n else None
             rows.append(
                 f"| {v} ({d['gear_ratios'][v]:g}) | {speed:g} | {_fmt(t, '.1f')} | {_fmt(p, '.1f', 1e-3)} | "
                 f"{_fmt(u, '.2f')} | {ran} | {_fmt(per_step, '.1f')} |"
             )
-    return head + "\n".join(rows)
+    note = (
+        "\n\nA run that falls is chaotic: how many steps it runs before it falls, and the event that ends "
+        "it, change with the last bits another CPU rounds differently (`python benchmarks/claim_spread.py` "
+        "measures the spread). What is robust: which runs complete all their steps, except where the spread "
+        "says a speed is marginal."
+    )
+    return head + "\n".join(rows) + note
 
 
 def _fmt(x, spec: str, scale: float = 1.0) -> str:

@@ -79,6 +79,7 @@ def gear_ratio_study(
     rotor_inertia: float = defaults.ROTOR_INERTIA,
     workers: int | None = 2,
     motor: ActuatorLimits | None = None,
+    tick=None,
 ) -> dict:
     """Peak motor torque [N m] and power [W] against the gear ratio, per variant (the series robot
     with the dynamic extension, 3000 N m/rad); the torque-optimal ratio per variant.
@@ -112,7 +113,7 @@ def gear_ratio_study(
             )
             for k in ratios
         ]
-        rows = _run(specs, workers)
+        rows = _run(specs, workers, tick=tick)
         torque = [_peaks(r)[0] for r in rows]
         power = [_peaks(r)[1] for r in rows]
         finite = np.isfinite(torque)

@@ -32,7 +32,9 @@ def _posture_for_swing_leg(biped, q3, q4, rho, gamma, guess):
     return None
 
 
-def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2), targets=(74.0, 27.0)) -> dict:
+def paper_posture_study(
+    n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2), targets=(74.0, 27.0), tick=None
+) -> dict:
     """Over touchdown postures with the CoM at the SLIP's touchdown point, parametrized by the swing
     leg (q3, q4) on an n x n grid (q1, q2 then solved), the no-spring robot's peak motor torque with
     rotor inertia and without (the paper's 74 and 27 N m): both maps, the posture whose two peaks
@@ -59,6 +61,8 @@ def paper_posture_study(n: int = 16, q3_range=(-0.8, 0.4), q4_range=(-2.2, -0.2)
 
     for i, q3 in enumerate(Q3):
         for j, q4 in enumerate(Q4):
+            if tick is not None:
+                tick()
             sol = _posture_for_swing_leg(robots["with"], q3, q4, x[0], x[1], guess)
             if sol is None or sol[1] > 0:
                 continue

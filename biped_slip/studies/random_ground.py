@@ -74,6 +74,7 @@ def random_ground_study(
     angle: float = defaults.TOUCHDOWN_ANGLE,
     workers: int | None = defaults.STUDY_WORKERS,
     motor=None,
+    tick=None,
 ) -> dict:
     """Every (robot, amplitude, seed) run's row (``cases``) and, per robot, the largest amplitude
     every seed survives (``largest``: 0 where the first rung fails). ``motor`` as in
@@ -86,7 +87,7 @@ def random_ground_study(
         raise ParameterError(f"steps = {steps!r}: an integer >= 1")
     cases = [(v, a, s, steps, float(speed), float(angle), motor) for v in variants for a in amplitudes for s in seeds]
     with process_pool(workers) as pool:
-        rows = pool_map(pool, _case, cases)
+        rows = pool_map(pool, _case, cases, tick=tick)
     return {
         "speed": float(speed),
         "touchdown_angle": float(angle),

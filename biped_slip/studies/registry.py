@@ -31,33 +31,38 @@ def design_study(
     workers: int | None = defaults.STUDY_WORKERS,
     motor: ActuatorLimits | None = None,
     speeds=None,
+    tick=None,
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
     grid; the terrain studies as :func:`~biped_slip.studies.robustness.terrain_study` shrinks them).
     ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`), and the
     terrain studies' (default none: no limits). ``speeds`` [m/s]: the speed and robustness
-    studies' speeds instead of their own (the others have none to choose)."""
+    studies' speeds instead of their own (the others have none to choose). ``tick()`` after each
+    of its cases (a progress bar's update)."""
     given, motor = motor, motor or paper_motor()
     if speeds is not None:
         if name not in ("speed", "robustness"):
             raise ParameterError(f"speeds: the {name} study has no speeds to choose (the speed and robustness ones do)")
         speeds = robustness.check_speeds(speeds, name)
     if name == "gear-ratio":
-        return gear_ratio_study(ratios=[10.0, 25.0, 50.0, 100.0] if small else None, workers=workers, motor=motor)
+        ratios = [10.0, 25.0, 50.0, 100.0] if small else None
+        return gear_ratio_study(ratios=ratios, workers=workers, motor=motor, tick=tick)
     if name == "speed":
         return speed_study(
-            speeds=list(speeds) if speeds is not None else ([6.0, 10.0] if small else None),
+            speeds=list(speeds) if speeds is not None else ([8.0, 12.0] if small else None),
             motor=motor,
             workers=workers,
             steps=3 if small else defaults.STEPS,
+            tick=tick,
         )
     if name == "springs":
-        return {"studies": [springs_study(o, maxiter=10 if small else 400) for o in ("peak_torque", "positive_work")]}
+        objectives = ("peak_torque", "positive_work")
+        return {"studies": [springs_study(o, maxiter=10 if small else 400, tick=tick) for o in objectives]}
     if name == "paper-posture":
-        return paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1))
+        return paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1), tick=tick)
     if name in ("robustness", "random-ground"):
-        return robustness.terrain_study(name, small, workers, given, speeds)
+        return robustness.terrain_study(name, small, workers, given, speeds, tick=tick)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 

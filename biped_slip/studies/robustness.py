@@ -95,6 +95,7 @@ def robustness_study(
     workers: int | None = defaults.STUDY_WORKERS,
     edges=EDGES,
     motor=None,
+    tick=None,
 ) -> dict:
     """The largest step down and up survived, blind and sighted, per robot and speed (the touchdown
     angle per speed by :func:`~biped_slip.template.gait.most_stable_touchdown_angle`; 0.33 rad at
@@ -111,7 +112,7 @@ def robustness_study(
         if angles[v]
     ]
     with process_pool(workers) as pool:
-        flat_rows = pool_map(pool, _case, flat)
+        flat_rows = pool_map(pool, _case, flat, tick=tick)
         gaits = [(r["variant"], r["speed"]) for r in flat_rows if r["survived"]]  # the rest: no gait, no rungs to run
         rows = pool_map(
             pool,
@@ -124,6 +125,7 @@ def robustness_study(
                 for share in rungs
                 for e in edges
             ],
+            tick=tick,
         )
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
     out["steps_after"], out["edge_strides"] = steps_after, list(edges)
@@ -179,20 +181,26 @@ def describe(d: dict) -> str:
     return "; ".join(parts) if parts else "no cases"
 
 
-def terrain_study(name: str, small: bool, workers, motor, speeds) -> dict:
+def terrain_study(name: str, small: bool, workers, motor, speeds, tick=None) -> dict:
     """``biped-slip study robustness`` or ``random-ground`` (``name``): ``small`` shrinks it (the
     robustness study to one rung, 1.5 mm, at one edge position, 5 steps past it; the random-ground
     study to one amplitude, 5 mm, one seed, the parallel robot, 5 steps); ``motor`` every run's
     (None: no limits); ``speeds`` the robustness study's (None: its own)."""
     if name == "random-ground":
         small_args = {"amplitudes": (0.005,), "seeds": (0,), "variants": ("parallel",), "steps": 5} if small else {}
-        return random_ground_study(**small_args, workers=workers, motor=motor)
+        return random_ground_study(**small_args, workers=workers, motor=motor, tick=tick)
     chosen = {"speeds": speeds} if speeds else {}
     if small:
         return robustness_study(
-            **{"speeds": (10.0,), **chosen}, rungs=RUNGS[:1], steps_after=5, workers=workers, edges=(1.7,), motor=motor
+            **{"speeds": (10.0,), **chosen},
+            rungs=RUNGS[:1],
+            steps_after=5,
+            workers=workers,
+            edges=(1.7,),
+            motor=motor,
+            tick=tick,
         )
-    return robustness_study(**chosen, workers=workers, motor=motor)
+    return robustness_study(**chosen, workers=workers, motor=motor, tick=tick)
 
 
 def check_speeds(speeds, study: str = "robustness") -> tuple:

@@ -19,6 +19,7 @@ def springs_study(
     speed: float = defaults.SPEED,
     touchdown_angle: float = defaults.TOUCHDOWN_ANGLE,
     maxiter: int = 120,
+    tick=None,
 ) -> dict:
     """The parallel robot's hip, stance-knee and swing-knee stiffnesses [N m/rad] (free angles as
     in the description) that minimize ``objective``: "peak_torque" (the largest peak abs(u) [N m]) or
@@ -44,6 +45,8 @@ def springs_study(
         )
 
     def cost(log_k):
+        if tick is not None:
+            tick()
         value = _peaks(row(log_k))[which]
         return value if math.isfinite(value) else 1e9
 

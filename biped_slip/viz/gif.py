@@ -12,6 +12,7 @@ import numpy as np
 from ..defaults import GIF_FPS, GIF_SPEED_FACTOR
 from ..errors import OutputError, ParameterError
 from ..plots import ROBOT_COLOR, SLIP_COLOR, STYLE
+from ..progress import progress_bar
 from ..terrain.ground import Ground
 
 
@@ -23,13 +24,14 @@ def save_gif(
     fps: float = GIF_FPS,
     view_width: float = 3.2,
     dpi: int = 80,
+    progress: bool = False,
 ) -> dict:
     """Write an animated GIF of ``playback`` (a :class:`~biped_slip.viz.playback.Playback` of a step or a
     run) to ``path``.
 
     speed_factor : playback speed (1 = real time, 0.5 = half speed). fps : frames per second.
     view_width : [m] the width of the view, which follows the robot. Returns the frame count,
-    the frame rate, the duration [s] and the file size [bytes].
+    the frame rate, the duration [s] and the file size [bytes]. ``progress``: a bar on stderr.
     """
     import matplotlib
     from matplotlib.animation import FuncAnimation, PillowWriter
@@ -105,7 +107,8 @@ def save_gif(
         path = Path(path)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            anim.save(path, writer=PillowWriter(fps=fps))
+            with progress_bar(n_frames, "gif", progress, "frame") as bar:
+                anim.save(path, writer=PillowWriter(fps=fps), progress_callback=lambda i, n: bar.update())
         except OSError as exc:
             raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     return {"frames": n_frames, "fps": fps, "duration": n_frames / fps, "bytes": path.stat().st_size}
