@@ -33,6 +33,7 @@ class VariantFiles:
     urdf_path: Path
     srdf_path: Path
     description: str
+    links: str | None = None  # a series variant's link side: the shipped variant of its links alone
 
 
 VARIANTS: dict[str, VariantFiles] = {
@@ -41,13 +42,14 @@ VARIANTS: dict[str, VariantFiles] = {
         urdf_path=URDF_DIR / f"kneed_biped_{name}.urdf",
         srdf_path=URDF_DIR / f"kneed_biped_{name}.srdf",
         description=text,
+        links=links,
     )
-    for name, text in (
-        ("parallel", "springs parallel to the motors (4 stance coordinates)"),
-        ("nospring", "no springs (4 stance coordinates)"),
-        ("series", "springs in series with the motors (7 stance coordinates)"),
-        ("torso", "a torso on the hip, four motors, springs parallel to them (5 stance coordinates)"),
-        ("torso_nospring", "a torso on the hip, four motors, no springs (5 stance coordinates)"),
+    for name, text, links in (
+        ("parallel", "springs parallel to the motors (4 stance coordinates)", None),
+        ("nospring", "no springs (4 stance coordinates)", None),
+        ("series", "springs in series with the motors (7 stance coordinates)", "nospring"),
+        ("torso", "a torso on the hip, four motors, springs parallel to them (5 stance coordinates)", None),
+        ("torso_nospring", "a torso on the hip, four motors, no springs (5 stance coordinates)", None),
     )
 }
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import DescriptionError
 from .parsing import (
     bodies_and_origins,
@@ -146,11 +148,44 @@ class Description:
     @property
     def leg_swap(self) -> tuple[int, ...]:
         """The permutation of the paper coordinates at touchdown: (q1, q2, q3, q4) -> (q3, q4, q1,
-        q2), any other coordinate (a torso pitch) unchanged; new[i] = old[leg_swap[i]]."""
-        index = {c: i for i, c in enumerate(self.coordinates)}
-        return tuple(
-            index[LEG_SWAP.get(c, c)] if LEG_SWAP.get(c, c) in index else i for i, c in enumerate(self.coordinates)
-        )
+        q2), any other coordinate (a torso pitch) unchanged; new[i] = old[leg_swap[i]] (up to the
+        signs of :attr:`leg_swap_matrix`: a series motor output may change its sense)."""
+        S = self.leg_swap_matrix
+        return tuple(int(np.flatnonzero(row)[0]) for row in S)
+
+    @property
+    def leg_swap_matrix(self) -> np.ndarray:
+        """(n, n) the leg swap at touchdown as a signed permutation: new = S @ old. The link
+        coordinates swap legs; a series motor output follows the link joint it drives through its
+        spring: the motor of the stance knee (q2) becomes the swing knee's (q4) and back, and the
+        hip motor's angle, in the sense of q3 - q1, changes sign (q1 - q3 after the swap)."""
+        names = self.coordinates
+        index = {c: i for i, c in enumerate(names)}
+        n = len(names)
+        S = np.zeros((n, n))
+        for i, c in enumerate(names):
+            S[i, index.get(LEG_SWAP.get(c, c), i)] = 1.0
+        drives = {s.motor_joint: s.joint for s in self.springs if s.motor_joint}
+        if not drives:
+            return S
+
+        def tracked(motor):
+            """(the motor output's coordinate, the paper expression it is measured in the sense of:
+            its link joint's, over the motor joint's own sense)."""
+            ((m, c),) = self.coordinate_map[motor].items()
+            link = self.coordinate_map[drives[motor]]
+            return m, np.array([link.get(k, 0.0) for k in range(n)]) * c
+
+        for motor in drives:
+            m, expression = tracked(motor)
+            swapped = expression @ S  # what the expression measures after the swap, in the old coordinates
+            for other in drives:
+                k, other_expression = tracked(other)
+                for sign in (1.0, -1.0):
+                    if np.allclose(other_expression, sign * swapped):
+                        S[m] = 0.0
+                        S[m, k] = sign
+        return S
 
 
 def _file_state(path: Path):

@@ -166,12 +166,21 @@ class Biped:
         """The leg swap at touchdown on the paper coordinates: new = old[swap]."""
         return np.array(self.description.leg_swap, int)
 
+    @cached_property
+    def swap_matrix(self) -> np.ndarray:
+        """(n, n) the leg swap on the paper coordinates as a signed permutation: new = S @ old
+        (:attr:`~biped_slip.robot.description.Description.leg_swap_matrix`)."""
+        return self.description.leg_swap_matrix
+
     def relabel(self, x) -> np.ndarray:
-        """Paper coordinates (or rates) of the other leg's stance: (q1, q2, q3, q4) -> (q3, q4, q1, q2)."""
+        """Paper coordinates (or rates) of the other leg's stance: (q1, q2, q3, q4) -> (q3, q4, q1, q2),
+        a series robot's motor outputs with them (the hip motor's sense flips)."""
         x = np.asarray(x, float)
         if x.shape[-1] != self.n:
             raise ParameterError(f"relabel: {x.shape[-1]} entries; the {self.variant} robot has {self.n} coordinates")
-        return x[..., self.swap]
+        if not self.is_series:
+            return x[..., self.swap]
+        return x @ self.swap_matrix.T
 
     def joint_sense(self, joint: str) -> int:
         """+1 or -1: a URDF joint angle's sense against the relative paper coordinate it measures
