@@ -19,6 +19,7 @@ how each coordinate moves between its fixed end states, so the planner can lower
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +53,9 @@ class QuinticPlan:
     coefficients: np.ndarray  # (6, m)
     bump: np.ndarray  # (m,)
     terms: np.ndarray | None = None  # (k, m) amplitudes of 64 tau^3 (1 - tau)^3 (2 tau - 1)^j, j = 1..k
+    jerks: np.ndarray | None = None  # (2, m) [rad/s^3] the shape's third derivative at t = 0 and at T
+    jerk_window: float = math.inf  # [s] how long after take-off and before touchdown the jerks' correction acts
+    snaps: np.ndarray | None = None  # (2, m) [rad/s^4] its fourth derivative there too (with ``jerks``)
 
     def __post_init__(self):
         if not (np.isfinite(self.duration) and self.duration > 0):
@@ -61,19 +65,128 @@ class QuinticPlan:
             if terms.shape[1] != np.asarray(self.coefficients).shape[1] or not np.all(np.isfinite(terms)):
                 raise ParameterError(f"plan terms {terms.tolist()}: k rows of one finite value per coordinate")
             object.__setattr__(self, "terms", terms if np.any(terms) else None)
+        if self.jerks is not None:
+            jerks = np.asarray(self.jerks, float)
+            if jerks.shape != (2, np.asarray(self.coefficients).shape[1]) or not np.all(np.isfinite(jerks)):
+                raise ParameterError(f"plan jerks {jerks.tolist()}: two rows (t = 0, t = T) of one per coordinate")
+            object.__setattr__(self, "jerks", jerks)
+            if not self.jerk_window > 0:
+                raise ParameterError(f"plan jerk_window = {self.jerk_window!r} s: it must be > 0 (inf: half the plan)")
+        if self.snaps is not None:
+            snaps = np.asarray(self.snaps, float)
+            if self.jerks is None or snaps.shape != self.jerks.shape or not np.all(np.isfinite(snaps)):
+                raise ParameterError(
+                    f"plan snaps {snaps.tolist()}: with jerks, two rows of one finite value per coordinate"
+                )
+            object.__setattr__(self, "snaps", snaps)
 
     @classmethod
-    def between(cls, duration: float, start, end, bump=None) -> "QuinticPlan":
-        """The plan from ``start`` = (s, ds/dt, d2s/dt2) to ``end`` (each a tuple of three arrays)."""
+    def between(
+        cls, duration: float, start, end, bump=None, jerks=None, jerk_window: float = math.inf, snaps=None
+    ) -> "QuinticPlan":
+        """The plan from ``start`` = (s, ds/dt, d2s/dt2) to ``end`` (each a tuple of three arrays);
+        ``jerks`` (2, m) [rad/s^3] and ``snaps`` (2, m) [rad/s^4]: its third and fourth derivatives
+        at both ends too (None: the quintic's), corrected within ``jerk_window`` [s] of each end (at
+        most half the plan: inf, the default)."""
         c = quintic_coefficients(duration, *start, *end)
-        return cls(float(duration), c, np.zeros(c.shape[1]) if bump is None else np.asarray(bump, float))
+        bump = np.zeros(c.shape[1]) if bump is None else np.asarray(bump, float)
+        return cls(float(duration), c, bump, None, jerks, float(jerk_window), snaps)
 
     def with_bump(self, bump) -> "QuinticPlan":
-        return QuinticPlan(self.duration, self.coefficients, np.asarray(bump, float), self.terms)
+        bump = np.asarray(bump, float)
+        return QuinticPlan(self.duration, self.coefficients, bump, self.terms, self.jerks, self.jerk_window, self.snaps)
 
     def with_terms(self, terms) -> "QuinticPlan":
         """The plan with the shape terms ``terms`` (k, m) (None: none)."""
-        return QuinticPlan(self.duration, self.coefficients, self.bump, terms)
+        return QuinticPlan(self.duration, self.coefficients, self.bump, terms, self.jerks, self.jerk_window, self.snaps)
+
+    def with_jerks(self, jerks, window: float | None = None, snaps=None) -> "QuinticPlan":
+        """The plan with the third derivatives ``jerks`` (2, m) [rad/s^3] at both ends (None: the
+        quintic's own, whatever they are), and the fourth ``snaps`` [rad/s^4] (None: the
+        correction's), corrected within ``window`` [s] of each end (None: as now)."""
+        w = self.jerk_window if window is None else float(window)
+        return QuinticPlan(self.duration, self.coefficients, self.bump, self.terms, jerks, w, snaps)
+
+    def end_jerks(self) -> np.ndarray:
+        """(2, m) [rad/s^3] the plan's third derivative at t = 0 and at t = T."""
+        if self.jerks is not None:
+            return self.jerks.copy()
+        return self._free_derivatives(3)
+
+    def end_snaps(self) -> np.ndarray:
+        """(2, m) [rad/s^4] the plan's fourth derivative at t = 0 and at t = T."""
+        if self.snaps is not None:
+            return self.snaps.copy()
+        free = self._free_derivatives(4)
+        if self.jerks is None:
+            return free
+        (c1, _), (d1, _) = self._correction()
+        e = self._window_length
+        return free + np.array([-20.0 * c1 / e, 20.0 * d1 / e])
+
+    def _free_derivatives(self, k: int) -> np.ndarray:
+        """(2, m) the k-th time derivative [rad/s^k] at t = 0 and at T of the quintic, the bump and
+        the terms (no jerk correction)."""
+        cached = self.__dict__.setdefault("_free", {})
+        if k not in cached:
+            d = np.polynomial.polynomial.polyder(self._polynomial(), k, axis=0)
+            cached[k] = np.array([d[0], d.sum(axis=0)]) / self.duration**k
+        return cached[k]
+
+    def _polynomial(self) -> np.ndarray:
+        """(K, m) the ascending coefficients in tau of the quintic, the bump and the terms."""
+        P = np.zeros((16, np.asarray(self.coefficients).shape[1]))
+        P[:6] = np.asarray(self.coefficients, float)
+        bump = 64.0 * np.polynomial.polynomial.polypow([0.0, 1.0, -1.0], 3)  # 64 tau^3 (1 - tau)^3
+        P[: bump.size] += np.outer(bump, self.bump)
+        if self.terms is not None:
+            for j, row in enumerate(self.terms, start=1):
+                poly = np.polynomial.polynomial.polymul(bump, np.polynomial.polynomial.polypow([-1.0, 2.0], j))
+                P[: poly.size] += np.outer(poly, row)
+        return P
+
+    @property
+    def _window_length(self) -> float:
+        return min(self.jerk_window, 0.5 * self.duration)
+
+    def _correction(self):
+        """((c1, c2) at t = 0, (d1, d2) at T): the amplitudes (m,) of the two window polynomials at
+        each end (:func:`_window`) that give the plan its ``jerks`` (and ``snaps``; without them,
+        c2 = d2 = 0); None without ``jerks``. Each window vanishes with four derivatives at its
+        other edge, so the plan stays four times differentiable."""
+        if self.jerks is None:
+            return None
+        cached = self.__dict__.get("_J")
+        if cached is None:
+            e = self._window_length
+            j_free = self._free_derivatives(3)
+            c1 = self.jerks[0] - j_free[0]  # the third derivative p^(3)(0) = 1
+            d1 = self.jerks[1] - j_free[1]
+            if self.snaps is None:
+                c2 = d2 = np.zeros_like(c1)
+            else:  # q^(4)(0) = 1, and p^(4)(0) = -20 (in t: -20 / e)
+                s_free = self._free_derivatives(4)
+                c2 = self.snaps[0] - s_free[0] + 20.0 * c1 / e
+                d2 = self.snaps[1] - s_free[1] - 20.0 * d1 / e
+            cached = ((c1, c2), (d1, d2))
+            object.__setattr__(self, "_J", cached)
+        return cached
+
+    def _correction_at(self, tau):
+        """(3 m,) or (N, 3 m): the jerk correction's [s | ds/dt | d2s/dt2] at ``tau`` (a float or
+        an array). Near t = 0: e^3 (c1 p(x) + c2 e q(x)), x = t / e; near T: -e^3 (d1 p(y) - d2 e
+        q(y)), y = (T - t) / e; e the window's length."""
+        (c1, c2), (d1, d2) = self._correction()
+        T, e = self.duration, self._window_length
+        t = np.asarray(tau, float) * T
+        p0, q0 = _window(t / e)  # each (value, d/dx, d2/dx2), zero past the window
+        p1, q1 = _window((T - t) / e)
+        rows = []
+        for k in range(3):  # d^k/dt^k: (1/e)^k, and (-1)^k at the end (y runs backwards)
+            start = np.multiply.outer(p0[k], c1) + e * np.multiply.outer(q0[k], c2)
+            end = np.multiply.outer(p1[k], d1) - e * np.multiply.outer(q1[k], d2)
+            rows.append(e ** (3 - k) * (start - (-1.0) ** k * end))
+        return np.concatenate(rows, axis=-1)
 
     def __call__(self, t: float):
         """(s, ds/dt, d2s/dt2) at time ``t`` [s] from take-off."""
@@ -111,6 +224,8 @@ class QuinticPlan:
             for j, row in enumerate(polys):  # the j-th term's value and derivatives
                 vals = [_horner(c, tau) for c in row]
                 r = r + np.concatenate([vals[i][:, None] * self.terms[j] for i in range(3)], axis=1)
+        if self.jerks is not None:
+            r = r + self._correction_at(tau)
         m = r.shape[1] // 3
         s, v, a = r[:, :m], r[:, m : 2 * m], r[:, 2 * m :]
         late = t > T
@@ -130,6 +245,8 @@ class QuinticPlan:
         r = self._basis(tau) @ self._matrix
         if self.terms is not None:
             r = r + self._terms_at(tau)
+        if self.jerks is not None:
+            r = r + self._correction_at(tau)
         return r
 
     @staticmethod
@@ -156,6 +273,8 @@ class QuinticPlan:
         r = self._basis(tau) @ self._matrix
         if self.terms is not None:
             r = r + self._terms_at(tau)
+        if self.jerks is not None:
+            r = r + self._correction_at(tau)
         m = r.size // 3
         return r[:m], r[m : 2 * m], r[2 * m :]
 
@@ -207,3 +326,22 @@ def _horner(c: list, x):
     for ci in reversed(c[:-1]):
         acc = ci + acc * x
     return acc
+
+
+def _window(x):
+    """The two window polynomials on [0, 1] (zero elsewhere), each as (value, d/dx, d2/dx2):
+    p(x) = x^3 (1 - x)^5 / 6 (third derivative 1 and fourth -20 at x = 0) and q(x) = x^4 (1 - x)^5
+    / 24 (third derivative 0 and fourth 1 there); both vanish with their first four derivatives at
+    x = 1, and with their first two at x = 0."""
+    x = np.asarray(x, float)
+    inside = (x >= 0.0) & (x <= 1.0)
+    y = np.where(inside, x, 0.0)
+    w = 1.0 - y
+    zero = np.zeros_like(y)
+    out = []
+    for a, scale in ((3, 6.0), (4, 24.0)):  # y^a w^5 / scale and its first two derivatives
+        v = y**a * w**5 / scale
+        dv = (a * y ** (a - 1) * w**5 - 5 * y**a * w**4) / scale
+        ddv = (a * (a - 1) * y ** (a - 2) * w**5 - 10 * a * y ** (a - 1) * w**4 + 20 * y**a * w**3) / scale
+        out.append(tuple(np.where(inside, z, zero) for z in (v, dv, ddv)))
+    return out[0], out[1]
