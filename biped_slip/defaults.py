@@ -130,6 +130,20 @@ FOLD_MOTOR = "swing_knee"
 SWING_FOLD = -0.3
 #: [rad] the swing fold on a rough world (RunOptions.rough_swing_fold)
 ROUGH_SWING_FOLD = -0.8
+#: [rad] the swing fold of a series robot's link side: its links carry no rotor inertia, and at
+#: the default gait the plain fold lets the landing foot scuff the ground mid-flight.
+SERIES_SWING_FOLD = -0.5
+#: A series robot's flight plan: the share of the flight after take-off (and before touchdown) over
+#: which the correction that gives the link side its end jerks (the spring torques' rates) acts,
+#: in (0, 0.5] (0.5: each end's correction over half the flight).
+JERK_WINDOW_FRACTION = 0.5
+#: [m/s] a series robot's SLIP: the leg speed over which a hysteresis changes the stiffness (the
+#: default's 0.05 m/s makes the leg force turn within a fraction of a ms at the bottom of the
+#: stance, which the springs' torques, a state, cannot follow).
+SERIES_HYSTERESIS_SPEED = 0.5
+#: [s] a series robot's stance that starts off its law's spring torques (an impact, a push): how
+#: long its motors take from where they are to the law's targets.
+MOTOR_BLEND = 0.015
 #: [rad] the deepest swing fold a rough world's flight plan deepens to, to close its orientation
 ROUGH_FOLD_LIMIT = -2.0
 #: Under motor limits, a flight plan whose predicted torques take more than this share of a bound

@@ -223,11 +223,23 @@ def torso_task(args):
     return TorsoTask(**given) if given else None
 
 
+def add_series_stiffness_arg(p) -> None:
+    """``--series-stiffness``: the series springs' stiffness (:func:`build_robot` applies it)."""
+    p.add_argument(
+        "--series-stiffness",
+        type=numbers,
+        default=None,
+        metavar="K|K1,K2,K3",
+        help="series spring stiffness [N m/rad]: one value for all, or one per spring",
+    )
+
+
 def build_robot(args, stiffness=None):
-    """The robot the model arguments name (with the limit arguments' motor limits, where the
-    command has them)."""
+    """The robot the model arguments name (with the limit arguments' motor limits, and the series
+    springs' ``--series-stiffness``, where the command has them)."""
     from ..errors import ParameterError
     from ..robot.model import build_biped
+    from ..robot.variations import stiffness_overrides
 
     urdf = getattr(args, "urdf", None)
     if urdf is not None and args.variant is not None:
@@ -250,6 +262,12 @@ def build_robot(args, stiffness=None):
         )
 
     biped = build()
+    series_k = getattr(args, "series_stiffness", None)
+    if series_k is not None:
+        if not biped.is_series:
+            raise ParameterError(f"--series-stiffness applies to springs in series; the {biped.variant} robot has none")
+        stiffness = stiffness_overrides(biped, series_k)
+        biped = build()
     limits = motor_limits(args, biped)
     return build(limits) if limits else biped
 

@@ -16,6 +16,7 @@ from .common import (
     add_limit_args,
     add_model_args,
     add_plant_args,
+    add_series_stiffness_arg,
     add_stance_args,
     add_torso_args,
     build_robot,
@@ -63,6 +64,7 @@ def add_parser(sub) -> None:
     add_stance_args(p, feedback=False)
     add_torso_args(p)
     add_limit_args(p)
+    add_series_stiffness_arg(p)
     option(
         p,
         "--swing-fold",

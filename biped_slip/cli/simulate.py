@@ -16,13 +16,13 @@ from .common import (
     add_limit_args,
     add_model_args,
     add_plant_args,
+    add_series_stiffness_arg,
     add_stance_args,
     add_torso_args,
     build_robot,
     control_rate,
     find_gait,
     float_list,
-    numbers,
     option,
     print_json,
 )
@@ -45,13 +45,7 @@ def add_parser(sub) -> None:
     add_torso_args(p)
     add_plant_args(p)
     add_limit_args(p)
-    p.add_argument(
-        "--series-stiffness",
-        type=numbers,
-        default=None,
-        metavar="K|K1,K2,K3",
-        help="series spring stiffness [N m/rad]: one value for all, or one per spring",
-    )
+    add_series_stiffness_arg(p)
     option(
         p,
         "--motor-offset",
@@ -68,16 +62,11 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..errors import ParameterError, SynchronizationImpossible
+    from ..errors import SynchronizationImpossible
     from ..robot.initial_state import InitialStateOptions
-    from ..robot.variations import stiffness_overrides
     from ..running import simulate_step
 
     biped = build_robot(args)
-    if args.series_stiffness is not None:
-        if not biped.is_series:
-            raise ParameterError(f"--series-stiffness applies to springs in series; the {biped.variant} robot has none")
-        biped = build_robot(args, stiffness=stiffness_overrides(biped, args.series_stiffness))
     gait = find_gait(args)
     options = SimulationOptions(rtol=args.rtol, atol=args.atol, max_step=args.max_step)
     initial = InitialStateOptions(zero_angular_momentum=args.zero_angular_momentum)

@@ -26,6 +26,7 @@ from ..template.policy import TerrainPolicy
 from ..template.slip import SlipParams
 from ..terrain.ground import Ground
 from .plan import RunPlan
+from .series.parts import SeriesParts
 from .swing import SwingShape
 
 LAWS = ("paper", "qp", "dynamic-extension")
@@ -89,6 +90,10 @@ class Controller:
     known_ground : Ground or None
         The ground the planner may read (sighted: it plans each landing on the ground under the
         predicted landing point); None (default): blind, it plans on the ground it stands on.
+    series : SeriesParts or None
+        A series robot's parts (:class:`~biped_slip.running.series.parts.SeriesParts`): the controller
+        then plans on its link side (``model`` is ``series.links``), each stance's motor plan from
+        its touchdown state and each flight's from its take-off.
     """
 
     model: Biped
@@ -103,6 +108,7 @@ class Controller:
     memory: FlightMemory = field(default_factory=FlightMemory)
     policy: TerrainPolicy | None = None
     known_ground: Ground | None = None
+    series: SeriesParts | None = None
 
     def __post_init__(self):
         if not isinstance(self.plan, RunPlan):
@@ -115,8 +121,13 @@ class Controller:
             raise ParameterError(f"flight = {self.flight!r}: one of {', '.join(FLIGHTS)}")
         if not math.isfinite(self.model_error):
             raise ParameterError(f"model_error = {self.model_error!r}: it must be finite")
-        if self.law == "dynamic-extension" and self.motor_plan is None:
-            raise ParameterError("the dynamic-extension law needs its motor plan (motor_plan=...)")
+        if self.law == "dynamic-extension" and self.motor_plan is None and self.series is None:
+            raise ParameterError("the dynamic-extension law needs its motor plan (motor_plan=...) or the series parts")
+        if self.series is not None:
+            if self.model is not self.series.links:
+                raise ParameterError("a series robot's controller plans on its link side: model=series.links")
+            if not self.exact:
+                raise ParameterError("a series robot runs with the exact model (model_error = 0)")
         if self.flight == "planned":
             if self.target_posture is None:
                 raise ParameterError("a planned flight needs the touchdown posture it lands in (target_posture=...)")
@@ -155,14 +166,22 @@ class Controller:
             return OnPlant(law, robot.model, robot.springs.torque, robot.B)
         return OnPlant(law, robot.flight_model, robot.flight_springs.torque, robot.flight_B)
 
-    def stance_law(self, robot: Biped, shift_profile=None, slip: SlipParams | None = None):
+    def stance_law(self, robot: Biped, shift_profile=None, slip: SlipParams | None = None, state=None):
         """(the stance law applied to ``robot``, the callback that gives it the SLIP's state or None);
         ``shift_profile``: the planned null-space shift of "minimax-planned"; ``slip``: the SLIP the
-        stance synchronizes with (default: the controller's)."""
+        stance synchronizes with (default: the controller's); ``state``: the
+        :class:`~biped_slip.running.state.StepState` the stance starts from (a series robot's motor
+        plan is made from it)."""
         o = self.plan
         slip = slip or self.slip
         if not isinstance(self.law, str):
             return self.law, None
+        if self.series is not None:
+            if state is None:
+                raise ParameterError("a series robot's stance law is planned from the stance's start state (state=...)")
+            plan = self.series.stance_plan(slip, state.q, state.qd, blend=o.motor_blend)
+            law = SeriesTracking(robot, plan, o.motor_frequency, o.motor_damping)
+            return law, None
         if self.law == "dynamic-extension":
             return SeriesTracking(self.model, self.motor_plan), None
         kwargs: dict = {"allocation": o.allocation, "shift_profile": shift_profile}

@@ -61,13 +61,21 @@ class FlightOutcome:
 
 
 def simulate_flight(
-    robot: Biped, controller: Controller, stance: StanceOutcome, state: StepState, ground: Ground = FLAT, pushes=()
+    robot: Biped,
+    controller: Controller,
+    stance: StanceOutcome,
+    state: StepState,
+    ground: Ground = FLAT,
+    pushes=(),
+    planned: type | None = None,
 ) -> FlightOutcome:
     """The flight after ``stance`` took off (stance foot at ``state.foot``) over the world's
     ``ground``. A controller with a terrain policy plans its landing on the ground it stands on
     (it is blind to any other) at the angle the policy chooses. A push (``pushes``, run times)
     during a planned flight changes the robot's velocity; the controller, which measures its
-    state, plans the rest of the flight anew from there."""
+    state, plans the rest of the flight anew from there. ``planned``: the planned flight's class
+    (default :class:`PlannedFlight`; a series robot's is
+    :class:`~biped_slip.running.series.flight.SeriesFlight`)."""
     n, st = robot.n, stance.solution
     qe, ve = st.y[:n, -1], st.y[n : 2 * n, -1]
     qf0, vf0 = robot.stance_to_flight(qe, ve, state.foot, (0.0, 0.0))
@@ -83,7 +91,8 @@ def simulate_flight(
         out = FlightOutcome([fl], [fl_law(robot)], fl.end, None)
     else:
         a_takeoff = robot.stance_to_flight(qe, stance.final_accelerations)[1]  # the stance's, at take-off
-        out = PlannedFlight(robot, controller, state, ground, pushes).fly(qf0, vf0, a_takeoff, slip_c, t0)
+        planned = planned or PlannedFlight
+        out = planned(robot, controller, state, ground, pushes).fly(qf0, vf0, a_takeoff, slip_c, t0)
         if out.landed and not ground.flat and tripped(robot, out.pieces[-1].y[:, -1], ground):
             out.end = "landing_foot_tripped"
     _outputs(robot, controller, out, state, t0, ground)
@@ -127,9 +136,9 @@ class PlannedFlight:
         pending = [p for p in self.pushes if p.time >= state.time + t0]
         hip = robot.frame_id("hip_mass", flight=True)
         while True:
-            target = aim(controller, qf, vf, state.foot_y)
+            target = aim(controller, *self.model_state(qf, vf), state.foot_y)
             try:
-                plan = plan_controller_flight(controller, qf, vf, a, *target)
+                plan = self.plan(qf, vf, a, target)
             except SlipFallError:
                 return FlightOutcome(
                     self.pieces, self.laws, "no_flight", None, quantities={"pushes_felt": tuple(self.felt)}
@@ -142,12 +151,48 @@ class PlannedFlight:
                 return out
             push = pending.pop(0)
             q, v = out.y[: self.nf], out.y[self.nf : 2 * self.nf]
-            a = np.asarray(out.law(q, v, out.t), float)  # the accelerations the new plan starts from
+            a = np.asarray(out.law(q, v, out.t), float)  # the accelerations the new plan starts from (robot's)
             vf = pushed_velocity(robot.flight_model, q, v, hip, push.impulse)
             qf, t0 = q, out.t
             slip_c = com_state(robot, qf, vf)  # the SLIP beside flies on from the measured CoM
             self.felt.append(push.impulse)
 
+    # ------------------------------------------------------------------ what a robot kind changes
+    def model_state(self, q, v):
+        """The controller's model's flight (q, v) of the robot's (the same coordinates here)."""
+        return q, v
+
+    def plan(self, qf, vf, a, target) -> FlightPlan:
+        """The flight plan from the robot's flight state (qf, vf) with accelerations ``a`` (the
+        robot's flight model's qdd) toward ``target`` (:func:`~biped_slip.running.landing.aim`'s)."""
+        return plan_controller_flight(self.controller, qf, vf, a, *target)
+
+    def tracking(self, plan: FlightPlan, qf, vf, t0: float):
+        """(the law on the robot that flies ``plan`` from (qf, vf) at ``t0`` [s], the model's
+        accelerations it commands at (q, v, t): a callable)."""
+        p = self.controller.plan
+        tracking = ShapeTracking(self.controller.model, plan.shape, t0, p.shape_frequency, p.shape_damping)
+        return self.controller.on_robot(self.robot, tracking), tracking
+
+    def model_accelerations(self, law, q, v, t: float):
+        """The controller's model's qdd that ``law`` (on the robot) gives at the robot's (q, v, t)."""
+        return np.asarray(law(q, v, t), float)
+
+    def on_robot(self, law):
+        """A law on the controller's model's flight as the law that acts on the robot."""
+        return self.controller.on_robot(self.robot, law)
+
+    def late(self, plan: FlightPlan, y, t: float, t0: float, law, target, guided: bool):
+        """The law on the robot for a landing foot still above the ground at the planned touchdown
+        (time ``t`` [s], robot flight state ``y``; ``law`` flew it there, ``guided`` or not):
+        :func:`~biped_slip.running.landing.late_law`'s."""
+        nf = self.nf
+        q, v = self.model_state(y[:nf], y[nf : 2 * nf])
+        now = _Commanded(law, self.model_accelerations(law, y[:nf], y[nf : 2 * nf], t))
+        late = late_law(self.controller, plan, np.concatenate([q, v]), t, t0, now, target[0], guided)
+        return law if late is now else self.on_robot(late)
+
+    # ------------------------------------------------------------------ pieces
     def _piece(self, y, t: float, law, target, t_end=None, stop=None, margin=None):
         """Fly one piece from (y, t) under ``law`` until ``t_end`` [s] or an event, or until the
         push at ``stop`` [s] where it falls inside; returns (state, time, end, whether the push
@@ -181,8 +226,8 @@ class PlannedFlight:
         ended it first."""
         robot, controller = self.robot, self.controller
         p, model, nf = controller.plan, controller.model, self.nf
-        tracking = ShapeTracking(model, plan.shape, t0, p.shape_frequency, p.shape_damping)
-        law = controller.on_robot(robot, tracking)
+        law, commanded = self.tracking(plan, qf, vf, t0)
+        qf_m, vf_m = self.model_state(qf, vf)
         t_plan = t0 + plan.duration
         guidance = {"foot_path_offset": None, "foot_path_deviation": None, "foot_guided": False}
         y, t = np.concatenate([qf, vf, slip_c]), t0
@@ -195,7 +240,7 @@ class PlannedFlight:
                 return FlightOutcome(self.pieces, self.laws, end, plan, quantities=guidance)
             if t_end != t_plan:  # from here the landing foot may follow its predicted world path
                 foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
-                offset = foot - predict_foot_position(model, plan.shape, qf, vf, check)
+                offset = foot - predict_foot_position(model, plan.shape, qf_m, vf_m, check)
                 guide = should_guide(p.guide_foot, offset, p.guide_foot_tolerance)
                 guidance.update(
                     foot_path_offset=tuple(offset.tolist()),
@@ -203,20 +248,31 @@ class PlannedFlight:
                     foot_guided=bool(guide),
                 )
                 if guide:
-                    q, v = y[:nf], y[nf : 2 * nf]
-                    guided = guided_law(controller, plan.shape, qf, vf, check, t, t0, q, v, tracking(q, v, t))
-                    law = controller.on_robot(robot, guided)
+                    q, v = self.model_state(y[:nf], y[nf : 2 * nf])
+                    qdd = commanded(y[:nf], y[nf : 2 * nf], t)
+                    guided = guided_law(controller, plan.shape, qf_m, vf_m, check, t, t0, q, v, qdd)
+                    law = self.on_robot(guided)
         foot = landing_foot_state(robot, y[:nf], y[nf : 2 * nf])[0]
         if foot[1] - self.ground.height(foot[0]) <= p.contact_tolerance:
             return FlightOutcome(self.pieces, self.laws, "robot_touchdown", plan, quantities=guidance)
         # late: the late law flies on until any contact lands the foot
-        late = late_law(controller, plan, y, t, t0, law, target[0], guidance["foot_guided"])
-        law = late if late is law else controller.on_robot(robot, late)
+        law = self.late(plan, y, t, t0, law, target, guidance["foot_guided"])
         y, t, more, pushed = self._piece(y, t, law, target, stop=stop, margin=0.0)
         if pushed:
             return _Pushed(y, t, law)
         end = "landing_foot_late" if more == "robot_touchdown" else more
         return FlightOutcome(self.pieces, self.laws, end, plan, quantities=guidance)
+
+
+class _Commanded:
+    """The law that flew a piece, as the late law reads it: its model's accelerations at the
+    piece's end, whatever (q, v, t) it is asked at (the late law anchors there)."""
+
+    def __init__(self, law, a):
+        self.law, self.a = law, np.asarray(a, float)
+
+    def __call__(self, q, v, t: float = 0.0):
+        return self.a
 
 
 def _outputs(
@@ -299,9 +355,23 @@ def _outputs(
             "positive_work_flight": pos,
             "negative_work_flight": neg,
             "min_trailing_foot_height": float(np.min(foot[:, 1]) - state.foot_y),
+            "spring_deflection_peak_flight": _deflection_peak(robot, out),
             **limit_quantities(robot.motor_limits, tf, u, omega, "flight"),
         }
     )
+
+
+def _deflection_peak(robot: Biped, out: FlightOutcome):
+    """(ns,) the largest spring deflection [rad] over the flight's samples (None: no springs)."""
+    sp = robot.flight_springs
+    if not sp.k.size:
+        return None
+    nq = robot.flight_model.nq
+    peak = np.zeros(sp.k.size)
+    for piece in out.pieces:
+        for i in range(piece.t.size):
+            peak = np.maximum(peak, np.abs(sp.deflection(piece.y[:nq, i])))
+    return tuple(float(x) for x in peak)
 
 
 def _slip_flight_track(controller: Controller, out: FlightOutcome, state: StepState) -> None:

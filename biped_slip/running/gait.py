@@ -26,6 +26,7 @@ from .controller import Controller
 from .options import RunOptions
 from .plan import RunPlan, resolve_plan
 from .planning import PlanSettings, flight_shape, plan_flight
+from .series.parts import SeriesParts, motor_state
 from .state import StepState
 from .step import StepOutcome, run_step
 
@@ -36,21 +37,36 @@ def _touchdown(gait: PeriodicGait):
     return x, polar_to_cartesian(*x)[2:]
 
 
-def gait_plan(biped: Biped, gait: PeriodicGait, options: RunOptions, tolerance: float | None = None):
+def gait_plan(
+    biped: Biped, gait: PeriodicGait, options: RunOptions, tolerance: float | None = None, series: bool = False
+):
     """(the flat world's plan of ``options`` on the continuous engine, its stored swing shape); with
     ``tolerance``, the periodic gait's: the pure shape plan (no foot guidance, whose path is the
-    same) integrated at rtol = atol = ``tolerance``."""
-    plan, shape = resolve_plan(options, biped, gait, engine="continuous", rough=False)
+    same) integrated at rtol = atol = ``tolerance``; ``series``: ``biped`` is a series robot's link side."""
+    plan, shape = resolve_plan(options, biped, gait, engine="continuous", rough=False, series=series)
     if tolerance is not None:
         simulation = replace(plan.simulation, rtol=tolerance, atol=tolerance)
         plan = replace(plan, guide_foot="never", simulation=simulation)
     return plan, shape
 
 
-def running_controller(biped: Biped, gait: PeriodicGait, target_posture, plan: RunPlan, shape=None) -> Controller:
+def running_controller(
+    biped: Biped, gait: PeriodicGait, target_posture, plan: RunPlan, shape=None, series: SeriesParts | None = None
+) -> Controller:
     """The exact-model running controller on ``gait`` under ``plan``, planning its flights toward
-    ``target_posture`` (flying the stored swing shape ``shape``, where the plan has one)."""
-    controller = Controller(biped, gait.params, gait.touchdown_angle, plan, target_posture=np.asarray(target_posture))
+    ``target_posture`` (flying the stored swing shape ``shape``, where the plan has one); a series
+    robot's (``series``, its parts: ``biped`` is then ``series.links``, and ``target_posture`` the
+    link side's)."""
+    law = "dynamic-extension" if series is not None else "paper"
+    controller = Controller(
+        biped,
+        gait.params,
+        gait.touchdown_angle,
+        plan,
+        law=law,
+        target_posture=np.asarray(target_posture),
+        series=series,
+    )
     controller.memory.swing = shape
     return controller
 
@@ -130,12 +146,49 @@ def find_robot_gait(
     ------
     SlipFallError : no H_G within +-40 kg m^2/s of the least-kinetic-energy one closes the orientation.
     """
-    from scipy.optimize import brentq
-
     biped = without_limits(biped)
     gait = gait or find_periodic_gait()
+    if biped.is_series:
+        return _series_robot_gait(biped, gait, options, with_stability, tolerance)
     # the gait is the pure shape plan's fixed point (the foot guidance follows the same path)
     plan, shape = gait_plan(biped, gait, options, tolerance)
+    out = _fixed_point(biped, gait, plan)
+    step = run_step(biped, running_controller(biped, gait, out.posture, plan, shape), StepState(out.posture, out.rates))
+    if step.touchdown is not None:
+        out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - out.posture, step.touchdown.qd - out.rates])))
+    out.step = step.summary.to_dict()
+    if with_stability:
+        out.eigenvalues = step_map_eigenvalues(biped, out, plan, shape)
+    return out
+
+
+def _series_robot_gait(biped: Biped, gait: PeriodicGait, options: RunOptions, with_stability: bool, tolerance: float):
+    """A series robot's periodic gait: its link side's (the link robot's fixed point under the series
+    plan: a stance's link motion is the link robot's, and a flight ends in the posture and rates
+    the plan chooses whatever its jerks), with the motors where the stance's plan starts them;
+    the residual and the step are the series robot's own, the eigenvalues the link side's step map's."""
+    parts = SeriesParts.of(biped)
+    links = parts.links
+    plan, shape = gait_plan(links, gait, options, tolerance, series=True)
+    link = _fixed_point(links, gait, plan)
+    motors = parts.stance_plan(gait.params, link.posture, link.rates)
+    posture, rates = parts.with_motors(link.posture, link.rates, *motor_state(motors, 0.0))
+    out = RobotGait(gait, posture, rates, link.angular_momentum)
+    controller = running_controller(links, gait, link.posture, plan, shape, series=parts)
+    step = run_step(biped, controller, StepState(posture, rates))
+    if step.touchdown is not None:
+        out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - posture, step.touchdown.qd - rates])))
+    out.step = step.summary.to_dict()
+    if with_stability:
+        out.eigenvalues = step_map_eigenvalues(links, link, plan, shape)
+    return out
+
+
+def _fixed_point(biped: Biped, gait: PeriodicGait, plan: RunPlan) -> RobotGait:
+    """The robot's touchdown posture and rates of the gait under ``plan``: H_G the root of the pure
+    plan's orientation miss (see :func:`find_robot_gait`)."""
+    from scipy.optimize import brentq
+
     x, v = _touchdown(gait)
     posture = solve_touchdown_posture(biped, x[0], x[1], InitialStateOptions(posture=plan.posture))
     H0 = float(
@@ -167,14 +220,7 @@ def find_robot_gait(
         )
     H = brentq(miss, lo, hi, xtol=1e-12, rtol=1e-14)
     rates = touchdown_velocity(biped, posture, v, angular_momentum=H)
-    out = RobotGait(gait, posture, rates, float(H))
-    step = run_step(biped, running_controller(biped, gait, posture, plan, shape), StepState(posture, rates))
-    if step.touchdown is not None:
-        out.residual = float(np.max(np.abs(np.r_[step.touchdown.q - posture, step.touchdown.qd - rates])))
-    out.step = step.summary.to_dict()
-    if with_stability:
-        out.eigenvalues = step_map_eigenvalues(biped, out, plan, shape)
-    return out
+    return RobotGait(gait, posture, rates, float(H))
 
 
 def step_map(biped: Biped, robot_gait: RobotGait, state, plan: RunPlan | None = None, shape=None) -> np.ndarray:

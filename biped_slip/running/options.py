@@ -23,7 +23,7 @@ def run_simulation_options() -> SimulationOptions:
 #: The touchdown policies of a run (:attr:`RunOptions.touchdown_policy`).
 TOUCHDOWN_POLICIES = ("auto", "fixed", "deadbeat")
 #: What a late landing foot does (:attr:`RunOptions.late_landing`).
-LATE_LANDINGS = ("auto", "lower", "reach")
+LATE_LANDINGS = ("auto", "lower", "reach", "hold")
 
 
 @dataclass(frozen=True)
@@ -110,10 +110,29 @@ class RunOptions:
         what a landing foot still above the ground at the planned touchdown does: "lower" (holds
         its place and is lowered at :data:`~biped_slip.defaults.LATE_DESCENT_SPEED`), "reach" (the
         leg held in its touchdown posture while the body falls: a ground lower than the plan's),
-        or "auto".
+        "hold" (a series robot: its motors come to rest and hold, the links hang on the springs), or
+        "auto" ("hold" for a series robot).
     reach_transition : float
         [s] "reach": how long the shape takes from its planned-touchdown state to the touchdown
         posture at rest.
+    series_swing_fold : float
+        [rad] ``swing_fold`` for a series robot, whose flights are planned on its link side (links
+        without rotor inertia: :data:`~biped_slip.defaults.SERIES_SWING_FOLD`).
+    motor_frequency, motor_damping : float
+        a series robot: the motors' PD on theta - theta* [rad/s] and its damping ratio (>= 0).
+    series_hysteresis_speed : float
+        [m/s] a series robot's SLIP's ``hysteresis_speed`` (the energy regulation's stiffness change
+        spread over the leg speeds the springs' torques can follow; > 0).
+    motor_blend : float
+        [s] a series robot's stance that starts off its law's spring torques: how long the motors
+        take from where they are to the law's targets (> 0).
+    motor_torque_continuous : bool
+        a series robot's flights: also match the spring torques' second derivative at both ends, so
+        the motor torque is continuous across take-off and touchdown (False: only their rate; the
+        motor state is continuous either way).
+    jerk_window_fraction : float
+        a series robot's flights: the share of the flight, after take-off and before touchdown, over
+        which the plan's correction toward its end jerks acts, in (0, 0.5].
     simulation : SimulationOptions
         integration and event options (rtol = atol = :data:`~biped_slip.defaults.RUN_TOLERANCE`,
         take-off accepted within :data:`~biped_slip.defaults.RUN_TAKEOFF_TOLERANCE` of l0).
@@ -151,6 +170,13 @@ class RunOptions:
     swing_torque_factor: float = 3.0
     swing_clearance: float | None = None
     rest_decay_margin: float | None = None
+    series_swing_fold: float = defaults.SERIES_SWING_FOLD
+    motor_frequency: float = defaults.MOTOR_FREQUENCY
+    motor_damping: float = defaults.MOTOR_DAMPING
+    motor_blend: float = defaults.MOTOR_BLEND
+    series_hysteresis_speed: float = defaults.SERIES_HYSTERESIS_SPEED
+    jerk_window_fraction: float = defaults.JERK_WINDOW_FRACTION
+    motor_torque_continuous: bool = True
     simulation: SimulationOptions = field(default_factory=run_simulation_options)
 
     def __post_init__(self):
@@ -162,11 +188,13 @@ class RunOptions:
             "impact_speed_tolerance",
             "contact_tolerance",
             "guide_foot_tolerance",
+            "motor_frequency",
+            "motor_damping",
         ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ParameterError(f"run option {name} = {value!r}: it must be finite and >= 0")
-        for name in ("swing_fold", "rough_swing_fold"):
+        for name in ("swing_fold", "rough_swing_fold", "series_swing_fold"):
             if not (isinstance(getattr(self, name), (int, float)) and math.isfinite(getattr(self, name))):
                 raise ParameterError(f"{name} = {getattr(self, name)!r} rad: it must be finite")
         for name in ("fold_limit", "rough_fold_limit"):
@@ -212,6 +240,17 @@ class RunOptions:
         margin = self.rest_decay_margin
         if margin is not None and not (isinstance(margin, (int, float)) and 0 <= margin < math.inf):
             raise ParameterError(f"rest_decay_margin = {margin!r}: None or a finite margin >= 0")
+        if not (isinstance(self.series_hysteresis_speed, (int, float)) and 0 < self.series_hysteresis_speed < math.inf):
+            raise ParameterError(
+                f"series_hysteresis_speed = {self.series_hysteresis_speed!r} m/s: it must be finite and > 0"
+            )
+        if not (isinstance(self.motor_blend, (int, float)) and 0 < self.motor_blend < math.inf):
+            raise ParameterError(f"motor_blend = {self.motor_blend!r} s: it must be finite and > 0")
+        if not isinstance(self.motor_torque_continuous, bool):
+            raise ParameterError(f"motor_torque_continuous = {self.motor_torque_continuous!r}: True or False")
+        w = self.jerk_window_fraction
+        if not (isinstance(w, (int, float)) and 0 < w <= 0.5):
+            raise ParameterError(f"jerk_window_fraction = {w!r}: a share of the flight in (0, 0.5]")
         if not isinstance(self.simulation, SimulationOptions):
             raise ParameterError(f"simulation = {self.simulation!r}: a SimulationOptions")
 

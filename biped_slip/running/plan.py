@@ -22,10 +22,12 @@ How "auto" resolves (``rough``: a ground that is not flat, or pushes):
   model), else "fixed"; the plan's ``terrain_policy`` is "off" (no policy: the gait's angle and
   SLIP always) for "fixed" on a world that is not rough, "fixed" (the gait's angle, each stance's
   SLIP starting at the leg's length) for "fixed" on a rough one, "deadbeat" for "deadbeat";
-* ``late_landing``: "reach" on a rough world, else "lower";
-* ``guide_foot``: "late" on the continuous engine, "always" on a sampled one (sampling leaves the
+* ``late_landing``: "hold" for a series robot, else "reach" on a rough world, else "lower";
+* ``guide_foot``: "never" for a series robot (its flights are motor plans), "late" on the
+  continuous engine, "always" on a sampled one (sampling leaves the
   foot a fraction of a mm off its plan, which a tangential landing turns into ms of timing);
-* ``swing_fold``: ``rough_swing_fold`` on a rough world of the continuous engine with the fold
+* ``swing_fold``: ``series_swing_fold`` for a series robot (its flights are planned on its link
+  side, whose links carry no rotor inertia), and ``rough_swing_fold`` on a rough world of the continuous engine with the fold
   swing (the sampled runs keep the flat fold: the rough world's lost the no-spring robot to a 5 cm
   step down in MuJoCo), else ``swing_fold``; ``fold_limit``: ``rough_fold_limit`` on a rough world,
   else ``fold_limit``, and where that is None the plan's ``fold_limit`` is its ``swing_fold`` (no
@@ -121,6 +123,11 @@ class RunPlan:
     max_hip_torque: float
     rest_decay_margin: float
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
+    jerk_window_fraction: float = defaults.JERK_WINDOW_FRACTION
+    motor_frequency: float = defaults.MOTOR_FREQUENCY
+    motor_damping: float = defaults.MOTOR_DAMPING
+    motor_torque_continuous: bool = True
+    motor_blend: float = defaults.MOTOR_BLEND
 
     def __post_init__(self):
         if self.engine not in ENGINES:
@@ -128,7 +135,7 @@ class RunPlan:
         choices = {
             "swing": ("fold", "clearance"),
             "swing_source": ("stored", "search", "none"),
-            "late_landing": ("lower", "reach"),
+            "late_landing": ("lower", "reach", "hold"),
             "terrain_policy": TERRAIN_POLICIES,
             "guide_foot": tuple(m for m in defaults.GUIDE_FOOT_MODES if m != "auto"),
         }
@@ -159,10 +166,12 @@ def resolve_plan(
     *,
     engine: str = "continuous",
     rough: bool = False,
+    series: bool = False,
 ) -> tuple[RunPlan, SwingShape | None]:
     """(the plan of ``options`` for the controller's robot ``biped`` on ``gait``, on ``engine``
     (:data:`ENGINES`) in a world that is ``rough`` or not; the stored swing shape the plan flies, or
-    None). The one place "auto" and None are resolved (see the module's docstring)."""
+    None); ``series``: ``biped`` is a series robot's link side, on which its flights are planned.
+    The one place "auto" and None are resolved (see the module's docstring)."""
     if engine not in ENGINES:
         raise ParameterError(f"engine = {engine!r}: one of {', '.join(ENGINES)}")
     o = options
@@ -182,7 +191,8 @@ def resolve_plan(
     if touchdown == "auto":
         touchdown = "deadbeat" if rough or engine == "mujoco" else "fixed"
     policy = "deadbeat" if touchdown == "deadbeat" else ("fixed" if rough else "off")
-    fold = o.rough_swing_fold if rough and continuous and swing == "fold" else o.swing_fold
+    flat_fold = o.series_swing_fold if series else o.swing_fold
+    fold = o.rough_swing_fold if rough and continuous and swing == "fold" else flat_fold
     limit = o.rough_fold_limit if rough else o.fold_limit
     if o.swing_clearance is not None:
         swing_clearance = float(o.swing_clearance)
@@ -207,10 +217,14 @@ def resolve_plan(
         fold_limit=float(fold if limit is None else limit),
         swing_torque_factor=o.swing_torque_factor,
         swing_clearance=swing_clearance,
-        guide_foot=o.guide_foot if o.guide_foot != "auto" else ("late" if continuous else "always"),
+        guide_foot=o.guide_foot
+        if o.guide_foot != "auto"
+        else ("never" if series else ("late" if continuous else "always")),
         guide_foot_from=o.guide_foot_from,
         guide_foot_tolerance=o.guide_foot_tolerance,
-        late_landing=o.late_landing if o.late_landing != "auto" else ("reach" if rough else "lower"),
+        late_landing=o.late_landing
+        if o.late_landing != "auto"
+        else ("hold" if series else ("reach" if rough else "lower")),
         lower_guided_foot=not continuous,
         reach_transition=o.reach_transition,
         allocation=o.allocation,
@@ -226,6 +240,11 @@ def resolve_plan(
         max_hip_torque=o.max_hip_torque,
         rest_decay_margin=float(margin),
         simulation=o.simulation,
+        jerk_window_fraction=o.jerk_window_fraction,
+        motor_frequency=o.motor_frequency,
+        motor_damping=o.motor_damping,
+        motor_torque_continuous=o.motor_torque_continuous,
+        motor_blend=o.motor_blend,
     )
     return plan, shape
 

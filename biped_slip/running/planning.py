@@ -85,6 +85,8 @@ def plan_controller_flight(
     touchdown_angle=None,
     target_posture=None,
     ground_height=0.0,
+    end_jerks=None,
+    touchdown_slip=None,
 ) -> FlightPlan:
     """:func:`plan_flight` with everything else from ``controller`` (a
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
@@ -92,7 +94,8 @@ def plan_controller_flight(
     the controller's, and ``ground_height`` [m] is the ground the plan lands on. With
     ``plan.swing`` "clearance", every plan takes the run's swing shape, kept in the controller's
     memory: the one stored for the robot's gait (given at the controller's making, where the plan
-    was resolved), or one found on the run's first flight (:func:`run_swing`)."""
+    was resolved), or one found on the run's first flight (:func:`run_swing`). ``end_jerks``,
+    ``touchdown_slip``: as :func:`plan_flight`'s."""
     o = controller.plan
     settings = PlanSettings.of(o)
 
@@ -109,6 +112,8 @@ def plan_controller_flight(
             memory=controller.memory,
             ground_height=ground_height,
             swing=swing,
+            end_jerks=end_jerks,
+            touchdown_slip=touchdown_slip,
         )
 
     if o.swing != "clearance":
@@ -129,7 +134,9 @@ class PlanSettings:
     orientation bump alone does not close the orientation (None: the fold as given). limit_margin :
     under motor limits, a plan whose predicted torques take more than this share of a bound is
     reshaped, in at most ``fit_iterations`` Nelder-Mead iterations; ``fit_to_limits`` False keeps
-    the plain plan."""
+    the plain plan. jerk_window_fraction : where a plan is given its end jerks (a series robot's link
+    side), the share of the flight after take-off and before touchdown over which their
+    correction acts, in (0, 0.5]."""
 
     orientation_motor: str = "auto"
     swing_fold: float = 0.0
@@ -137,6 +144,7 @@ class PlanSettings:
     limit_margin: float = defaults.LIMIT_MARGIN
     fit_iterations: int = defaults.PLAN_FIT_ITERATIONS
     fit_to_limits: bool = True
+    jerk_window_fraction: float = defaults.JERK_WINDOW_FRACTION
 
     @classmethod
     def of(cls, plan, fit_to_limits: bool = True) -> "PlanSettings":
@@ -148,6 +156,7 @@ class PlanSettings:
             plan.limit_margin,
             plan.plan_fit_iterations,
             fit_to_limits,
+            plan.jerk_window_fraction,
         )
 
 
@@ -163,11 +172,13 @@ def plan_flight(
     memory=None,
     ground_height: float = 0.0,
     swing=None,
+    end_jerks=None,
+    touchdown_slip=None,
 ) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's ``model``.
 
     accelerations_at_takeoff : the flight model's qdd at take-off (the stance's, mapped), the plan's
-    start acceleration. settings : :class:`PlanSettings`. Where the orientation bump alone cannot
+    start. settings : :class:`PlanSettings`. Where the orientation bump alone cannot
     close the orientation (:func:`~biped_slip.control.orientation.close_orientation` leaves a miss), the
     swing fold deepens in steps of :data:`FOLD_STEP` down to ``settings.fold_limit``, the first
     that closes it kept (where none does, the fold as given): a folded leg turns the body
@@ -180,7 +191,10 @@ def plan_flight(
     fixed point is the plain plan's, and a reshaping keeps the end states). ``ground_height`` [m]:
     the ground the landing is planned on (a blind controller: the one it stands on). ``swing``: a
     :class:`~biped_slip.running.swing.SwingShape` each fold's plan takes where it still closes the
-    orientation and keeps the feet clear (None: the plain plan).
+    orientation and keeps the feet clear (None: none). ``end_jerks(q_t, qd_t)``: the end jerks and
+    snaps every plan takes (:class:`~biped_slip.running.series.jerks.EndJerks`; None: none);
+    ``touchdown_slip(q_t, qd_t)``: the next stance's SLIP, whose accelerations the plan ends in
+    (None: ``slip``).
 
     Raises
     ------
@@ -196,14 +210,17 @@ def plan_flight(
     H = flight_angular_momentum(model, qf, vf)
     q_t = np.asarray(target_posture, float)
     qd_t = touchdown_velocity(model, q_t, v_land, angular_momentum=H)
-    s1, v1, a1, theta1 = target_in_flight_labels(model, slip, q_t, qd_t)
+    next_slip = slip if touchdown_slip is None else touchdown_slip(q_t, qd_t)
+    s1, v1, a1, theta1 = target_in_flight_labels(model, next_slip, q_t, qd_t)
+    jerks, snaps = (None, None) if end_jerks is None else end_jerks(q_t, qd_t)
     s = model.shape_joints
     first, nearest = None, None
     k_orient = model.shape_index(settings.orientation_motor)
     for fold in fold_ladder(settings.swing_fold, settings.fold_limit):
         bump = np.zeros(s.size)
         bump[model.shape_index(FOLD_MOTOR)] = fold
-        plan = QuinticPlan.between(T, (qf[s], vf[s], accelerations_at_takeoff[s]), (s1, v1, a1), bump=bump)
+        start, window = (qf[s], vf[s], accelerations_at_takeoff[s]), settings.jerk_window_fraction * T
+        plan = QuinticPlan.between(T, start, (s1, v1, a1), bump, jerks, window, snaps)
         plan, miss, shaped, near = _closed(model, plan, qf, vf, H, float(theta1), k_orient, swing, ground_height)
         first = first or (plan, miss, fold, shaped)
         if near is not None and (nearest is None or abs(near[1]) < abs(nearest[1])):

@@ -9,6 +9,7 @@ retargets every step, whatever the SLIP does.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from .options import RunOptions
 from .plan import RunPlan, resolve_plan, terrain_policy
 from .planning import controller_touchdown_posture, perturbed_touchdown
 from .result import SLIP_TRACK, TRAJECTORY, Result
+from .series.parts import SeriesParts, check_series_running
 from .state import StepState
 from .step import run_step
 
@@ -75,7 +77,7 @@ def run(
     The run stops at the first step that does not end in a touchdown; ``end`` names the event
     ("completed" when all steps were run).
     """
-    _check_run(biped, steps, perturb_apex, options, law, ground)
+    _check_run(biped, steps, perturb_apex, options, law, ground, model_error)
     gait = gait or (robot_gait.gait if robot_gait is not None else find_periodic_gait())
     robot_gait = robot_gait or find_robot_gait(biped, gait, options)
     pushes = check_pushes(pushes, biped.total_mass)
@@ -111,12 +113,20 @@ def _controller(biped, gait, robot_gait, options, model_error, law, rough, groun
     """(the run's controller, its plan): on the robot itself, or on one whose hip mass is off by
     ``model_error``, with the options resolved for the world once."""
     exact = model_error == 0
+    series = SeriesParts.of(biped) if biped.is_series else None
     model = biped if exact else with_hip_mass_error(biped, model_error)
-    plan, shape = resolve_plan(options, model, gait, engine="continuous", rough=rough)
+    if series is not None:  # the flights are planned on the link side
+        model, law = series.links, "dynamic-extension"
+    plan, shape = resolve_plan(options, model, gait, engine="continuous", rough=rough, series=series is not None)
     target = robot_gait.posture if exact else controller_touchdown_posture(model, gait, plan.posture)
+    if series is not None:
+        target = series.link_state(robot_gait.posture, robot_gait.rates)[0]
+    slip = gait.params
+    if series is not None:
+        slip = replace(slip, hysteresis_speed=options.series_hysteresis_speed)
     controller = Controller(
         model,
-        gait.params,
+        slip,
         gait.touchdown_angle,
         plan,
         model_error=float(model_error),
@@ -124,6 +134,7 @@ def _controller(biped, gait, robot_gait, options, model_error, law, rough, groun
         target_posture=target,
         policy=terrain_policy(plan, gait, robot_gait.angular_momentum),
         known_ground=ground if ground_known else None,
+        series=series,
     )
     controller.memory.swing = shape
     return controller, plan
@@ -172,7 +183,7 @@ def _run_extra(world: dict, perturb_apex, model_error, plan: RunPlan, controller
     return extra
 
 
-def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground) -> None:
+def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, ground, model_error=0.0) -> None:
     """A clear error for a run that cannot be: its steps, perturbation, robot, law or ground."""
     if law not in ("paper", "qp"):
         raise ParameterError(f"law = {law!r}: a run's stance law is paper or qp")
@@ -184,8 +195,21 @@ def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, grou
     if not math.isfinite(perturb_apex):
         raise ParameterError(f"perturb_apex = {perturb_apex!r} m: it must be finite")
     if biped.is_series:
+        check_series_running(biped)
+        if model_error:
+            raise ParameterError(f"model_error = {model_error!r}: a series robot runs with the exact model (0)")
+        if law != "paper":
+            raise ParameterError(
+                f"law = {law!r}: a series robot's stances are the dynamic extension of the paper's law (law paper)"
+            )
+        if options.guide_foot not in ("auto", "never"):
+            raise ParameterError(
+                f"guide_foot = {options.guide_foot!r}: a series robot's landing foot is not guided (auto or never)"
+            )
+        SeriesParts.of(biped).links.motor_index(options.orientation_motor)
+        return
+    if options.late_landing == "hold":
         raise ParameterError(
-            "running needs a robot whose motors act on the links (parallel or nospring); "
-            "the series robot cannot be synchronized by the paper's law"
+            "late_landing = 'hold' is a series robot's (its motors hold, the links hang on the springs)"
         )
     biped.motor_index(options.orientation_motor)  # an unknown motor is a clear error here

@@ -67,20 +67,29 @@ def simulate_stance(
     energy regulation). ``ground``: the world's (the swing foot scuffs it). ``stop`` [s from the
     step's touchdown]: a push there ends the stance ("push")."""
     qp, vp = robot.to_pinocchio(state.q, state.qd)
+    # the controller's model of the robot's stance (a series robot's: the robot itself, whose CoM
+    # is its link side's: the motor shafts are massless)
+    own = robot if controller.series is not None else controller.model
     if slip_start is None:
-        slip_start = polar_state(controller.model, qp, vp)
+        slip_start = polar_state(own, qp, vp)
     slip = controller.slip
     if controller.policy is not None:
-        model = controller.model.model
+        model = own.model
         H = pin.computeCentroidalMomentum(model, model.createData(), qp, vp).angular[2]
         slip = controller.policy.stance_slip(slip, slip_start, float(H))
     plan = None
-    if controller.plan.allocation == MINIMAX_PLANNED and controller.law in ("paper", "qp"):
+    if (
+        controller.plan.allocation == MINIMAX_PLANNED
+        and controller.law in ("paper", "qp")
+        and controller.series is None
+    ):
         o = controller.plan
         plan = plan_shift_profile(
             robot, controller, state, slip_start, knots=o.null_space_knots, maxiter=o.null_space_iterations
         )
-    law, on_slip_state = controller.stance_law(robot, shift_profile=None if plan is None else plan.profile, slip=slip)
+    law, on_slip_state = controller.stance_law(
+        robot, shift_profile=None if plan is None else plan.profile, slip=slip, state=state
+    )
     opts = controller.plan.simulation
     stance = simulate_robot_stance(
         robot,

@@ -18,6 +18,7 @@ from ..terrain.ground import FLAT, Ground
 from ..terrain.pushes import pushed_velocity
 from .controller import Controller
 from .flight import FlightOutcome, simulate_flight
+from .series.flight import flight_class
 from .stance import StanceOutcome, simulate_stance
 from .state import StepState
 from .summary import StepSummary, per_motor
@@ -76,7 +77,7 @@ def run_step(
     if stance.solution.end == "push":
         return _pushed_in_stance(robot, controller, state, stance, pushes[0])
     if stance.took_off and controller.flight != "none":
-        flight = simulate_flight(robot, controller, stance, state, ground, pushes)
+        flight = simulate_flight(robot, controller, stance, state, ground, pushes, flight_class(controller))
     touchdown = None
     if flight is not None and flight.landed:
         touchdown = touch_down(robot, *flight.final_state, controller.plan.impact_speed_tolerance)
@@ -145,6 +146,9 @@ def _summary(robot, controller, state, stance, flight, touchdown) -> StepSummary
         if f.get(f"{what}_flight") is not None:
             total = total + np.asarray(f.pop(f"{what}_flight"))
         q[what] = per_motor(total)
+    flight_deflection = f.pop("spring_deflection_peak_flight", None)
+    if flight_deflection is not None and q.get("spring_deflection_peak"):
+        q["spring_deflection_peak_flight"] = per_motor(flight_deflection)
     joint = np.asarray(q.pop("peak_joint_torque_stance"))
     if f.get("peak_joint_torque_flight") is not None:
         joint = np.maximum(joint, f.pop("peak_joint_torque_flight"))

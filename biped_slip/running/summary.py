@@ -95,7 +95,9 @@ class StepSummary:
         began the stance: :data:`~biped_slip.plant.mujoco_world.IMPACT_WINDOW` on MuJoCo; None on
         the rigid contact of the project's engine, whose impact is an impulse, ``impulse`` [N s]).
     spring_deflection_peak : tuple
-        [rad] per spring.
+        [rad] per spring, in stance.
+    spring_deflection_peak_flight : tuple
+        [rad] per spring, in the flight that ends the step (empty without springs or flight).
     spring_energy_peak : float
         [J] in stance.
     spring_preload : tuple
@@ -182,6 +184,7 @@ class StepSummary:
     stance_force_peak: float | None = None
     landing_impact_peak: float | None = None
     spring_deflection_peak: tuple = ()
+    spring_deflection_peak_flight: tuple = ()
     spring_energy_peak: float | None = None
     spring_preload: tuple = ()
     min_swing_clearance: float | None = None

@@ -1,0 +1,221 @@
+"""The series-elastic robot running: its link side planned, its motors realizing the spring torques."""
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from biped_slip.control.plans import QuinticPlan
+from biped_slip.errors import ParameterError
+from biped_slip.robot.model import build_biped
+from biped_slip.running.series import (
+    SeriesParts,
+    end_jerk_and_snap,
+    flight_shape_torque,
+    predict_shape_torques,
+)
+from biped_slip.sim.touchdown import touch_down
+
+K = 3000.0  # N m/rad, the ATRIAS-class reference stiffness
+SPRINGS = ("hip_spring", "stance_knee_spring", "swing_knee_spring")
+
+
+def _series(k=K):
+    return build_biped("series", stiffness=dict.fromkeys(SPRINGS, k))
+
+
+@pytest.fixture(scope="module")
+def parts():
+    return SeriesParts.of(_series())
+
+
+@pytest.fixture(scope="module")
+def series_run():
+    from biped_slip.running import run
+
+    return run(_series(), steps=3)
+
+
+def _random_state(robot, rng, scale=0.3):
+    """A random posture and rates (paper coordinates)."""
+    return rng.normal(scale=scale, size=robot.n), rng.normal(size=robot.n)
+
+
+def test_leg_swap_is_a_signed_permutation_that_keeps_equal_springs_energy(rng):
+    robot = _series()
+    S = robot.swap_matrix
+    assert np.allclose(np.abs(S).sum(axis=0), 1) and np.allclose(np.abs(S).sum(axis=1), 1)
+    assert np.allclose(S @ S, np.eye(robot.n))  # two swaps: the first stance's labels again
+    for _ in range(5):
+        q, _ = _random_state(robot, rng)
+        before = robot.springs.energy(robot.to_pinocchio(q))
+        after = robot.springs.energy(robot.to_pinocchio(robot.relabel(q)))
+        assert after == pytest.approx(before, rel=1e-12, abs=1e-9)
+    # the paper's springs (200 / 1000 / 500 N m/rad) cannot swap: the knees' differ
+    paper = build_biped("series")
+    q, _ = _random_state(paper, rng)
+    assert paper.springs.energy(paper.to_pinocchio(paper.relabel(q))) != pytest.approx(
+        paper.springs.energy(paper.to_pinocchio(q))
+    )
+
+
+def test_unequal_knee_springs_cannot_run(capsys, tmp_path):
+    from biped_slip.cli import main
+    from biped_slip.running import run
+
+    with pytest.raises(ParameterError, match="swap at each touchdown"):
+        run(build_biped("series"), steps=1)
+    assert main(["run", "--variant", "series", "--steps", "1", "--out", str(tmp_path), "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert "--series-stiffness" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert main(["run", "--variant", "parallel", "--series-stiffness", "3000", "--out", str(tmp_path)]) == 2
+    assert "applies to springs in series" in capsys.readouterr().err
+
+
+def test_link_robot_is_the_reduced_model(parts, rng):
+    """The link side as a robot of its own (the no-spring robot without rotors) has the mass
+    matrix and bias of the series model with its massless motor shafts locked."""
+    side, links = parts.side, parts.links
+    from biped_slip.control.series import LinkSide
+
+    reduced = LinkSide.of(parts.robot)
+    assert np.array_equal(side.spring_link_q, reduced.spring_link_q)
+    dr, dl = reduced.model.createData(), links.model.createData()
+    for _ in range(4):
+        q = pin.neutral(links.model) + rng.normal(scale=0.4, size=links.model.nq)
+        v = rng.normal(size=links.model.nv)
+        assert np.allclose(pin.crba(reduced.model, dr, q), pin.crba(links.model, dl, q), atol=1e-12)
+        assert np.allclose(
+            pin.nonLinearEffects(reduced.model, dr, q, v), pin.nonLinearEffects(links.model, dl, q, v), atol=1e-10
+        )
+    assert np.allclose(reduced.B, side.B)
+
+
+def test_touchdown_impulse_acts_on_the_links_alone(parts, rng):
+    """Pinocchio's impulse dynamics on the whole series model leaves the motor shafts' rates as
+    they were (the springs transmit no impulse), and the links take the link robot's impulse."""
+    robot, links = parts.robot, parts.links
+    fm = robot.flight_model
+    for _ in range(3):
+        qf = pin.neutral(fm)
+        qf[:3] = [0.0, 0.9, -0.8]
+        qf[3:] = rng.normal(scale=0.3, size=fm.nq - 3) + 0.4
+        vf = rng.normal(scale=1.0, size=fm.nv)
+        vf[1] -= 2.0  # coming down
+        ql, vl = parts.flight_link_state(qf, vf)
+        series_td, link_td = touch_down(robot, qf, vf, 0.0), touch_down(links, ql, vl, 0.0)
+        assert series_td.landing_foot_speed > 0.1
+        assert np.allclose(series_td.impulse, link_td.impulse, rtol=1e-10, atol=1e-10)
+        assert series_td.kinetic_energy_lost == pytest.approx(link_td.kinetic_energy_lost, rel=1e-9)
+        link_rates = parts.link_state(series_td.q, series_td.qd)[1]
+        assert np.allclose(link_rates, link_td.qd, atol=1e-10)
+        # the motors' rates: as before the impact, relabelled
+        before = robot.flight_to_paper(qf, vf)[3]
+        assert np.allclose(robot.relabel(before)[parts.motor_paper], series_td.qd[parts.motor_paper], atol=1e-12)
+
+
+def test_plan_end_jerks_and_snaps_are_exact():
+    rng = np.random.default_rng(3)
+    m, T = 3, 0.13
+    start = [rng.normal(size=m) for _ in range(3)]
+    end = [rng.normal(size=m) for _ in range(3)]
+    jerks, snaps = rng.normal(size=(2, m)) * 1e4, rng.normal(size=(2, m)) * 1e6
+    plain = QuinticPlan.between(T, start, end, bump=rng.normal(size=m) * 0.1)
+    for s in (None, snaps):
+        p = QuinticPlan.between(T, start, end, plain.bump, jerks, 0.05, s).with_terms(rng.normal(size=(2, m)) * 0.01)
+        h = 1e-5
+        for t0, sign in ((0.0, 1.0), (T, -1.0)):
+            tt = t0 + sign * h * np.arange(5)
+            c = np.polyfit(tt - t0, p.at_many(tt)[2], 4)  # the acceleration's Taylor coefficients
+            i = 0 if t0 == 0 else 1
+            assert np.allclose(c[-2], jerks[i], rtol=1e-6)
+            assert np.allclose(2 * c[-3], p.end_snaps()[i], rtol=1e-4)
+            if s is not None:
+                assert np.allclose(2 * c[-3], snaps[i], rtol=1e-4)
+        ends = p.at_many(np.array([0.0, T]))
+        for k in range(3):  # the end states stay the plan's
+            assert np.allclose(ends[k][0], start[k]) and np.allclose(ends[k][1], end[k])
+        # past the windows the plan is the plain one (with the same terms)
+        mid = np.array([0.06, 0.07])
+        q = p.with_jerks(None)
+        assert np.allclose(p.at_many(mid)[0], q.at_many(mid)[0], atol=1e-14)
+    # no jerks: the plan as it was, its jerks and snaps the polynomial's own
+    assert plain.jerks is None and np.allclose(
+        plain.end_jerks()[0], 6 * plain.coefficients[3] / T**3 + 384 * plain.bump / T**3
+    )
+
+
+def test_end_jerk_gives_the_torque_rate_it_was_asked(parts, rng):
+    """A flight plan whose start jerk and snap come from :func:`end_jerk_and_snap` predicts, along
+    its own H_G-conserving flow, spring torques with the asked rate and second derivative."""
+    links = parts.links
+    fm = links.flight_model
+    s = links.shape_joints
+    qf = pin.neutral(fm)
+    qf[:3] = [0.0, 0.95, -0.78]
+    qf[s] = [1.05, -0.08, -1.75]
+    vf = np.zeros(fm.nv)
+    vf[:3] = [10.0, 1.0, -2.0]
+    vf[s] = [-40.0, 60.0, 30.0]
+    a_s = np.array([-1200.0, 900.0, 400.0])
+    rate, acc = np.array([8e4, -5e3, -4e3]), np.array([-2e6, 1e6, 5e5])
+    jerk, snap = end_jerk_and_snap(links, qf, vf, a_s, rate, acc)
+    T = 0.13
+    end = (qf[s] + 0.5, np.zeros(3), np.zeros(3))
+    plan = QuinticPlan.between(T, (qf[s], vf[s], a_s), end, None, np.array([jerk, jerk]), T / 2, np.array([snap, snap]))
+    t, _, tau = predict_shape_torques(links, plan, qf, vf, samples=4001)
+    tau0, _ = flight_shape_torque(links, qf, vf, a_s)
+    assert np.allclose(tau[0], tau0, atol=1e-9)
+    c = np.polyfit(t[:6], tau[:6], 4)
+    assert np.allclose(c[-2], rate, rtol=2e-3, atol=50.0)
+    assert np.allclose(2 * c[-3], acc, rtol=5e-2, atol=2e4)
+
+
+def test_series_robot_runs_synchronized_and_lands_at_rest(series_run):
+    r = series_run
+    assert r.end == "completed" and len(r.steps) == 3
+    for s in r.steps:
+        d = s.to_dict()
+        assert max(d["sync_error"].values()) < 1e-6
+        assert d["landing_foot_speed"] < 1e-3
+        for k in ("spring_deflection_peak", "spring_deflection_peak_flight"):  # [rad] stance, flight
+            assert len(d[k]) == 3 and all(x > 0 for x in d[k])
+        assert d["law"] == "dynamic-extension"
+    assert r.robot_gait["periodic_residual"] < 1e-4
+
+
+def test_series_motor_state_and_torque_are_continuous_across_the_switches(series_run, parts):
+    """theta* is twice differentiable across take-off and touchdown, so the motor torque does not
+    jump there: at a touchdown, once the leg swap's relabelling is undone (the knee motors trade
+    names, the hip motor's sense turns)."""
+    a = series_run.arrays
+    u, phase = a["u"], a["phase"]
+    mp = parts.motor_paper
+    P = parts.robot.swap_matrix[np.ix_(mp, mp)]  # the motors' torques, old labels -> new
+    switches = np.flatnonzero(np.diff(phase) != 0)
+    assert switches.size >= 4
+    scale = np.max(np.abs(u), axis=0)
+    for i in switches:
+        before = P @ u[i] if phase[i] == 1 else u[i]  # a touchdown: in the new stance's labels
+        jump = np.abs(u[i + 1] - before)
+        assert np.all(jump <= 1e-3 * scale), (a["t"][i], jump)
+    # undone, the relabelling is no jump; kept, it is one (the test sees the swap)
+    td = next(i for i in switches if phase[i] == 1)
+    assert np.max(np.abs(u[td + 1] - u[td])) > 0.1 * np.max(scale)
+
+
+def test_cli_run_series_reports_per_step_peaks(capsys, tmp_path):
+    from biped_slip.cli import main
+
+    code = main(
+        ["run", "--variant", "series", "--series-stiffness", "3000", "--steps", "2", "--json", "--no-figures"]
+        + ["--out", str(tmp_path)]
+    )
+    assert code == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["steps_completed"] == 2 and d["law"] == "dynamic-extension"
+    for s in d["steps"]:
+        for k in ("spring_deflection_peak", "peak_torque", "sync_error", "impulse", "landing_foot_speed"):
+            assert k in s
+        assert len(s["peak_torque"]) == 3
