@@ -219,3 +219,71 @@ def test_cli_run_series_reports_per_step_peaks(capsys, tmp_path):
         for k in ("spring_deflection_peak", "peak_torque", "sync_error", "impulse", "landing_foot_speed"):
             assert k in s
         assert len(s["peak_torque"]) == 3
+
+
+def test_series_gait_step_map_has_the_slips_eigenvalue():
+    """The link side's step map (finite differences of whole robot steps) keeps the SLIP's own
+    stability: its eigenvalues are the template's (-0.4407 at 10 m/s, 0.33 rad: the synchronized
+    stance makes the CoM the SLIP's), two at 1 (neutral: the energy level, as in the template, and
+    one direction the map carries unchanged) and the rest near zero (the flight plan resets the
+    shape)."""
+    from biped_slip.running.gait import find_robot_gait
+    from biped_slip.running.options import RunOptions
+    from biped_slip.template.gait import find_periodic_gait
+
+    gait = find_periodic_gait(10.0, touchdown_angle=0.33)
+    robot_gait = find_robot_gait(_series(), gait, RunOptions(), with_stability=True)
+    magnitudes = np.sort(np.abs(robot_gait.eigenvalues))[::-1]
+    assert magnitudes[:2] == pytest.approx([1.0, 1.0], abs=1e-5)
+    assert magnitudes[2] == pytest.approx(gait.to_dict()["max_abs_eigenvalue"], rel=1e-4)
+    assert np.all(magnitudes[3:] < 1e-3)
+    assert robot_gait.to_dict()["eigenvalue_magnitudes"]  # and the run's record carries them
+
+
+def test_blind_step_down_lands_with_half_the_rigid_robots_impulse():
+    """A blind 5 cm step down at 10 m/s: the series robot's links land alone (its motor shafts
+    behind the springs), so its impulse is at most half the no-spring robot's, whose rotors are
+    geared rigidly to the links. Both runs go on past the impact, and the series robot is back
+    on the SLIP (synchronized) in the stance after it."""
+    from biped_slip.running import run
+    from biped_slip.terrain.ground import parse_ground
+
+    ground = parse_ground("3.0:-0.05")
+    series = run(_series(), steps=4, ground=ground)
+    rigid = run(build_biped("nospring"), steps=4, ground=ground)
+
+    def drop(r):
+        """The step that lands on the lower ground, and its impulse [N s]."""
+        i = next(i for i, s in enumerate(r.steps) if s.to_dict()["ground_height"] < -0.04) - 1
+        return i, r.steps[i].to_dict()["impulse"]
+
+    (i_s, j_s), (_, j_r) = drop(series), drop(rigid)
+    assert j_r > 10.0  # a real impact, not the flat gait's
+    assert j_s <= 0.5 * j_r
+    assert series.end == "completed" and len(series.steps) == 4
+    after = series.steps[-1].to_dict()
+    assert i_s + 1 < len(series.steps) - 1 and max(after["sync_error"].values()) < 1e-6
+
+
+def test_series_motors_under_limits_keep_within_their_bounds():
+    """With a motor that has less torque than the unbounded flight takes (a 100 N m stall
+    torque, 2000 rad/s no-load, rotor side), every sampled motor torque is within the bounds at
+    its rotor speed, the run reports the time at a bound, and the link side then departs from
+    the SLIP: the step says by how much (its sync error is no longer the model's 1e-9)."""
+    from biped_slip.robot.actuators import bounds_at
+    from biped_slip.robot.records import ActuatorLimits
+    from biped_slip.running import run
+
+    motor = ActuatorLimits(stall_torque=100.0, no_load_speed=2000.0)
+    names = ("hip", "stance_knee", "swing_knee")
+    free = run(_series(), steps=1)
+    robot = build_biped("series", stiffness=dict.fromkeys(SPRINGS, K), limits=dict.fromkeys(names, motor))
+    r = run(robot, steps=2)
+    a = r.arrays
+    for u, w in zip(a["u"], a["rotor_speed"]):
+        lo, hi = bounds_at(robot.motor_limits, w)
+        assert np.all(u >= np.array(lo) - 1e-9) and np.all(u <= np.array(hi) + 1e-9)
+    assert max(free.steps[0].to_dict()["peak_torque"]) > 150.0  # the bound does bind
+    first = r.steps[0].to_dict()
+    assert sum(first["saturated_time"]) > 0.0
+    assert max(r.steps[-1].to_dict()["sync_error"].values()) > 1e-6 or r.end != "completed"

@@ -31,7 +31,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from ..defaults import MOTOR_DAMPING, MOTOR_FREQUENCY
 from ..errors import ParameterError, SimulationError
-from ..robot.actuators import actuation_matrix
+from ..robot.actuators import actuation_matrix, bounds_at
 from ..robot.dynamics import actuated_rows_torque, minv_and_bias
 from ..robot.model import Biped
 from ..template.slip import SlipParams
@@ -220,7 +220,9 @@ class SeriesTracking(CoMFromLastEvaluation):
     """Pass two, a :class:`~biped_slip.control.ControlLaw` on the series stance model (or, with
     ``flight``, on its flight model): the motor output angles follow the plan theta*(t - ``t0``)
     by computed torque (the link rows carry no motor torque), with PD feedback (``frequency``
-    [rad/s], ``damping``) on theta - theta*."""
+    [rad/s], ``damping``) on theta - theta*. A robot with motor limits has its torques clipped to
+    the bounds at the rotor speeds (a motor can give no more); the springs then carry what the
+    motors gave, and the link side departs from the plan."""
 
     condition = 1.0  # the motors' input map (Ir Kg^2 on each shaft) is never singular
 
@@ -242,11 +244,15 @@ class SeriesTracking(CoMFromLastEvaluation):
         self.passive = springs.torque
         self.m_q, self.m_v = springs.motor_q, springs.motor_v
         B = biped.flight_B if flight else biped.B
-        self.Bm_inv = np.linalg.inv(B[self.m_v])
+        self.B, self.Bm = B, B[self.m_v]
+        self.Bm_inv = np.linalg.inv(self.Bm)
         self.kp, self.kd = frequency**2, 2.0 * damping * frequency
         self.u = np.zeros(biped.n_motors)
         self.qdd = np.zeros(self.model.nv)
         self._state = None
+        limited = biped.limited and any(m.torque_limited for m in biped.motor_limits)
+        self.limits = tuple(biped.motor_limits) if limited else ()
+        self.saturated = [False] * biped.n_motors
 
     def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
         m, d = self.model, self.data
@@ -255,5 +261,12 @@ class SeriesTracking(CoMFromLastEvaluation):
         Minv, Minv_h = minv_and_bias(m, d, q, v, self.passive)
         tau_m, self.qdd = actuated_rows_torque(Minv, Minv_h, self.m_v, a_m)
         self.u = self.Bm_inv @ tau_m
+        if self.limits:
+            lo, hi = bounds_at(self.limits, (self.B.T @ v).tolist())
+            clipped = np.clip(self.u, lo, hi)
+            self.saturated = (clipped != self.u).tolist()
+            if any(self.saturated):
+                self.u = clipped
+                self.qdd = Minv[:, self.m_v] @ (self.Bm @ clipped) - Minv_h
         self._state = (q, v)
         return self.qdd
