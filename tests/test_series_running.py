@@ -268,8 +268,7 @@ def test_blind_step_down_lands_with_half_the_rigid_robots_impulse():
 def test_series_motors_under_limits_keep_within_their_bounds():
     """With a motor that has less torque than the unbounded flight takes (a 100 N m stall
     torque, 2000 rad/s no-load, rotor side), every sampled motor torque is within the bounds at
-    its rotor speed, the run reports the time at a bound, and the link side then departs from
-    the SLIP: the step says by how much (its sync error is no longer the model's 1e-9)."""
+    its rotor speed and the run reports the time at a bound."""
     from biped_slip.robot.actuators import bounds_at
     from biped_slip.robot.records import ActuatorLimits
     from biped_slip.running import run
@@ -286,4 +285,31 @@ def test_series_motors_under_limits_keep_within_their_bounds():
     assert max(free.steps[0].to_dict()["peak_torque"]) > 150.0  # the bound does bind
     first = r.steps[0].to_dict()
     assert sum(first["saturated_time"]) > 0.0
-    assert max(r.steps[-1].to_dict()["sync_error"].values()) > 1e-6 or r.end != "completed"
+
+
+def test_series_flight_plans_fit_the_motors_behind_the_springs():
+    """At 7 m/s, 0.29 rad the unbounded flights take up to 149 N m (the spring torques' rates
+    matched at both ends); under a 100 N m motor each flight plan is reshaped until the predicted
+    motor torques (Ir Kg^2 theta*'' plus the spring torque, :func:`predict_motor_torques`) fit, and
+    the robot runs synchronized and lands at rest."""
+    from biped_slip.robot.actuators import bounds_at
+    from biped_slip.robot.records import ActuatorLimits
+    from biped_slip.running import run
+    from biped_slip.template.gait import find_periodic_gait
+
+    gait = find_periodic_gait(7.0, touchdown_angle=0.29)
+    motor = ActuatorLimits(stall_torque=100.0, no_load_speed=2000.0)
+    free = run(_series(), steps=1, gait=gait)
+    assert max(free.steps[0].to_dict()["peak_torque_flight"]) > 140.0
+    robot = build_biped(
+        "series", stiffness=dict.fromkeys(SPRINGS, K), limits=dict.fromkeys(("hip", "stance_knee", "swing_knee"), motor)
+    )
+    r = run(robot, steps=2, gait=gait)
+    assert r.end == "completed"
+    for s in r.steps:
+        d = s.to_dict()
+        assert max(d["sync_error"].values()) < 1e-6 and d["landing_foot_speed"] < 1e-3
+    a = r.arrays
+    for u, w in zip(a["u"], a["rotor_speed"]):
+        lo, hi = bounds_at(robot.motor_limits, w)
+        assert np.all(u >= np.array(lo) - 1e-9) and np.all(u <= np.array(hi) + 1e-9)

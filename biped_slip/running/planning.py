@@ -52,6 +52,17 @@ class FlightPlan:
     swing_shaped: bool = False  # the plan has the run's swing shape (RunOptions.swing "clearance")
 
 
+@dataclass(frozen=True)
+class MotorFit:
+    """The motors a flight plan must fit where they are not the planning model's own (a series
+    robot's, behind its springs): their limits (one
+    :class:`~biped_slip.robot.records.ActuatorLimits` each) and ``predict(plan)`` -> (t (N,) [s],
+    u (N, nu) [N m], omega (N, nu) [rad/s]), the torques and rotor speeds flying ``plan`` takes."""
+
+    limits: tuple
+    predict: object
+
+
 def flight_shape(biped: Biped, q_pin, v_pin, a_pin=None):
     """Shape (actuated flight joints), its rate and acceleration, and the base orientation, from
     stance Pinocchio coordinates."""
@@ -87,6 +98,7 @@ def plan_controller_flight(
     ground_height=0.0,
     end_jerks=None,
     touchdown_slip=None,
+    motors: MotorFit | None = None,
 ) -> FlightPlan:
     """:func:`plan_flight` with everything else from ``controller`` (a
     :class:`~biped_slip.running.controller.Controller`: its model, SLIP, touchdown angle and
@@ -95,7 +107,7 @@ def plan_controller_flight(
     ``plan.swing`` "clearance", every plan takes the run's swing shape, kept in the controller's
     memory: the one stored for the robot's gait (given at the controller's making, where the plan
     was resolved), or one found on the run's first flight (:func:`run_swing`). ``end_jerks``,
-    ``touchdown_slip``: as :func:`plan_flight`'s."""
+    ``touchdown_slip``, ``motors``: as :func:`plan_flight`'s."""
     o = controller.plan
     settings = PlanSettings.of(o)
 
@@ -114,6 +126,7 @@ def plan_controller_flight(
             swing=swing,
             end_jerks=end_jerks,
             touchdown_slip=touchdown_slip,
+            motors=motors,
         )
 
     if o.swing != "clearance":
@@ -174,6 +187,7 @@ def plan_flight(
     swing=None,
     end_jerks=None,
     touchdown_slip=None,
+    motors: MotorFit | None = None,
 ) -> FlightPlan:
     """Plan the flight from the flight model's take-off state (qf, vf), on the controller's ``model``.
 
@@ -194,7 +208,8 @@ def plan_flight(
     orientation and keeps the feet clear (None: none). ``end_jerks(q_t, qd_t)``: the end jerks and
     snaps every plan takes (:class:`~biped_slip.running.series.jerks.EndJerks`; None: none);
     ``touchdown_slip(q_t, qd_t)``: the next stance's SLIP, whose accelerations the plan ends in
-    (None: ``slip``).
+    (None: ``slip``). ``motors``: the motors to fit where they are not the model's (:class:`MotorFit`;
+    None: the model's).
 
     Raises
     ------
@@ -230,7 +245,8 @@ def plan_flight(
     else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse), or
         # the shaped plan that nearly closes it
         plan, miss, fold, shaped = first if nearest is None else nearest
-    if not settings.fit_to_limits or not any(lim.torque_limited for lim in model.motor_limits):
+    limits = model.motor_limits if motors is None else motors.limits
+    if not settings.fit_to_limits or not any(lim.torque_limited for lim in limits):
         return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
     fit = fit_plan_to_limits(
         model,
@@ -244,6 +260,7 @@ def plan_flight(
         memory=memory,
         target=settings.limit_margin,
         maxiter=settings.fit_iterations,
+        motors=motors,
     )
     return FlightPlan(
         T,
@@ -327,6 +344,7 @@ def fit_plan_to_limits(
     memory=None,
     target: float = 0.98,
     maxiter: int = 150,
+    motors: MotorFit | None = None,
 ) -> PlanFit:
     """Reshape ``plan`` so that its torques stay within the model's motor limits.
 
@@ -347,7 +365,8 @@ def fit_plan_to_limits(
     """
     from scipy.optimize import minimize
 
-    limits = model.motor_limits
+    limits = model.motor_limits if motors is None else motors.limits
+    predict = (lambda c: predict_flight_torques(model, c, qf, vf)) if motors is None else motors.predict
     s = model.shape_joints
     m = s.size
     k_orient = model.shape_index(orientation_motor)
@@ -362,7 +381,7 @@ def fit_plan_to_limits(
         return close_orientation(model, plan.with_bump(bump).with_terms(terms), float(qf[2]), H, theta_target, k_orient)
 
     def shares(candidate) -> np.ndarray:
-        _, u, omega = predict_flight_torques(model, candidate, qf, vf)
+        _, u, omega = predict(candidate)
         return np.max(utilization(limits, u, omega), axis=1)
 
     def share(candidate) -> float:

@@ -53,6 +53,7 @@ _EXPORTS = {
     "flight_motor_plan": ".motor_plans",
     "hold_motor_plan": ".motor_plans",
     "predict_shape_torques": ".motor_plans",
+    "predict_motor_torques": ".motor_plans",
     "realize_link_law": ".motor_plans",
     "SeriesFlight": ".flight",
     "flight_class": ".flight",

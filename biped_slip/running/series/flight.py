@@ -21,10 +21,10 @@ from ...control.tracking import ShapeTracking
 from ...errors import ParameterError
 from ..flight import PlannedFlight
 from ..landing import late_law
-from ..planning import FlightPlan, plan_controller_flight
+from ..planning import FlightPlan, MotorFit, plan_controller_flight
 from ..stance import polar_state
 from .jerks import EndJerks
-from .motor_plans import flight_motor_plan, hold_motor_plan, realize_link_law
+from .motor_plans import flight_motor_plan, hold_motor_plan, predict_motor_torques, realize_link_law
 
 #: [s] how long a late landing's motor plan reaches (a foot still up then has fallen).
 LATE_SPAN = 0.3
@@ -64,7 +64,12 @@ class SeriesFlight(PlannedFlight):
         jerks = EndJerks(
             parts, self._next_slip, rate, acceleration, ql, vl, al, snaps=self.controller.plan.motor_torque_continuous
         )
-        return plan_controller_flight(controller, ql, vl, al, *target, end_jerks=jerks, touchdown_slip=self._next_slip)
+        motors = None
+        if self.robot.limited:  # the plan fits the motors behind the springs, not the link side's
+            motors = MotorFit(tuple(self.robot.motor_limits), lambda c: predict_motor_torques(parts, c, ql, vl))
+        return plan_controller_flight(
+            controller, ql, vl, al, *target, end_jerks=jerks, touchdown_slip=self._next_slip, motors=motors
+        )
 
     def tracking(self, plan: FlightPlan, qf, vf, t0: float):
         p = self.controller.plan

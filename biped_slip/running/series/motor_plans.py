@@ -76,6 +76,26 @@ def flight_motor_plan(
     )
 
 
+#: Samples of a flight's predicted motor torques when its plan is fitted to the motors' limits.
+FIT_SAMPLES = 161
+
+
+def predict_motor_torques(parts: SeriesParts, plan, qf, vf, samples: int = FIT_SAMPLES):
+    """Along the link plan ``plan`` from the link side's flight state (qf, vf): (t (samples,) [s]
+    from take-off, the motor torques u (samples, nu) [N m, rotor side] and the rotor speeds omega
+    (samples, nu) [rad/s]) that flying it by its theta*(t) (:func:`flight_motor_plan`) takes: on
+    each motor shaft the reflected rotor inertia Ir Kg^2 times theta*'' plus the spring torque it
+    holds."""
+    motors = flight_motor_plan(parts, plan, qf, vf, samples)
+    robot = parts.robot
+    sp = robot.flight_springs
+    Bm = robot.flight_B[sp.motor_v]
+    inertia = robot.flight_model.armature[sp.motor_v]
+    t = np.linspace(0.0, motors.duration, samples)
+    tau = inertia * motors.acceleration(t) + motors.spring_torque(t)
+    return t, np.linalg.solve(Bm, tau.T).T, motors.velocity(t) @ Bm
+
+
 def flight_torque_blend(parts: SeriesParts, link_law, qf, vf, t: float, duration: float) -> TorqueBlend:
     """The spring torques' offset (and rate) at the series robot's flight state (qf, vf), time ``t``
     [s], from what ``link_law`` (a law on the link robot's flight, with its motor torques ``u``)
