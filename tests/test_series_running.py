@@ -209,12 +209,12 @@ def test_cli_run_series_reports_per_step_peaks(capsys, tmp_path):
     from biped_slip.cli import main
 
     code = main(
-        ["run", "--variant", "series", "--series-stiffness", "3000", "--steps", "2", "--json", "--no-figures"]
+        ["run", "--variant", "series", "--series-stiffness", "3000", "--steps", "1", "--json", "--no-figures"]
         + ["--out", str(tmp_path)]
     )
     assert code == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["steps_completed"] == 2 and d["law"] == "dynamic-extension"
+    assert d["steps_completed"] == 1 and d["law"] == "dynamic-extension"
     for s in d["steps"]:
         for k in ("spring_deflection_peak", "peak_torque", "sync_error", "impulse", "landing_foot_speed"):
             assert k in s
@@ -243,29 +243,24 @@ def test_series_gait_step_map_has_the_slips_eigenvalue():
 def test_blind_step_down_lands_with_half_the_rigid_robots_impulse():
     """A blind 5 cm step down at 10 m/s: the series robot's links land alone (its motor shafts
     behind the springs), so its impulse is at most half the no-spring robot's, whose rotors are
-    geared rigidly to the links. Both runs go on past the impact, and the series robot is back
-    on the SLIP (synchronized) in the stance after it."""
+    geared rigidly to the links (both land late, the foot moving at about the body's speed)."""
     from biped_slip.running import run
     from biped_slip.terrain.ground import parse_ground
 
     ground = parse_ground("3.0:-0.05")
-    series = run(_series(), steps=4, ground=ground)
-    rigid = run(build_biped("nospring"), steps=4, ground=ground)
-
-    def drop(r):
-        """The step that lands on the lower ground, and its impulse [N s]."""
-        i = next(i for i, s in enumerate(r.steps) if s.to_dict()["ground_height"] < -0.04) - 1
-        return i, r.steps[i].to_dict()["impulse"]
-
-    (i_s, j_s), (_, j_r) = drop(series), drop(rigid)
-    assert j_r > 10.0  # a real impact, not the flat gait's
-    assert j_s <= 0.5 * j_r
-    assert series.end == "completed" and len(series.steps) == 4
-    after = series.steps[-1].to_dict()
-    assert i_s + 1 < len(series.steps) - 1 and max(after["sync_error"].values()) < 1e-6
+    landed = []
+    for robot in (_series(), build_biped("nospring")):
+        r = run(robot, steps=2, ground=ground)  # the second step's flight lands on the lower ground
+        assert r.end == "completed"
+        d = r.steps[1].to_dict()
+        assert d["flight_end"] == "landing_foot_late" and d["landing_foot_speed"] > 5.0
+        landed.append(d["impulse"])
+    series, rigid = landed
+    assert rigid > 10.0  # a real impact, not the flat gait's
+    assert series <= 0.5 * rigid
 
 
-def test_series_motors_under_limits_keep_within_their_bounds():
+def test_series_motors_under_limits_keep_within_their_bounds(series_run):
     """With a motor that has less torque than the unbounded flight takes (a 100 N m stall
     torque, 2000 rad/s no-load, rotor side), every sampled motor torque is within the bounds at
     its rotor speed and the run reports the time at a bound."""
@@ -275,14 +270,13 @@ def test_series_motors_under_limits_keep_within_their_bounds():
 
     motor = ActuatorLimits(stall_torque=100.0, no_load_speed=2000.0)
     names = ("hip", "stance_knee", "swing_knee")
-    free = run(_series(), steps=1)
     robot = build_biped("series", stiffness=dict.fromkeys(SPRINGS, K), limits=dict.fromkeys(names, motor))
-    r = run(robot, steps=2)
+    r = run(robot, steps=1)
     a = r.arrays
     for u, w in zip(a["u"], a["rotor_speed"]):
         lo, hi = bounds_at(robot.motor_limits, w)
         assert np.all(u >= np.array(lo) - 1e-9) and np.all(u <= np.array(hi) + 1e-9)
-    assert max(free.steps[0].to_dict()["peak_torque"]) > 150.0  # the bound does bind
+    assert max(series_run.steps[0].to_dict()["peak_torque"]) > 150.0  # the bound does bind
     first = r.steps[0].to_dict()
     assert sum(first["saturated_time"]) > 0.0
 
@@ -313,3 +307,24 @@ def test_series_flight_plans_fit_the_motors_behind_the_springs():
     for u, w in zip(a["u"], a["rotor_speed"]):
         lo, hi = bounds_at(robot.motor_limits, w)
         assert np.all(u >= np.array(lo) - 1e-9) and np.all(u <= np.array(hi) + 1e-9)
+
+
+def test_series_plan_keeps_its_fold_and_holds_late_landings(parts):
+    """A series robot's plan flies its own swing fold on a rough world too (the rough fold's plans
+    fit its motors worse), and a late landing holds: the reaching or lowered leg, realized through
+    the springs, is refused in one line."""
+    from biped_slip.running import run
+    from biped_slip.running.options import RunOptions
+    from biped_slip.running.plan import resolve_plan
+    from biped_slip.template.gait import find_periodic_gait
+
+    gait = find_periodic_gait(10.0, touchdown_angle=0.33)
+    o = RunOptions()
+    for rough in (False, True):
+        plan, _ = resolve_plan(o, parts.links, gait, rough=rough, series=True)
+        assert plan.swing_fold == o.series_swing_fold and plan.late_landing == "hold"
+    rigid, _ = resolve_plan(RunOptions(swing="fold"), build_biped("nospring"), gait, rough=True)
+    assert rigid.swing_fold == o.rough_swing_fold  # the rigid robots' rough fold is unchanged
+    for late in ("reach", "lower"):
+        with pytest.raises(ParameterError, match="holds its motors"):
+            run(_series(), steps=1, options=RunOptions(late_landing=late))

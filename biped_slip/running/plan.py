@@ -26,8 +26,9 @@ How "auto" resolves (``rough``: a ground that is not flat, or pushes):
 * ``guide_foot``: "never" for a series robot (its flights are motor plans), "late" on the
   continuous engine, "always" on a sampled one (sampling leaves the
   foot a fraction of a mm off its plan, which a tangential landing turns into ms of timing);
-* ``swing_fold``: ``series_swing_fold`` for a series robot (its flights are planned on its link
-  side, whose links carry no rotor inertia), and ``rough_swing_fold`` on a rough world of the continuous engine with the fold
+* ``swing_fold``: ``series_swing_fold`` for a series robot in every world (its flights are planned
+  on its link side, whose links carry no rotor inertia; under a motor the rough fold's plans fit
+  its motors worse), else ``rough_swing_fold`` on a rough world of the continuous engine with the fold
   swing (the sampled runs keep the flat fold: the rough world's lost the no-spring robot to a 5 cm
   step down in MuJoCo), else ``swing_fold``; ``fold_limit``: ``rough_fold_limit`` on a rough world,
   else ``fold_limit``, and where that is None the plan's ``fold_limit`` is its ``swing_fold`` (no
@@ -192,7 +193,7 @@ def resolve_plan(
         touchdown = "deadbeat" if rough or engine == "mujoco" else "fixed"
     policy = "deadbeat" if touchdown == "deadbeat" else ("fixed" if rough else "off")
     flat_fold = o.series_swing_fold if series else o.swing_fold
-    fold = o.rough_swing_fold if rough and continuous and swing == "fold" else flat_fold
+    fold = o.rough_swing_fold if rough and continuous and swing == "fold" and not series else flat_fold
     limit = o.rough_fold_limit if rough else o.fold_limit
     if o.swing_clearance is not None:
         swing_clearance = float(o.swing_clearance)

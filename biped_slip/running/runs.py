@@ -206,6 +206,11 @@ def _check_run(biped: Biped, steps, perturb_apex, options: RunOptions, law, grou
             raise ParameterError(
                 f"guide_foot = {options.guide_foot!r}: a series robot's landing foot is not guided (auto or never)"
             )
+        if options.late_landing not in ("auto", "hold"):
+            raise ParameterError(
+                f"late_landing = {options.late_landing!r}: a series robot's late landing holds its motors (auto or "
+                "hold); the reaching or lowered leg realized through the springs took 1e4 to 1e17 N m"
+            )
         SeriesParts.of(biped).links.motor_index(options.orientation_motor)
         return
     if options.late_landing == "hold":

@@ -30,8 +30,8 @@ The sub-package, by concept:
 * :mod:`~biped_slip.running.series.jerks` - the link side's flight torques along the flow and
   :class:`EndJerks`, the plan's end jerks and snaps;
 * :mod:`~biped_slip.running.series.motor_plans` - theta*(t) of a flight: from a plan
-  (:func:`flight_motor_plan`), from a link law (:func:`realize_link_law`), or held
-  (:func:`hold_motor_plan`);
+  (:func:`flight_motor_plan`) or held (:func:`hold_motor_plan`), and the motor torques a plan
+  takes (:func:`predict_motor_torques`);
 * :mod:`~biped_slip.running.series.flight` - :class:`SeriesFlight`, the planned flight.
 
 The names below are imported when first used.
@@ -54,7 +54,6 @@ _EXPORTS = {
     "hold_motor_plan": ".motor_plans",
     "predict_shape_torques": ".motor_plans",
     "predict_motor_torques": ".motor_plans",
-    "realize_link_law": ".motor_plans",
     "SeriesFlight": ".flight",
     "flight_class": ".flight",
 }

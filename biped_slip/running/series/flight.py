@@ -5,10 +5,10 @@ the controller's model (:class:`~biped_slip.running.series.parts.SeriesParts`): 
 link side's state, accelerations and spring torque rates (:class:`~biped_slip.running.series.jerks.EndJerks`
 gives it the jerks that keep the spring torques' rates continuous at both ends); the motors fly it
 by the flight's theta*(t) (:func:`~biped_slip.running.series.flight_motor_plan`, tracked by
-:class:`~biped_slip.control.series.SeriesTracking`). A landing foot still above the ground at the
-planned touchdown flies the plan's late law realized through the springs (:meth:`SeriesFlight.late`:
-the link robot integrated under it, theta* along that). The landing foot is not guided on the way
-(a foot task would act through the springs only with the motors' lag).
+:class:`~biped_slip.control.series.SeriesTracking`), each plan fitted to the motors' limits where
+they have some. A landing foot still above the ground at the planned touchdown holds
+(:meth:`SeriesFlight.late`). The landing foot is not guided on the way (a foot task would act
+through the springs only with the motors' lag).
 """
 
 from __future__ import annotations
@@ -17,29 +17,17 @@ import numpy as np
 import pinocchio as pin
 
 from ...control.series import SeriesTracking
-from ...control.tracking import ShapeTracking
 from ...errors import ParameterError
 from ..flight import PlannedFlight
-from ..landing import late_law
 from ..planning import FlightPlan, MotorFit, plan_controller_flight
 from ..stance import polar_state
 from .jerks import EndJerks
-from .motor_plans import flight_motor_plan, hold_motor_plan, predict_motor_torques, realize_link_law
+from .motor_plans import flight_motor_plan, hold_motor_plan, predict_motor_torques
 
 #: [s] how long a late landing's motor plan reaches (a foot still up then has fallen).
 LATE_SPAN = 0.3
 #: [s] "hold": how long the motors take to come to rest.
 HOLD_STOP = 0.02
-
-
-class _Now:
-    """The accelerations the late law anchors at, whatever (q, v, t) it is asked at."""
-
-    def __init__(self, a):
-        self.a = np.asarray(a, float)
-
-    def __call__(self, q, v, t: float = 0.0):
-        return self.a
 
 
 class SeriesFlight(PlannedFlight):
@@ -82,25 +70,14 @@ class SeriesFlight(PlannedFlight):
         raise ParameterError("a series robot's flight is flown by its motor plans: no link law acts on it alone")
 
     def late(self, plan: FlightPlan, y, t: float, t0: float, law, target, guided: bool):
-        """ "hold" (``plan.late_landing``): the motors come to rest in :data:`HOLD_STOP` and hold,
-        the links hang on the springs. Else the late law (:func:`~biped_slip.running.landing.late_law`:
-        the reaching leg or the lowered foot) realized through the springs: the link robot integrated under it from the
-        link side's state at ``t`` (:func:`~biped_slip.running.series.motor_plans.realize_link_law`, the springs'
-        torques blended in ``plan.motor_blend``), its theta* tracked for :data:`LATE_SPAN` seconds."""
-        parts, p, nf = self.parts, self.controller.plan, self.nf
+        """A late landing ("hold", the only one :func:`~biped_slip.running.runs.run` lets a series
+        robot fly): the motors come to rest in :data:`HOLD_STOP` and hold, the links hang on the
+        springs."""
+        p, nf = self.controller.plan, self.nf
         q, v = y[:nf], y[nf : 2 * nf]
-        if p.late_landing == "hold":
-            sp = self.robot.flight_springs
-            a = np.asarray(law(q, v, t), float)
-            motors = hold_motor_plan(q[sp.motor_q], v[sp.motor_v], a[sp.motor_v], HOLD_STOP, LATE_SPAN)
-            self.motor_plans.append(motors)
-            return SeriesTracking(self.robot, motors, p.motor_frequency, p.motor_damping, flight=True, t0=t)
-        ql, vl = self.model_state(q, v)
-        now = _Now(self.model_accelerations(law, q, v, t))
-        link_law = late_law(self.controller, plan, np.concatenate([ql, vl]), t, t0, now, target[0], guided)
-        if link_law is now:  # a guided foot keeps its law: here, the plan's
-            link_law = ShapeTracking(parts.links, plan.shape, t0, p.shape_frequency, p.shape_damping)
-        motors = realize_link_law(parts, link_law, q, v, t, LATE_SPAN, p.motor_blend)
+        sp = self.robot.flight_springs
+        a = np.asarray(law(q, v, t), float)
+        motors = hold_motor_plan(q[sp.motor_q], v[sp.motor_v], a[sp.motor_v], HOLD_STOP, LATE_SPAN)
         self.motor_plans.append(motors)
         return SeriesTracking(self.robot, motors, p.motor_frequency, p.motor_damping, flight=True, t0=t)
 

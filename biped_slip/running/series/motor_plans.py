@@ -1,28 +1,23 @@
-"""The motor plans of a series robot's flight: theta*(t) from a link plan's predicted torques,
-from a link law realized through the springs, or the motors brought to rest and held."""
+"""The motor plans of a series robot's flight: theta*(t) from a link plan's predicted torques, or
+the motors brought to rest and held; and the motor torques a link plan takes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import cumulative_simpson, solve_ivp
+from scipy.integrate import cumulative_simpson
 from scipy.interpolate import make_interp_spline
 
 from ...control.orientation import flight_angular_momentum
 from ...control.plans import quintic_coefficients
-from ...control.series import MotorPlan, TorqueBlend
-from ...errors import SimulationError
+from ...control.series import MotorPlan
 from ...robot.dynamics import orientation_rate
 from ...robot.model import Biped
 from .jerks import flight_shape_torque
-from .parts import BLEND_STEP, SeriesParts
+from .parts import SeriesParts
 
 #: Samples of a flight's predicted spring torques (theta*'s spline knots).
 FLIGHT_SAMPLES = 401
-
-
-#: [s] the shortest a realized link law's plan may be (:func:`realize_link_law`).
-MIN_REALIZED_SPAN = 1e-3
 
 
 def predict_shape_torques(links: Biped, plan, qf, vf, samples: int = FLIGHT_SAMPLES, span: float | None = None):
@@ -94,94 +89,6 @@ def predict_motor_torques(parts: SeriesParts, plan, qf, vf, samples: int = FIT_S
     t = np.linspace(0.0, motors.duration, samples)
     tau = inertia * motors.acceleration(t) + motors.spring_torque(t)
     return t, np.linalg.solve(Bm, tau.T).T, motors.velocity(t) @ Bm
-
-
-def flight_torque_blend(parts: SeriesParts, link_law, qf, vf, t: float, duration: float) -> TorqueBlend:
-    """The spring torques' offset (and rate) at the series robot's flight state (qf, vf), time ``t``
-    [s], from what ``link_law`` (a law on the link robot's flight, with its motor torques ``u``)
-    asks there, carried to zero in ``duration`` [s]: the law's torque rate by central differences
-    along the flow the springs' torques make."""
-    robot, links = parts.robot, parts.links
-    sp = robot.flight_springs
-    qf, vf = np.asarray(qf, float), np.asarray(vf, float)
-    actual, actual_rate = sp.link_torques(qf), sp.k * (vf[sp.motor_v] - vf[sp.link_v])
-    rows = links.shape_joints[parts.flight_shape_of_spring]
-    B = links.flight_B
-
-    def asked(q, v, time):
-        link_law(q, v, time)
-        return (B @ np.asarray(link_law.u, float))[rows]
-
-    ql, vl = parts.flight_link_state(qf, vf)
-    lm = links.flight_model
-    tau = np.zeros(lm.nv)
-    tau[rows] = actual
-    qdd = pin.aba(lm, lm.createData(), ql, vl, tau)
-    h = BLEND_STEP
-    rate = (asked(ql + h * vl, vl + h * qdd, t + h) - asked(ql - h * vl, vl - h * qdd, t - h)) / (2 * h)
-    return TorqueBlend(actual - asked(ql, vl, t), actual_rate - rate, float(duration))
-
-
-def realize_link_law(
-    parts: SeriesParts, link_law, qf, vf, t0: float, span: float, blend: float, samples: int = FLIGHT_SAMPLES
-) -> MotorPlan:
-    """theta*(t) (from ``t0`` [s], over ``span`` [s]) that makes the series robot's links move as
-    the link robot does under ``link_law`` (a law on its flight model, times absolute), from the
-    series robot's flight state (qf, vf): pass one integrates the link robot under the law's torques
-    plus the blend from the springs' torques at the start (:func:`flight_torque_blend`, gone in
-    ``blend`` [s]); theta* = spring-joint angle + free angle + K^-1 those torques along it."""
-    links = parts.links
-    lm = links.flight_model
-    data = lm.createData()
-    rows = links.shape_joints[parts.flight_shape_of_spring]
-    B = links.flight_B
-    offset = flight_torque_blend(parts, link_law, qf, vf, t0, blend)
-    nq = lm.nq
-
-    def torques(t, z):
-        link_law(z[:nq], z[nq:], t0 + t)
-        tau = B @ np.asarray(link_law.u, float)
-        tau[rows] += offset(t)[0]
-        return tau
-
-    def rhs(t, z):
-        return np.concatenate([z[nq:], pin.aba(lm, data, z[:nq], z[nq:], torques(t, z))])
-
-    ql, vl = parts.flight_link_state(qf, vf)
-    sol = solve_ivp(rhs, (0.0, span), np.concatenate([ql, vl]), rtol=1e-10, atol=1e-10, dense_output=True)
-    if sol.t[-1] < MIN_REALIZED_SPAN:
-        raise SimulationError(f"the link law could not be realized past {sol.t[-1]:.2e} s: {sol.message}")
-    grid = np.linspace(0.0, float(sol.t[-1]), samples)
-    sp = parts.robot.flight_springs
-    theta, torque = np.empty((samples, sp.k.size)), np.empty((samples, sp.k.size))
-    for i, t in enumerate(grid):
-        z = sol.sol(t)
-        torque[i] = torques(t, z)[rows]
-        theta[i] = z[:nq][rows_q(lm, rows)] + sp.free + torque[i] / sp.k
-    spline = make_interp_spline(grid, theta, k=7)
-    return MotorPlan(
-        float(grid[-1]),
-        spline,
-        spline.derivative(1),
-        spline.derivative(2),
-        sol.sol,
-        make_interp_spline(grid, torque, k=7),
-        offset,
-    )
-
-
-def rows_q(model: pin.Model, v_rows) -> np.ndarray:
-    """The q rows of the revolute joints whose v rows are ``v_rows`` (a planar flight model: the
-    base's three coordinates are both)."""
-    out = []
-    for r in v_rows:
-        j = next(
-            j
-            for j in range(1, model.njoints)
-            if model.joints[j].idx_v <= r < model.joints[j].idx_v + model.joints[j].nv
-        )
-        out.append(model.joints[j].idx_q + (r - model.joints[j].idx_v))
-    return np.array(out, int)
 
 
 def hold_motor_plan(theta, theta_dot, theta_ddot, stop: float, span: float) -> MotorPlan:
