@@ -12,7 +12,7 @@ orientation (:func:`~biped_slip.control.orientation.close_orientation`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -245,35 +245,17 @@ def plan_flight(
     else:  # no fold closes it: the fold as given (a deeper one that only misses less did worse), or
         # the shaped plan that nearly closes it
         plan, miss, fold, shaped = first if nearest is None else nearest
+    planned = FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
     limits = model.motor_limits if motors is None else motors.limits
     if not settings.fit_to_limits or not any(lim.torque_limited for lim in limits):
-        return FlightPlan(T, plan, q_t, qd_t, H, miss, v_land, swing_fold=fold, swing_shaped=shaped)
-    fit = fit_plan_to_limits(
-        model,
-        plan,
-        miss,
-        qf,
-        vf,
-        float(theta1),
-        H,
-        settings.orientation_motor,
-        memory=memory,
-        target=settings.limit_margin,
-        maxiter=settings.fit_iterations,
-        motors=motors,
-    )
-    return FlightPlan(
-        T,
-        fit.plan,
-        q_t,
-        qd_t,
-        H,
-        fit.orientation_miss,
-        v_land,
-        fit.utilization,
-        fit.reshaped,
-        swing_fold=fold,
-        swing_shaped=shaped,
+        return planned
+    fit = fit_plan_to_limits(model, plan, miss, qf, vf, float(theta1), H, settings, memory=memory, motors=motors)
+    return replace(
+        planned,
+        shape=fit.plan,
+        orientation_miss=fit.orientation_miss,
+        utilization=fit.utilization,
+        reshaped=fit.reshaped,
     )
 
 
@@ -340,10 +322,8 @@ def fit_plan_to_limits(
     vf,
     theta_target: float,
     H: float,
-    orientation_motor: str = "auto",
+    settings: PlanSettings = PlanSettings(),
     memory=None,
-    target: float = 0.98,
-    maxiter: int = 150,
     motors: MotorFit | None = None,
 ) -> PlanFit:
     """Reshape ``plan`` so that its torques stay within the model's motor limits.
@@ -355,8 +335,9 @@ def fit_plan_to_limits(
     motor's bump closes the orientation for each candidate. Nelder-Mead minimizes the largest
     share of a bound the predicted torques take
     (:func:`~biped_slip.control.prediction.predict_flight_torques`, :func:`~biped_slip.robot.actuators.utilization`)
-    and stops once it is at most ``target`` (or what the fixed end states already take, if more),
-    or after ``maxiter`` iterations.
+    and stops once it is at most ``settings.limit_margin`` (or what the fixed end states already
+    take, if more), or after ``settings.fit_iterations`` iterations; ``settings.orientation_motor``
+    closes the orientation.
 
     ``memory`` (a :class:`~biped_slip.running.controller.FlightMemory` the caller keeps across
     flights; None: none) starts the search from the last flight's
@@ -369,7 +350,7 @@ def fit_plan_to_limits(
     predict = (lambda c: predict_flight_torques(model, c, qf, vf)) if motors is None else motors.predict
     s = model.shape_joints
     m = s.size
-    k_orient = model.shape_index(orientation_motor)
+    k_orient = model.shape_index(settings.orientation_motor)
     free = [i for i in range(m) if i != k_orient]
     n_terms = FIT_TERMS
 
@@ -391,7 +372,7 @@ def fit_plan_to_limits(
     base = float(np.max(along))
     # the end states are fixed: what their torques take, no reshaping lowers (the take-off's is
     # the stance's last torque, the touchdown's the stance law's at the next touchdown)
-    target = max(target, float(along[0]), float(along[-1]))
+    target = max(settings.limit_margin, float(along[0]), float(along[-1]))
     best = {"p": None, "value": base, "plan": plan, "miss": miss, "n": 1}
     if base <= target:
         return PlanFit(plan, miss, base, False, 1)
@@ -414,7 +395,12 @@ def fit_plan_to_limits(
     x0 = start if start is not None and len(start) == n_p else np.zeros(n_p)
     try:
         cost(x0)
-        minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "initial_simplex": _simplex(x0, 0.1)})
+        minimize(
+            cost,
+            x0,
+            method="Nelder-Mead",
+            options={"maxiter": settings.fit_iterations, "initial_simplex": _simplex(x0, 0.1)},
+        )
     except Done:
         pass
     if best["p"] is None:  # nothing beat the plan as it was
