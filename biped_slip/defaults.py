@@ -141,6 +141,9 @@ JERK_WINDOW_FRACTION = 0.5
 #: default's 0.05 m/s makes the leg force turn within a fraction of a ms at the bottom of the
 #: stance, which the springs' torques, a state, cannot follow).
 SERIES_HYSTERESIS_SPEED = 0.5
+#: [N m/rad] the series robot's spring stiffness in the terrain studies (every spring: ATRIAS-class;
+#: the paper's knee springs differ and cannot swap legs at touchdown).
+SERIES_STUDY_STIFFNESS = 3000.0
 #: [s] a series robot's stance that starts off its law's spring torques (an impact, a push): how
 #: long its motors take from where they are to the law's targets.
 MOTOR_BLEND = 0.015

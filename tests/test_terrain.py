@@ -378,7 +378,48 @@ def test_robustness_study_shrunk(tmp_path):
     assert len(d["cases"]) == 4 and len(d["largest"]) == 4 and d["flat"][0]["survived"]
     known_down = next(r for r in d["largest"] if r["ground"] == "known" and r["direction"] == "down")
     assert known_down["largest"] == pytest.approx(0.0015 * 0.69)
+    # every row says whether it ran within a motor and the torque it took
+    assert all(r["within_motor"] is False and r["peak_torque"] > 10.0 for r in d["cases"])
+    # the gait's apex clearance above its touchdown height: 2.1 cm at 10 m/s, 0.33 rad
+    assert d["apex_clearance"][10.0] == pytest.approx(0.021, abs=1e-3)
     from biped_slip import plots
 
     fig = plots.robustness_study(d)
     fig.savefig(tmp_path / "robustness.png")
+
+
+def test_the_terrain_studies_take_the_series_robot():
+    """The series robot in the terrain studies: every spring at the study stiffness (its paper
+    springs cannot swap legs), the study's motor on its motors; an unknown robot is refused."""
+    from biped_slip import defaults
+    from biped_slip.errors import ParameterError
+    from biped_slip.robot.records import ActuatorLimits
+    from biped_slip.studies.robots import study_robot
+    from biped_slip.studies.robustness import apex_clearance, robustness_study
+
+    motor = ActuatorLimits(stall_torque=100.0, no_load_speed=2000.0)
+    robot = study_robot("series", motor)
+    assert robot.is_series and np.all(robot.springs.k == defaults.SERIES_STUDY_STIFFNESS)
+    assert all(lim.stall_torque == 100.0 for lim in robot.motor_limits)
+    with pytest.raises(ParameterError, match="terrain studies take"):
+        study_robot("torso")
+    with pytest.raises(ParameterError, match="variants 'bogus'"):
+        robustness_study(speeds=(10.0,), variants=("bogus",))
+    # the clearance: 2.4 cm at the 7 m/s, 0.29 rad gait (the issue's template measurement)
+    assert apex_clearance(7.0, 0.29) == pytest.approx(0.024, abs=1e-3)
+
+
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["robustness", "--variants", "bogus"], "from parallel, nospring, series"),
+        (["gear-ratio", "--variants", "series"], "no robots to choose"),
+        (["random-ground", "--variants", "torso", "--small"], "from parallel, nospring, series"),
+    ],
+)
+def test_study_variants_bad_input_is_one_line(argv, says, capsys, tmp_path):
+    from biped_slip.cli import main
+
+    assert main(["study", *argv, "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err and len(err.strip().splitlines()) == 1

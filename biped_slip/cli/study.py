@@ -28,6 +28,14 @@ def add_parser(sub) -> None:
         metavar="V1,V2,...",
         help="the speed and robustness studies' speeds [m/s] (default: their own, 3 to 12 and 5, 7, 10, 12)",
     )
+    p.add_argument(
+        "--variants",
+        type=lambda text: tuple(x.strip() for x in text.split(",") if x.strip()),
+        default=None,
+        metavar="V1,V2,...",
+        help="the robustness and random-ground studies' robots: parallel, nospring, series (3000 N m/rad springs) "
+        "(default: parallel,nospring)",
+    )
     p.add_argument("--small", action="store_true", help="a shrunk study (for tests and a quick look)")
     p.add_argument(
         "--quiet", action="store_true", help="no progress bar (none is drawn where stderr is not a terminal)"
@@ -63,7 +71,13 @@ def run(args) -> int:
     motor = study_motor(args)
     with progress_bar(None, f"study {args.name}", not args.quiet, "case") as bar:
         raw = design_study(
-            args.name, small=args.small, workers=args.workers, motor=motor, speeds=args.speeds, tick=bar.update
+            args.name,
+            small=args.small,
+            workers=args.workers,
+            motor=motor,
+            speeds=args.speeds,
+            tick=bar.update,
+            variants=args.variants,
         )
     name = args.name.replace("-", "_")
     out = writable(args.out)

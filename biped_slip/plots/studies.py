@@ -309,9 +309,10 @@ def robustness_study(d: dict, title=None):
     axes = fig.subplots(1, 2, sharey=True)
     styles = {("parallel", "blind"): ("C0", "o", "-"), ("parallel", "known"): ("C0", "s", ":")}
     styles.update({("nospring", "blind"): ("C3", "o", "-"), ("nospring", "known"): ("C3", "s", ":")})
+    styles.update({("series", "blind"): ("C2", "o", "-"), ("series", "known"): ("C2", "s", ":")})
     rows = [r for r in d["largest"] if r["share_of_leg"] is not None]  # speeds with a gait
     top = max([100 * a["share"] for a in d["anchors"]] + [100 * r["share_of_leg"] for r in rows] + [1.0])
-    offsets = dict(zip(styles, (-0.12, -0.04, 0.04, 0.12)))  # [m/s] apart, so no series hides another
+    offsets = dict(zip(styles, (-0.15, -0.09, -0.03, 0.03, 0.09, 0.15)))  # [m/s] apart: none hides another
     for ax, direction in zip(axes, ("down", "up")):
         for (variant, ground), (color, marker, ls) in styles.items():
             sel = sorted(

@@ -16,10 +16,10 @@ import math
 from .. import defaults
 from ..errors import ParameterError
 from ..parallel import pool_map, process_pool
-from ..robot.model import build_biped
 from ..running import run
 from ..template.gait import find_periodic_gait
 from ..terrain.ground import random_ground
+from .robots import STUDY_ROBOTS, study_robot, torque_fields
 
 #: [m] the amplitudes H of the study's ladder.
 AMPLITUDES = (0.001, 0.0025, 0.005, 0.01, 0.02, 0.05)
@@ -38,7 +38,7 @@ def random_ground_run(variant: str, amplitude: float, seed: int, steps: int, spe
     gait = find_periodic_gait(speed, angle)
     stride = gait.stride_length
     ground = random_ground(amplitude, seed, stride, stride * (steps + 2), start=1.5 * stride)
-    return run(build_biped(variant, limits=motor), gait, steps=steps, ground=ground)
+    return run(study_robot(variant, motor), gait, steps=steps, ground=ground)
 
 
 def random_ground_case(
@@ -58,6 +58,7 @@ def random_ground_case(
         "largest_impulse": max((s.impulse or 0.0) for s in r.steps),
         "largest_kinetic_energy_lost": max((s.kinetic_energy_lost or 0.0) for s in r.steps),
         "last_apex_height": done[-1].apex_height if done else None,
+        **torque_fields(r, motor),
     }
 
 
@@ -85,6 +86,9 @@ def random_ground_study(
         raise ParameterError(f"seeds = {seeds!r}: one or more integers >= 0")
     if not (isinstance(steps, int) and steps >= 1):
         raise ParameterError(f"steps = {steps!r}: an integer >= 1")
+    unknown = [v for v in variants if v not in STUDY_ROBOTS]
+    if unknown or not variants:
+        raise ParameterError(f"variants {', '.join(map(repr, unknown)) or '(none)'}: from {', '.join(STUDY_ROBOTS)}")
     cases = [(v, a, s, steps, float(speed), float(angle), motor) for v in variants for a in amplitudes for s in seeds]
     with process_pool(workers) as pool:
         rows = pool_map(pool, _case, cases, tick=tick)

@@ -32,6 +32,7 @@ def design_study(
     motor: ActuatorLimits | None = None,
     speeds=None,
     tick=None,
+    variants=None,
 ) -> dict:
     """Run the design study ``name`` (one of :data:`STUDIES`); ``small`` shrinks it (for tests and
     a quick look: 4 gear ratios, 2 speeds with 3 steps, 10 Nelder-Mead iterations, a 4 x 4 posture
@@ -39,8 +40,11 @@ def design_study(
     ``motor``: the gear-ratio and speed studies' motor (default :func:`paper_motor`), and the
     terrain studies' (default none: no limits). ``speeds`` [m/s]: the speed and robustness
     studies' speeds instead of their own (the others have none to choose). ``tick()`` after each
-    of its cases (a progress bar's update)."""
+    of its cases (a progress bar's update). ``variants``: the terrain studies' robots instead of
+    their own (from :data:`~biped_slip.studies.robots.STUDY_ROBOTS`)."""
     given, motor = motor, motor or paper_motor()
+    if variants is not None and name not in ("robustness", "random-ground"):
+        raise ParameterError(f"variants: the {name} study has no robots to choose (the terrain ones do)")
     if speeds is not None:
         if name not in ("speed", "robustness"):
             raise ParameterError(f"speeds: the {name} study has no speeds to choose (the speed and robustness ones do)")
@@ -62,7 +66,7 @@ def design_study(
     if name == "paper-posture":
         return paper_posture_study(n=4 if small else 16, q3_range=(-1.2, 0.9), q4_range=(-2.6, -0.1), tick=tick)
     if name in ("robustness", "random-ground"):
-        return robustness.terrain_study(name, small, workers, given, speeds, tick=tick)
+        return robustness.terrain_study(name, small, workers, given, speeds, tick=tick, variants=variants)
     raise ParameterError(f"unknown study {name!r}: one of {', '.join(STUDIES)}")
 
 

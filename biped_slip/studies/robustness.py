@@ -21,11 +21,11 @@ import math
 from .. import defaults
 from ..errors import ParameterError
 from ..parallel import pool_map, process_pool
-from ..robot.model import build_biped
 from ..running import run
 from ..template.gait import find_periodic_gait, most_stable_touchdown_angle
 from ..terrain.ground import Ground
 from .random_ground import random_ground_study
+from .robots import STUDY_ROBOTS, study_robot, torque_fields
 
 #: The ladder of step heights, as shares of the leg length.
 RUNGS = (0.0015, 0.003, 0.01, 0.03, 0.07, 0.1, 0.15, 0.2, 0.3)
@@ -58,7 +58,7 @@ def robustness_case(
     stride = gait.stride_length
     edge = edge_strides * stride
     ground = Ground((edge,), (height,)) if height else Ground()
-    r = run(build_biped(variant, limits=motor), gait, steps=steps_after + 3, ground=ground, ground_known=known)
+    r = run(study_robot(variant, motor), gait, steps=steps_after + 3, ground=ground, ground_known=known)
     last = [s for s in r.steps if s.completed][-LAST_STEPS:]
     back = (
         r.end == "completed"
@@ -80,6 +80,7 @@ def robustness_case(
         "survived": bool(back),
         "swing": r.inputs["options"]["swing"],
         "largest_impulse": max((s.impulse or 0.0) for s in r.steps),
+        **torque_fields(r, motor),
     }
 
 
@@ -103,6 +104,9 @@ def robustness_study(
     :class:`~biped_slip.robot.records.ActuatorLimits` (None: no limits), recorded as ``motor``."""
     if not (isinstance(steps_after, int) and steps_after >= LAST_STEPS):
         raise ParameterError(f"steps_after = {steps_after!r}: an integer >= {LAST_STEPS}")
+    unknown = [v for v in variants if v not in STUDY_ROBOTS]
+    if unknown or not variants:
+        raise ParameterError(f"variants {', '.join(map(repr, unknown)) or '(none)'}: from {', '.join(STUDY_ROBOTS)}")
     l0 = defaults.SLIP_LEG_LENGTH
     angles = {v: (defaults.TOUCHDOWN_ANGLE if v == defaults.SPEED else most_stable_touchdown_angle(v)) for v in speeds}
     flat = [
@@ -128,6 +132,8 @@ def robustness_study(
             tick=tick,
         )
     out = {"speeds": list(speeds), "touchdown_angles": angles, "leg_length": l0, "rungs": list(rungs)}
+    out["variants"] = list(variants)
+    out["apex_clearance"] = {v: apex_clearance(v, angles[v]) for v in speeds if angles[v]}
     out["steps_after"], out["edge_strides"] = steps_after, list(edges)
     out["motor"] = None if motor is None else motor.to_dict()
     out["flat"] = [{"variant": r["variant"], "speed": r["speed"], "survived": r["survived"]} for r in flat_rows]
@@ -135,6 +141,13 @@ def robustness_study(
     out["largest"] = largest_survived(rows, l0, out["flat"])
     out["cases"] = rows
     return out
+
+
+def apex_clearance(speed: float, angle: float) -> float:
+    """[m] the gait's apex height above its touchdown height (the CoM's at touchdown, l0 cos
+    alpha): how far a blind fixed-length leg may step up (the template's own limit)."""
+    gait = find_periodic_gait(speed, angle)
+    return float(gait.apex_height - gait.params.leg_length * math.cos(angle))
 
 
 def largest_survived(rows, leg_length: float, flat=()) -> list:
@@ -181,15 +194,17 @@ def describe(d: dict) -> str:
     return "; ".join(parts) if parts else "no cases"
 
 
-def terrain_study(name: str, small: bool, workers, motor, speeds, tick=None) -> dict:
+def terrain_study(name: str, small: bool, workers, motor, speeds, tick=None, variants=None) -> dict:
     """``biped-slip study robustness`` or ``random-ground`` (``name``): ``small`` shrinks it (the
     robustness study to one rung, 1.5 mm, at one edge position, 5 steps past it; the random-ground
     study to one amplitude, 5 mm, one seed, the parallel robot, 5 steps); ``motor`` every run's
-    (None: no limits); ``speeds`` the robustness study's (None: its own)."""
+    (None: no limits); ``speeds`` the robustness study's (None: its own); ``variants`` the robots
+    (None: the study's own; the small random-ground study's: the parallel robot)."""
+    robots = {} if variants is None else {"variants": tuple(variants)}
     if name == "random-ground":
         small_args = {"amplitudes": (0.005,), "seeds": (0,), "variants": ("parallel",), "steps": 5} if small else {}
-        return random_ground_study(**small_args, workers=workers, motor=motor, tick=tick)
-    chosen = {"speeds": speeds} if speeds else {}
+        return random_ground_study(**{**small_args, **robots}, workers=workers, motor=motor, tick=tick)
+    chosen = {"speeds": speeds, **robots} if speeds else robots
     if small:
         return robustness_study(
             **{"speeds": (10.0,), **chosen},
