@@ -328,3 +328,34 @@ def test_series_plan_keeps_its_fold_and_holds_late_landings(parts):
     for late in ("reach", "lower"):
         with pytest.raises(ParameterError, match="holds its motors"):
             run(_series(), steps=1, options=RunOptions(late_landing=late))
+
+
+def test_docs_series_robustness_table_is_the_committed_study():
+    """docs/series.md's robustness table is docs/terrain/robustness_series_motor.json: each rung's
+    outcome, impulse and peak torque as the study wrote them (rounded as the table prints), and
+    every row ran within the motor."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    d = json.loads((root / "docs" / "terrain" / "robustness_series_motor.json").read_text())
+    page = (root / "docs" / "series.md").read_text()
+    table = {}
+    for line in page.splitlines():
+        m = re.match(r"\| ([\d.]+) (mm|cm) (down|up) \| (.+)$", line)
+        if m:
+            cells = [c.strip() for c in m.group(4).strip(" |").split("|")]
+            height = float(m.group(1)) * (1e-3 if m.group(2) == "mm" else 1e-2) * (-1 if m.group(3) == "down" else 1)
+            table[height] = cells
+    assert len(table) == len(d["cases"]) // 2 == 8
+    for r in d["cases"]:
+        assert r["within_motor"] is True
+        label = min(table, key=lambda h: abs(h - r["height"]))  # the table prints 1 mm for 1.035 mm
+        assert label == pytest.approx(r["height"], rel=0.05)
+        cells = table[label][3:] if r["known"] else table[label][:3]
+        outcome, impulse, torque = cells
+        assert (outcome == "yes") == r["survived"]
+        if not r["survived"] and r["end"] != "completed":
+            assert outcome == f"falls at step {r['steps']}"
+        assert float(impulse) == pytest.approx(r["largest_impulse"], abs=0.051)
+        assert float(torque) == pytest.approx(r["peak_torque"], abs=0.51)
