@@ -17,13 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from rounding_spread import VARIANTS
+from rounding_spread import VARIANTS, probe_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,19 +53,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", default=None, help="write the spread here")
     args = parser.parse_args(argv)
-    runs = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        probe = Path(tmp) / "probe.py"
-        probe.write_text(PROBE)
-        for name, env, shift in VARIANTS:
-            out = Path(tmp) / "out.json"
-            full_env = {
-                k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
-            }
-            full_env.update(env)
-            subprocess.run([sys.executable, str(probe), str(out), str(shift)], check=True, env=full_env, cwd=ROOT)
-            runs[name] = json.loads(out.read_text())
-            print(f"done: {name}", file=sys.stderr, flush=True)
+    runs = dict(probe_runs(PROBE))
     first = next(iter(runs.values()))
     spread = {}
     print("| robot | speed [m/s] | steps completed of 20: min - max | events that ended the runs that fell |")

@@ -92,6 +92,26 @@ def deviations(ours, ref, path="results", out=None):
     return out
 
 
+def probe_runs(probe: str, pythonpath=()):
+    """Run the script ``probe`` once per rounding variant (:data:`VARIANTS`), each in a fresh
+    process as ``probe OUT SHIFT`` with the variant's environment (``pythonpath`` put first on
+    PYTHONPATH); yield (the variant's name, the JSON it wrote to OUT)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        script = Path(tmp) / "probe.py"
+        script.write_text(probe)
+        for name, env, shift in VARIANTS:
+            out = Path(tmp) / "out.json"
+            full_env = {
+                k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
+            }
+            full_env.update(env)
+            if pythonpath:
+                full_env["PYTHONPATH"] = os.pathsep.join([*map(str, pythonpath), full_env.get("PYTHONPATH", "")])
+            subprocess.run([sys.executable, str(script), str(out), str(shift)], check=True, env=full_env, cwd=ROOT)
+            yield name, json.loads(out.read_text())
+            print(f"done: {name}", file=sys.stderr, flush=True)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", default=None, help="write the worst deviation per quantity here")
@@ -99,24 +119,13 @@ def main(argv=None) -> int:
     ref = json.loads(RESULTS.read_text())
     worst = collections.defaultdict(lambda: (0.0, 0.0, "", ""))
     by_class = collections.defaultdict(dict)
-    with tempfile.TemporaryDirectory() as tmp:
-        probe = Path(tmp) / "probe.py"
-        probe.write_text(PROBE)
-        for name, env, shift in VARIANTS:
-            out = Path(tmp) / "out.json"
-            full_env = {
-                k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
-            }
-            full_env.update(env)
-            full_env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "tests"), full_env.get("PYTHONPATH", "")])
-            subprocess.run([sys.executable, str(probe), str(out), str(shift)], check=True, env=full_env, cwd=ROOT)
-            for key, cls, rel, d, path in deviations(json.loads(out.read_text()), ref):
-                if rel > worst[key][0]:
-                    worst[key] = (rel, d, path, name)
-                best = by_class[cls].get(name, (0.0, 0.0, ""))
-                if rel > best[0]:
-                    by_class[cls][name] = (rel, d, path)
-            print(f"done: {name}", file=sys.stderr, flush=True)
+    for name, ours in probe_runs(PROBE, pythonpath=(ROOT / "tests",)):
+        for key, cls, rel, d, path in deviations(ours, ref):
+            if rel > worst[key][0]:
+                worst[key] = (rel, d, path, name)
+            best = by_class[cls].get(name, (0.0, 0.0, ""))
+            if rel > best[0]:
+                by_class[cls][name] = (rel, d, path)
     print("| class | variant | worst relative | absolute | where |\n|---|---|---|---|---|")
     for cls, rows in sorted(by_class.items()):
         for name, (rel, d, path) in rows.items():
