@@ -203,18 +203,7 @@ class QuinticPlan:
         t = np.asarray(t, float)
         T = self.duration
         tau = np.clip(t, 0.0, T) / T
-        w, t2 = 1.0 - tau, tau * tau
-        basis = (
-            np.ones_like(tau),
-            tau,
-            t2,
-            t2 * tau,
-            t2 * t2,
-            t2 * t2 * tau,
-            64.0 * t2 * tau * w * w * w,
-            192.0 * t2 * w * w * (w - tau),
-            384.0 * tau * w * (w * w - 3.0 * tau * w + t2),
-        )
+        basis = _basis_rows(tau, np.ones_like(tau))
         K = self._matrix
         r = basis[0][:, None] * K[0]
         for b, row in zip(basis[1:], K[1:]):
@@ -253,21 +242,7 @@ class QuinticPlan:
     def _basis(tau: float) -> np.ndarray:
         """The powers of tau and the bump with its first two derivatives in tau: the rows of
         :attr:`_matrix` they multiply."""
-        w = 1.0 - tau
-        t2 = tau * tau
-        return np.array(
-            (
-                1.0,
-                tau,
-                t2,
-                t2 * tau,
-                t2 * t2,
-                t2 * t2 * tau,
-                64.0 * t2 * tau * w * w * w,
-                192.0 * t2 * w * w * (w - tau),
-                384.0 * tau * w * (w * w - 3.0 * tau * w + t2),
-            )
-        )
+        return np.array(_basis_rows(tau, 1.0))
 
     def _at(self, tau: float):
         r = self._basis(tau) @ self._matrix
@@ -345,3 +320,22 @@ def _window(x):
         ddv = (a * (a - 1) * y ** (a - 2) * w**5 - 10 * a * y ** (a - 1) * w**4 + 20 * y**a * w**3) / scale
         out.append(tuple(np.where(inside, z, zero) for z in (v, dv, ddv)))
     return out[0], out[1]
+
+
+def _basis_rows(tau, one) -> tuple:
+    """The nine rows of :meth:`QuinticPlan._basis` at ``tau`` (a float, or an array with ``one``
+    its ones): the powers of tau, and the bump 64 tau^3 (1 - tau)^3 with its first two
+    derivatives in tau."""
+    w = 1.0 - tau
+    t2 = tau * tau
+    return (
+        one,
+        tau,
+        t2,
+        t2 * tau,
+        t2 * t2,
+        t2 * t2 * tau,
+        64.0 * t2 * tau * w * w * w,
+        192.0 * t2 * w * w * (w - tau),
+        384.0 * tau * w * (w * w - 3.0 * tau * w + t2),
+    )
