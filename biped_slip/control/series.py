@@ -31,7 +31,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from ..defaults import MOTOR_DAMPING, MOTOR_FREQUENCY
 from ..errors import ParameterError, SimulationError
-from ..robot.actuators import actuation_matrix, bounds_at
+from ..robot.actuators import actuation_matrix, clip_to_bounds, clipping_limits
 from ..robot.dynamics import actuated_rows_torque, minv_and_bias
 from ..robot.model import Biped
 from ..template.slip import SlipParams
@@ -250,8 +250,7 @@ class SeriesTracking(CoMFromLastEvaluation):
         self.u = np.zeros(biped.n_motors)
         self.qdd = np.zeros(self.model.nv)
         self._state = None
-        limited = biped.limited and any(m.torque_limited for m in biped.motor_limits)
-        self.limits = tuple(biped.motor_limits) if limited else ()
+        self.limits = clipping_limits(biped.motor_limits)
         self.saturated = [False] * biped.n_motors
 
     def __call__(self, q, v, t: float = 0.0) -> np.ndarray:
@@ -262,11 +261,9 @@ class SeriesTracking(CoMFromLastEvaluation):
         tau_m, self.qdd = actuated_rows_torque(Minv, Minv_h, self.m_v, a_m)
         self.u = self.Bm_inv @ tau_m
         if self.limits:
-            lo, hi = bounds_at(self.limits, (self.B.T @ v).tolist())
-            clipped = np.clip(self.u, lo, hi)
-            self.saturated = (clipped != self.u).tolist()
+            clipped, self.saturated = clip_to_bounds(self.limits, self.u.tolist(), (self.B.T @ v).tolist())
             if any(self.saturated):
-                self.u = clipped
-                self.qdd = Minv[:, self.m_v] @ (self.Bm @ clipped) - Minv_h
+                self.u = np.array(clipped)
+                self.qdd = Minv[:, self.m_v] @ (self.Bm @ self.u) - Minv_h
         self._state = (q, v)
         return self.qdd

@@ -28,7 +28,7 @@ from ..defaults import (
     SHAPE_FREQUENCY,
 )
 from ..errors import ParameterError
-from ..robot.actuators import bounds_at
+from ..robot.actuators import clip_to_bounds, clipping_limits
 from ..robot.dynamics import (
     frame_acceleration_terms,
     minv_and_bias,
@@ -112,15 +112,12 @@ class ShapeTracking(CoMFromLastEvaluation):
         self.qdd = np.zeros(self.model.nv)
         self._state = None
         self._B = B
-        self.limits = biped.motor_limits if biped.limited and any(m.torque_limited for m in biped.motor_limits) else ()
+        self.limits = clipping_limits(biped.motor_limits)
         self.saturated = [False] * B.shape[1]
 
     def _saturate(self, q, v) -> None:
         """Clip u to the motors' bounds at the rotor speeds B^T v; where it clipped, qdd is ABA's."""
-        lo, hi = bounds_at(self.limits, (self._B.T @ v).tolist())
-        u = self.u.tolist()
-        clipped = [min(max(x, a), b) for x, a, b in zip(u, lo, hi)]
-        self.saturated = [c != x for c, x in zip(clipped, u)]
+        clipped, self.saturated = clip_to_bounds(self.limits, self.u.tolist(), (self._B.T @ v).tolist())
         if any(self.saturated):
             self.u = np.array(clipped)
             tau = self._B @ self.u + self.biped.flight_springs.torque(q)

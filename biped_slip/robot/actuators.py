@@ -46,6 +46,21 @@ def bounds_at(limits, omega) -> tuple[list, list]:
     return lo, hi
 
 
+def clipping_limits(limits) -> tuple:
+    """The limits a tracking law clips its torques to: ``limits`` (one :class:`ActuatorLimits`
+    per motor) where any bounds a torque, else () (nothing to clip)."""
+    return tuple(limits) if any(lim.torque_limited for lim in limits) else ()
+
+
+def clip_to_bounds(limits, u, omega) -> tuple[list, list]:
+    """(``u`` [N m] clipped to the bounds at the rotor speeds ``omega`` [rad/s], which entries it
+    clipped), as lists of floats and bools, one per motor."""
+    lo, hi = bounds_at(limits, omega)
+    u = [float(x) for x in u]
+    clipped = [min(max(x, a), b) for x, a, b in zip(u, lo, hi)]
+    return clipped, [c != x for c, x in zip(clipped, u)]
+
+
 def utilization(limits, u, omega) -> np.ndarray:
     """(N, nu) how much of each motor its torque u [N m] at rotor speed omega [rad/s] (both (N, nu))
     takes: the largest of abs(u) / peak_torque, abs(u omega) / peak_power and, on the torque-speed
